@@ -48,6 +48,9 @@ install(FILES
   DESTINATION "${LDVCAL_INSTALL_CMAKEDIR}")
 # The built-in scenarios as files, to copy and edit (LoadScenario reads them by path).
 install(FILES scenarios/paper-sim.yaml scenarios/paper-drive.yaml
+  scenarios/stress-large-misalignment.yaml scenarios/stress-gnss-outliers.yaml
+  scenarios/stress-gnss-outage.yaml scenarios/stress-ldv-dropouts.yaml
+  scenarios/stress-ldv-time-offset.yaml scenarios/stress-lever-arms.yaml
   DESTINATION "${CMAKE_INSTALL_DATADIR}/ldvcal/scenarios")
 
 if(LDVCAL_BUILD_TESTS)

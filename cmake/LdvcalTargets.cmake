@@ -11,6 +11,14 @@ function(ldvcal_configure_target target)
       # GCC 12 reports false maybe-uninitialized warnings inside libstdc++ (std::regex,
       # std::function) once ASan instruments it (GCC bug 105562); they are not ours.
       $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
+    # Eigen 3.4 (Memory.h) stops trusting glibc's 16-byte malloc alignment when it sees
+    # __SANITIZE_ADDRESS__ and switches to its hand-made aligned malloc, which stores the raw
+    # pointer in front of each block. Debian's libceres is built without ASan and allocates
+    # Eigen storage with plain malloc, so a matrix allocated in libceres and freed in our code
+    # (ceres::GradientChecker::ProbeResults, Covariance blocks) reads 8 bytes before the block.
+    # glibc on x86-64 does align malloc to 16 bytes, so restoring the ABI libceres was built
+    # with is both correct and required.
+    target_compile_definitions(${target} PRIVATE EIGEN_MALLOC_ALREADY_ALIGNED=1)
     target_link_options(${target} PRIVATE -fsanitize=address,undefined)
   endif()
 endfunction()

@@ -8,6 +8,9 @@ add_subdirectory(io)
 add_subdirectory(ins)
 add_subdirectory(sim)
 add_subdirectory(estimation)
+add_subdirectory(config)
+add_subdirectory(report)
+add_subdirectory(evaluation)
 
 # The umbrella target users link: ldvcal::ldvcal.
 add_library(ldvcal INTERFACE)

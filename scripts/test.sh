@@ -1,10 +1,28 @@
 #!/usr/bin/env bash
-# Installs the dependencies, builds everything, runs the whole test suite with CTest, then
-# installs the library and builds and runs examples/ against the installed package only.
-# A failing build or test makes this script fail; nothing here hides a failure.
+# Installs the dependencies, builds everything, runs the whole test suite with CTest, installs
+# the library and builds and runs examples/ against the installed package only; then runs the
+# whole suite again under AddressSanitizer + UndefinedBehaviorSanitizer (scripts/test-sanitize.sh)
+# and every libFuzzer target for LDVCAL_FUZZ_SECONDS (default 60) seconds (scripts/fuzz.sh).
+# A failing build, test, sanitizer report or fuzzer finding makes this script fail; nothing here
+# hides a failure. LDVCAL_SKIP_SANITIZE=1 / LDVCAL_SKIP_FUZZ=1 skip those stages for a quick
+# local run (CI runs them all).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+stage() { echo "== test.sh: $1 ($(date -u +%H:%M:%S))"; }
+stage "dependencies"
 bash scripts/install-deps.sh
+stage "Release build"
 bash scripts/build.sh
+stage "tests"
 ctest --test-dir build --output-on-failure --parallel "$(nproc)" --timeout 900
+stage "install and examples/ against the installed package"
 LDVCAL_BUILD_DIR=build bash scripts/test-install.sh
+if [ "${LDVCAL_SKIP_SANITIZE:-0}" != 1 ]; then
+  stage "ASan + UBSan build and tests"
+  bash scripts/test-sanitize.sh
+fi
+if [ "${LDVCAL_SKIP_FUZZ:-0}" != 1 ]; then
+  stage "fuzzing"
+  bash scripts/fuzz.sh "${LDVCAL_FUZZ_SECONDS:-60}"
+fi
+stage "all passed"

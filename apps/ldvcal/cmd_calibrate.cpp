@@ -1,6 +1,9 @@
 // ldvcal calibrate: estimates the LDV calibration of a dataset directory and writes
 // calibration.json (SPEC §4, §5), and for the Kalman filters the time history of the estimates
-// (the paper's Figs. 4 and 9) as CSV.
+// (the paper's Figs. 4 and 9) as CSV. --config FILE.yaml sets the estimation options
+// (docs/configuration.md), echoed on start; --report DIR writes the calibration report
+// (docs/report.md). A parameter the method finds poorly observable is always warned about on
+// stderr with its sigma, --quiet or not.
 
 #include <cmath>
 #include <cstdio>
@@ -9,8 +12,10 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "commands.h"
+#include "ldvcal/config/calibrate_config.h"
 #include "ldvcal/core/error.h"
 #include "ldvcal/core/units.h"
 #include "ldvcal/estimation/fixed_point_calibrator.h"
@@ -20,6 +25,8 @@
 #include "ldvcal/io/atomic_file.h"
 #include "ldvcal/io/calibration_json.h"
 #include "ldvcal/io/dataset.h"
+#include "ldvcal/report/calibration_report.h"
+#include "ldvcal/report/parameter_statistics.h"
 #include "progress_bar.h"
 
 namespace ldvcal::cli {
@@ -30,6 +37,8 @@ struct CalibrateOptions {
   std::string method;
   std::string out;
   std::string history;  // empty: <stem>_history.csv beside --out (Kalman filters only)
+  std::string config;   // empty: the defaults
+  std::string report;   // empty: no report
   bool quiet = false;
 };
 
@@ -107,21 +116,34 @@ void PrintResult(const CalibrationResult& result) {
   for (const std::string& w : result.warnings) std::fprintf(stderr, "ldvcal calibrate: warning: %s\n", w.c_str());
 }
 
+std::string CommandLine(const CalibrateOptions& o) {
+  std::string line = "ldvcal calibrate " + o.directory + " --method " + o.method + " --out " + o.out;
+  if (!o.config.empty()) line += " --config " + o.config;
+  if (!o.report.empty()) line += " --report " + o.report;
+  return line;
+}
+
 int RunCalibrate(const CalibrateOptions& options) {
   const bool kalman = options.method == "kf" || options.method == "kf-veldiff";
   if (!kalman && !options.history.empty()) {
     throw InputError("--history: method " + options.method + " has no time history");
   }
-  const Dataset dataset = ReadDataset(options.directory);
+  const CalibrateConfig config = options.config.empty() ? CalibrateConfig{} : ReadCalibrateConfig(options.config);
+  Dataset dataset = ReadDataset(options.directory);
   for (const std::string& w : dataset.warnings) {
     if (!options.quiet) std::fprintf(stderr, "ldvcal calibrate: warning: %s\n", w.c_str());
   }
+  // The echo shows the dataset's own noise figures where the configuration overrides none.
+  const std::string echo = FormatConfigEcho(config, DescribeCalibrateConfig(config, dataset.config));
+  if (!options.quiet) std::fprintf(stderr, "%s", echo.c_str());
+  dataset.config = ApplySensorOverrides(config.overrides, dataset.config);
 
   CalibrationResult result;
   std::string history_csv;
+  std::vector<KalmanHistoryRow> kalman_history;
   SmootherRun smoother_run;
   if (kalman) {
-    KalmanOptions kalman_options;
+    KalmanOptions kalman_options = config.kalman;
     kalman_options.variant =
         options.method == "kf" ? KalmanVariant::kPaperA : KalmanVariant::kVelocityDifferenceC;
     ProgressBar bar("calibrate " + options.method, options.quiet);
@@ -129,11 +151,11 @@ int RunCalibrate(const CalibrateOptions& options) {
     bar.Finish();
     result = run.result;
     history_csv = HistoryCsv(run);
+    kalman_history = run.history;
   } else if (options.method == "fixed-point") {
     result = CalibrateFixedPoint(dataset);
   } else {  // "smoother"
-    SmootherOptions smoother_options;
-    smoother_options.initialization = SmootherInitialization::kKalmanFilter;
+    const SmootherOptions& smoother_options = config.smoother;
     ProgressBar bar("calibrate smoother", options.quiet);
     smoother_run = RunSmoother(dataset, smoother_options, bar.Callback());
     bar.Finish();
@@ -167,6 +189,36 @@ int RunCalibrate(const CalibrateOptions& options) {
     std::printf("wrote %s%s%s\n", options.out.c_str(), history ? (" and " + history_path).c_str() : "",
                 trajectory ? (" and " + trajectory_path).c_str() : "");
   }
+  // Issue #8: never a silent number. Printed even with --quiet.
+  for (const std::string& w : report::PoorlyObservableWarnings(result)) {
+    std::fprintf(stderr, "ldvcal calibrate: warning: %s\n", w.c_str());
+  }
+
+  if (!options.report.empty()) {
+    report::CalibrationReportInputs inputs;
+    inputs.dataset = &dataset;
+    inputs.dataset_label = options.directory;
+    inputs.command_line = CommandLine(options);
+    inputs.result = result;
+    inputs.configuration_text = echo;
+    if (kalman) {
+      inputs.filter_history = kalman_history;
+      inputs.filter_method = options.method;
+    } else if (options.method == "smoother") {
+      inputs.residuals = smoother_run.residuals;
+      inputs.estimated_track = smoother_run.trajectory;
+    }
+    report::ReportOptions report_options;
+    report_options.filter = config.kalman;  // for the convergence curves of a smoother or fixed-point run
+    ProgressBar bar("report", options.quiet);
+    const report::ReportOutcome outcome = report::WriteCalibrationReport(options.report, inputs, report_options, bar.Callback());
+    bar.Finish();
+    if (!outcome.figure_error.empty()) {
+      throw InputError::In(options.report, "figures not drawn: " + outcome.figure_error +
+                                               " (report.md, the figure data and the .gp scripts are written)");
+    }
+    if (!options.quiet) std::printf("wrote the report %s\n", outcome.report_path.c_str());
+  }
   return 0;
 }
 
@@ -188,7 +240,15 @@ void AddCalibrateCommand(CLI::App& app, int* exit_code) {
   sub->add_option("--history", options->history,
                   "CSV of the filter's estimates and sigmas over time (kf, kf-veldiff; default "
                   "<out stem>_history.csv beside --out)");
-  sub->add_flag("--quiet", options->quiet, "no progress bar, no summary");
+  sub->add_option("--config", options->config,
+                  "calibrate.yaml: what to estimate, node interval, noise overrides, robust loss, lever arms "
+                  "(docs/configuration.md); echoed on start")
+      ->check(CLI::ExistingFile);
+  sub->add_option("--report", options->report,
+                  "write the calibration report to this directory: report.md, PNG figures, their data and "
+                  "gnuplot scripts (docs/report.md; needs gnuplot)");
+  sub->add_flag("--quiet", options->quiet,
+                "no progress bar, no configuration echo, no summary (poor-observability warnings still)");
   sub->callback([options, exit_code] { *exit_code = RunCalibrate(*options); });
 }
 

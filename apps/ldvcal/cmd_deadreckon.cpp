@@ -28,6 +28,7 @@ struct DeadreckonOptions {
   bool single_beam = false;
   bool beam_plane = false;
   bool dgps_height = false;
+  bool no_calibrated_gyro_bias = false;
   bool quiet = false;
 };
 
@@ -50,7 +51,8 @@ std::string ErrorsCsv(const DeadReckoningResult& result) {
 }
 
 std::string SummaryJson(const DeadReckoningResult& result, const CalibrationResult& calibration,
-                        const LdvCalibration& applied, const std::string& calibration_path, bool dgps_height) {
+                        const LdvCalibration& applied, const std::string& calibration_path, bool dgps_height,
+                        bool gyro_bias_from_calibration) {
   const DeadReckoningSummary& s = result.summary;
   nlohmann::ordered_json j;
   j["calibration_file"] = calibration_path;
@@ -76,6 +78,7 @@ std::string SummaryJson(const DeadReckoningResult& result, const CalibrationResu
   j["ldv_dropouts"] = s.ldv_dropouts;
   j["dgps_epochs"] = s.dgps_epochs;
   j["alignment_heading_sigma_deg"] = result.alignment.heading_sigma_rad * kRadToDeg;
+  j["alignment_gyro_bias_source"] = gyro_bias_from_calibration ? "calibration" : "alignment";
   return j.dump(2) + "\n";
 }
 
@@ -96,6 +99,11 @@ int RunDeadreckon(const DeadreckonOptions& options) {
   } else {
     applied.lever_arm_b_m = dataset.config.ldv.lever_arm_b_m;
   }
+  // A gyro bias estimated over the drive (the smoother's) replaces the static alignment's own:
+  // at rest the East bias is indistinguishable from a heading error eps_E / (Omega cos L)
+  // (0.043 deg for 0.01 deg/h at 28 deg N), which would dominate the dead-reckoning error.
+  const bool gyro_bias_from_calibration =
+      !options.no_calibrated_gyro_bias && UseCalibratedGyroBias(calibration, &dr_options);
   const DeadReckoningResult result = DeadReckon(dataset, applied, dr_options);
 
   std::error_code error;
@@ -104,7 +112,8 @@ int RunDeadreckon(const DeadreckonOptions& options) {
   const std::string summary_path = (std::filesystem::path(options.out) / "deadreckon_summary.json").string();
   const std::string errors_path = (std::filesystem::path(options.out) / "deadreckon_errors.csv").string();
   AtomicFile summary_file(summary_path), errors_file(errors_path);
-  summary_file.Write(SummaryJson(result, calibration, applied, options.calibration, options.dgps_height));
+  summary_file.Write(SummaryJson(result, calibration, applied, options.calibration, options.dgps_height,
+                                 gyro_bias_from_calibration));
   errors_file.Write(ErrorsCsv(result));
   summary_file.Commit();
   errors_file.Commit();
@@ -114,6 +123,9 @@ int RunDeadreckon(const DeadreckonOptions& options) {
     std::printf("dead reckoning (%s, calibration %s from %s): %.1f km in %.2f h\n",
                 LdvVelocityModelName(s.velocity_model), calibration.method.c_str(), options.calibration.c_str(),
                 s.distance_m / 1000.0, (s.end_time_s - s.start_time_s) / kSecondsPerHour);
+    std::printf("  alignment: gyro bias from the %s, heading sigma %.4f deg\n",
+                gyro_bias_from_calibration ? "calibration" : "static alignment",
+                result.alignment.heading_sigma_rad * kRadToDeg);
     std::printf("  max horizontal error   %10.2f m  (%.4f %% of distance, at %.0f s)\n", s.max_horizontal_error_m,
                 s.max_error_percent, s.max_error_time_s);
     std::printf("  final horizontal error %10.2f m  (%.4f %% of distance)\n", s.final_horizontal_error_m,
@@ -144,6 +156,9 @@ void AddDeadreckonCommand(CLI::App& app, int* exit_code) {
   sub->add_flag("--dgps-height", options->dgps_height,
                 "take the height (which only scales metres to degrees) from DGPS instead of the LDV's "
                 "vertical velocity");
+  sub->add_flag("--no-calibrated-gyro-bias", options->no_calibrated_gyro_bias,
+                "align with the static period's own gyro bias estimate even if the calibration holds "
+                "gyro_bias_*_dph (by default they are removed before the alignment)");
   sub->add_flag("--quiet", options->quiet, "print nothing");
   sub->callback([options, exit_code] { *exit_code = RunDeadreckon(*options); });
 }

@@ -1,6 +1,9 @@
 // `ldvcal demo`: the whole job on the built-in simulated drive (SPEC §4). Simulates paper-sim,
 // runs every calibration method, dead-reckons with each result, and prints the paper's Table 1
-// beside ours, then the dead-reckoning errors before and after calibration.
+// beside ours, then the dead-reckoning errors before and after calibration. With --report DIR
+// (and by default into OUT/report when --out OUT is given, unless --no-report) it also writes the
+// calibration report of the batch smoother's result, with the other methods beside it
+// (docs/report.md).
 
 #include <chrono>
 #include <cmath>
@@ -11,6 +14,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "ldvcal/core/error.h"
 #include "ldvcal/core/units.h"
 #include "ldvcal/estimation/fixed_point_calibrator.h"
 #include "ldvcal/estimation/kalman_calibrator.h"
@@ -18,6 +22,7 @@
 #include "ldvcal/ins/dead_reckoning.h"
 #include "ldvcal/io/calibration_json.h"
 #include "ldvcal/io/dataset.h"
+#include "ldvcal/report/calibration_report.h"
 #include "ldvcal/sim/scenario.h"
 #include "ldvcal/sim/simulate.h"
 #include "progress_bar.h"
@@ -29,8 +34,18 @@ struct DemoOptions {
   std::string scenario = "paper-sim";
   std::uint64_t seed = 1;
   std::string out_dir;  // empty: write nothing
+  std::string report_dir;  // empty: OUT/report if --out is given, else none
+  bool no_report = false;
   bool quiet = false;
 };
+
+// Where the report goes: --report, else OUT/report, else nowhere (empty).
+std::string ReportDirectory(const DemoOptions& o) {
+  if (o.no_report) return {};
+  if (!o.report_dir.empty()) return o.report_dir;
+  if (!o.out_dir.empty()) return (std::filesystem::path(o.out_dir) / "report").string();
+  return {};
+}
 
 // The paper's Table 1 (Wang et al. 2019, §3.1): set value and final values of A, B, C, deg.
 struct PaperRow {
@@ -83,9 +98,11 @@ int RunDemo(const DemoOptions& options) {
   const double true_tilt_deg = dataset.truth_values.at("tilt_error_deg");
 
   std::vector<CalibrationResult> results;
+  KalmanRun method_a;  // its history draws the report's convergence figure
   {
     ProgressBar bar("method A (kf)", options.quiet);
-    results.push_back(RunKalmanCalibration(dataset, KalmanOptions{}, bar.Callback()).result);
+    method_a = RunKalmanCalibration(dataset, KalmanOptions{}, bar.Callback());
+    results.push_back(method_a.result);
   }
   results.push_back(CalibrateFixedPoint(dataset));
   {
@@ -94,11 +111,13 @@ int RunDemo(const DemoOptions& options) {
     ProgressBar bar("method C (kf-veldiff)", options.quiet);
     results.push_back(RunKalmanCalibration(dataset, c, bar.Callback()).result);
   }
+  SmootherRun smoother_run;
   {
     SmootherOptions s;
     s.initialization = SmootherInitialization::kKalmanFilter;
     ProgressBar bar("smoother", options.quiet);
-    results.push_back(RunSmoother(dataset, s, bar.Callback()).result);
+    smoother_run = RunSmoother(dataset, s, bar.Callback());
+    results.push_back(smoother_run.result);
   }
 
   std::printf("Table 1 (paper §3.1 beside ours): LDV calibration, degrees, estimate ± 1σ\n");
@@ -131,11 +150,41 @@ int RunDemo(const DemoOptions& options) {
   DeadReckoningOptions janus;
   PrintDrRow("before calibration (Janus)", DeadReckon(dataset, LdvCalibration{}, janus).summary);
   PrintDrRow("after: method A (kf)", DeadReckon(dataset, results[0].calibration, janus).summary);
+  // The paper aligns with the static period's own gyro bias estimate, whose heading error
+  // eps_E / (Omega cos L) dominates the dead reckoning; the smoother's bias removes it
+  // (docs/alignment.md §5). Both rows are shown so that the calibration's share is visible.
   PrintDrRow("after: batch smoother", DeadReckon(dataset, results[3].calibration, janus).summary);
-  DeadReckoningOptions single = janus;
+  DeadReckoningOptions smoother_bias = janus;
+  if (UseCalibratedGyroBias(results[3], &smoother_bias)) {
+    PrintDrRow("after: smoother, + its gyro bias", DeadReckon(dataset, results[3].calibration, smoother_bias).summary);
+  }
+  DeadReckoningOptions single = smoother_bias;
   single.velocity_model = LdvVelocityModel::kSingleBeam;
   PrintDrRow("after: smoother, single (fore) beam",
              DeadReckon(dataset, results[3].calibration, single).summary);
+
+  const std::string report_dir = ReportDirectory(options);
+  if (!report_dir.empty()) {
+    report::CalibrationReportInputs inputs;
+    inputs.dataset = &dataset;
+    inputs.dataset_label = "scenario " + options.scenario + ", seed " + std::to_string(options.seed) + " (simulated)";
+    inputs.command_line = "ldvcal demo --scenario " + options.scenario + " --seed " + std::to_string(options.seed) +
+                          " --report " + report_dir;
+    inputs.result = smoother_run.result;
+    inputs.residuals = smoother_run.residuals;
+    inputs.estimated_track = smoother_run.trajectory;
+    inputs.filter_history = method_a.history;
+    inputs.filter_method = method_a.result.method;
+    inputs.other_results = {results[0], results[1], results[2]};
+    ProgressBar bar("report", options.quiet);
+    const report::ReportOutcome outcome = report::WriteCalibrationReport(report_dir, inputs, {}, bar.Callback());
+    bar.Finish();
+    if (!outcome.figure_error.empty()) {
+      throw InputError::In(report_dir, "figures not drawn: " + outcome.figure_error +
+                                           " (report.md, the figure data and the .gp scripts are written)");
+    }
+    std::printf("\nwrote the calibration report %s\n", outcome.report_path.c_str());
+  }
   return 0;
 }
 
@@ -150,6 +199,10 @@ void AddDemoCommand(CLI::App& app, int* exit_code) {
   sub->add_option("--seed", options->seed, "random seed of the sensor errors")->capture_default_str();
   sub->add_option("--out", options->out_dir,
                   "also write the dataset and each method's calibration.json to this directory");
+  sub->add_option("--report", options->report_dir,
+                  "write the smoother's calibration report (report.md, PNG figures, data, gnuplot scripts) to "
+                  "this directory; default OUT/report when --out is given (docs/report.md)");
+  sub->add_flag("--no-report", options->no_report, "write no report, even with --out");
   sub->add_flag("--quiet", options->quiet, "no progress bars");
   sub->callback([options, exit_code] { *exit_code = RunDemo(*options); });
 }

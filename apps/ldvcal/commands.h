@@ -10,6 +10,7 @@ void AddSimulateCommand(CLI::App& app, int* exit_code);
 void AddCalibrateCommand(CLI::App& app, int* exit_code);
 void AddDeadreckonCommand(CLI::App& app, int* exit_code);
 void AddDemoCommand(CLI::App& app, int* exit_code);
+void AddMonteCarloCommand(CLI::App& app, int* exit_code);
 
 /// Exit status for a subcommand that is not built yet.
 inline constexpr int kNotImplemented = 3;

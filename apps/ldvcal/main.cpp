@@ -16,10 +16,15 @@ int main(int argc, char** argv) {
   ldvcal::cli::AddCalibrateCommand(app, &exit_code);
   ldvcal::cli::AddDeadreckonCommand(app, &exit_code);
   ldvcal::cli::AddDemoCommand(app, &exit_code);
+  ldvcal::cli::AddMonteCarloCommand(app, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help prints the help and exits 0; any other parse error is bad input: one line (SPEC §4),
+    // not CLI11's two ("...\nRun with --help for more information.").
+    if (e.get_exit_code() == 0) return app.exit(e);
+    std::cerr << "ldvcal: error: " << e.what() << " (see ldvcal --help)\n";
+    return e.get_exit_code();
   } catch (const ldvcal::InputError& e) {
     std::cerr << "ldvcal: error: " << e.what() << "\n";
     return 1;

@@ -29,6 +29,13 @@ void BM_KalmanA_PaperSimWholeDrive(benchmark::State& state) {
   const Dataset& data = PaperSim();
   for (auto _ : state) benchmark::DoNotOptimize(RunKalmanCalibration(data));
   state.counters["imu_samples"] = static_cast<double>(data.imu.size());
+  // One filter step = one update interval after the alignment (0.1 s: 10 IMU samples
+  // mechanized, their LDV samples, one covariance propagation and the updates due), reported as
+  // the whole run's time over its steps (the 780-s alignment, ~13 % of the run, included).
+  const double steps =
+      (data.imu.back().time_s - data.config.alignment.static_end_s) / KalmanOptions{}.update_interval_s;
+  state.counters["s_per_filter_step"] =
+      benchmark::Counter(steps, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_KalmanA_PaperSimWholeDrive)->Unit(benchmark::kMillisecond);
 

@@ -2,7 +2,10 @@
 // Monte Carlo of each method's error on paper-sim, the alignment's heading against its limit,
 // and dead reckoning on paper-drive before and after calibration. Markdown on stdout.
 //
-//   ./build/benchmarks/estimation/paper_methods_table [--seeds N] [--no-random-biases] [--no-drive]
+//   ./build/benchmarks/estimation/paper_methods_table [--seeds N] [--threads T] [--no-random-biases] [--no-drive]
+//
+// The Monte Carlo tables come from ldvcal::evaluation::RunMonteCarlo (errors against the truth
+// and against the 14-state model's value, evaluation/monte_carlo.h).
 //
 // Everything is simulated here (ldvcal::sim), seeds 1..N; nothing is read from disk.
 
@@ -11,12 +14,15 @@
 #include <cstdio>
 #include <cstring>
 #include <functional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "ldvcal/core/units.h"
 #include "ldvcal/estimation/fixed_point_calibrator.h"
 #include "ldvcal/estimation/kalman_calibrator.h"
+#include "ldvcal/evaluation/consistency.h"
+#include "ldvcal/evaluation/monte_carlo.h"
 #include "ldvcal/geodesy/earth.h"
 #include "ldvcal/ins/dead_reckoning.h"
 #include "ldvcal/math/rotation.h"
@@ -56,36 +62,6 @@ Methods RunMethods(const Dataset& data) {
   return m;
 }
 
-// Running statistics of an error and of the reported sigma.
-struct Stats {
-  std::vector<double> errors, sigmas;
-  void Add(double error, double sigma) {
-    errors.push_back(error);
-    sigmas.push_back(sigma);
-  }
-  double Mean() const {
-    double s = 0;
-    for (double e : errors) s += e;
-    return s / errors.size();
-  }
-  double Rms() const {
-    double s = 0;
-    for (double e : errors) s += e * e;
-    return std::sqrt(s / errors.size());
-  }
-  double MeanSigma() const {
-    double s = 0;
-    for (double e : sigmas) s += e;
-    return s / sigmas.size();
-  }
-  // Mean of (error / sigma)^2: 1 when the sigma describes the spread about the truth.
-  double Nees() const {
-    double s = 0;
-    for (std::size_t i = 0; i < errors.size(); ++i) s += std::pow(errors[i] / sigmas[i], 2);
-    return s / errors.size();
-  }
-};
-
 // Yaw error of the alignment at its end (deg) and the yaw error that the true East gyro bias
 // predicts, +eps_E / (Omega cos L) (deg).
 void AlignmentYaw(const Dataset& data, const AlignmentResult& a, double* error_deg, double* predicted_deg) {
@@ -103,67 +79,60 @@ void AlignmentYaw(const Dataset& data, const AlignmentResult& a, double* error_d
   }
 }
 
-// What the 14-state model can represent (docs/kalman-filter.md §3.1): with LDV pitch p and roll r
-// misalignment the horizontal direction of travel lies at psi + atan(tan r sin p) from the IMU's
-// forward axis, and the horizontal LDV velocity at cos(p) of the speed, which the tilt absorbs:
-// cos(theta_d + dtheta_eff) = cos(theta_d + dtheta) cos p.
-void EffectiveTruth(const sim::Scenario& s, double* heading_deg, double* tilt_deg) {
-  const double p = s.misalignment.pitch_rad, r = s.misalignment.roll_rad;
-  *heading_deg = (s.misalignment.heading_rad + std::atan(std::tan(r) * std::sin(p))) * kRadToDeg;
-  const double theta_d = s.ldv.design_tilt_rad;
-  const double dtheta = 0.5 * (s.ldv.tilt_error_beam1_rad + s.ldv.tilt_error_beam2_rad);
-  *tilt_deg = (std::acos(std::cos(theta_d + dtheta) * std::cos(p)) - theta_d) * kRadToDeg;
-}
+// Errors of each method against the truth and against the value its 14-state model can
+// represent (ldvcal/evaluation/monte_carlo.h ReferenceValues), over seeds 1..N.
+void PrintMonteCarlo(const char* title, const sim::Scenario& scenario, int seeds, int threads) {
+  using namespace evaluation;
+  MonteCarloOptions options;
+  options.runs = seeds;
+  options.threads = threads;
+  options.methods = {Method::kKalman, Method::kFixedPoint, Method::kKalmanVelocityDifference};
+  const MonteCarloResult abc = RunMonteCarlo(scenario, options);
+  options.methods = {Method::kKalmanVelocityDifference};
+  options.kalman.veldiff_use_dgps_position = false;  // "C without DGPS" (the paper's ref. [13])
+  const MonteCarloResult c_no_dgps = RunMonteCarlo(scenario, options);
 
-void PrintMonteCarlo(const char* title, const sim::Scenario& scenario, int seeds) {
-  constexpr int kMethods = 4;
-  Stats heading[kMethods], tilt[kMethods], heading_eff[kMethods], tilt_eff[kMethods], align_residual;
-  double runtime[kMethods] = {0, 0, 0, 0};
-  double heading_sigma_align = 0.0, limit = 0.0;
-  const double true_heading = scenario.misalignment.heading_rad * kRadToDeg;
-  const double true_tilt = 0.5 * (scenario.ldv.tilt_error_beam1_rad + scenario.ldv.tilt_error_beam2_rad) * kRadToDeg;
-  double eff_heading = 0.0, eff_tilt = 0.0;
-  EffectiveTruth(scenario, &eff_heading, &eff_tilt);
-  for (int seed = 1; seed <= seeds; ++seed) {
-    const Dataset data = sim::Simulate(scenario, seed);
-    const Methods m = RunMethods(data);
-    const Estimate* e[kMethods] = {&m.a, &m.b, &m.c, &m.c_no_dgps};
-    for (int k = 0; k < kMethods; ++k) {
-      heading[k].Add(e[k]->heading_deg - true_heading, e[k]->heading_sigma_deg);
-      tilt[k].Add(e[k]->tilt_deg - true_tilt, e[k]->tilt_sigma_deg);
-      heading_eff[k].Add(e[k]->heading_deg - eff_heading, e[k]->heading_sigma_deg);
-      tilt_eff[k].Add(e[k]->tilt_deg - eff_tilt, e[k]->tilt_sigma_deg);
-      runtime[k] += e[k]->runtime_s / seeds;
+  struct Row {
+    const char* label;
+    const MonteCarloResult* result;
+    Method method;
+  };
+  const Row rows[] = {{"A `kf`", &abc, Method::kKalman},
+                      {"B `fixed-point`", &abc, Method::kFixedPoint},
+                      {"C `kf-veldiff`", &abc, Method::kKalmanVelocityDifference},
+                      {"C without DGPS", &c_no_dgps, Method::kKalmanVelocityDifference}};
+  auto find = [](const Row& row, const std::string& name) -> const ParameterStatistics& {
+    for (const ParameterStatistics& p : row.result->parameters) {
+      if (p.method == row.method && p.parameter == name) return p;
     }
-    double yaw_error = 0.0, predicted = 0.0;
-    AlignmentYaw(data, m.alignment, &yaw_error, &predicted);
-    align_residual.Add(yaw_error, m.alignment.heading_sigma_rad * kRadToDeg);
-    heading_sigma_align = m.alignment.heading_sigma_rad * kRadToDeg;
-    limit = m.alignment.heading_limit_rad * kRadToDeg;
-    std::fprintf(stderr, "%s seed %d: A %.5f %.6f  B %.5f %.6f  C %.5f %.6f  C' %.5f %.6f  align yaw err %.5f (pred %.5f)\n",
-                 title, seed, m.a.heading_deg, m.a.tilt_deg, m.b.heading_deg, m.b.tilt_deg, m.c.heading_deg, m.c.tilt_deg,
-                 m.c_no_dgps.heading_deg, m.c_no_dgps.tilt_deg, yaw_error, predicted);
-  }
+    throw std::runtime_error("no statistics for " + name);
+  };
+  const ParameterStatistics& h0 = find(rows[0], "heading_misalignment_deg");
+  const ParameterStatistics& t0 = find(rows[0], "tilt_error_deg");
   std::printf("\n#### %s, %d seeds\n\n", title, seeds);
   std::printf("Truth (SPEC): heading %.5f deg, tilt %.5f deg; what the 14-state model can represent (pitch %.2f, roll "
               "%.2f deg misalignment folded in): heading %.5f deg, tilt %.5f deg.\n\n",
-              true_heading, true_tilt, scenario.misalignment.pitch_rad * kRadToDeg,
-              scenario.misalignment.roll_rad * kRadToDeg, eff_heading, eff_tilt);
+              h0.truth, t0.truth, scenario.misalignment.pitch_rad * kRadToDeg, scenario.misalignment.roll_rad * kRadToDeg,
+              h0.reference, t0.reference);
   std::printf("| method | heading error: mean | RMS | vs model value: mean | RMS | mean sigma | NEES | tilt error: mean | "
               "RMS | vs model value: mean | RMS | mean sigma | NEES | runtime |\n");
   std::printf("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n");
-  const char* names[kMethods] = {"A `kf`", "B `fixed-point`", "C `kf-veldiff`", "C without DGPS"};
-  for (int k = 0; k < kMethods; ++k) {
+  for (const Row& row : rows) {
+    const ParameterStatistics& h = find(row, "heading_misalignment_deg");
+    const ParameterStatistics& t = find(row, "tilt_error_deg");
+    double runtime = 0.0;
+    for (const MethodStatistics& m : row.result->methods) {
+      if (m.method == row.method) runtime = m.mean_wall_time_s;
+    }
     std::printf("| %s | %+.5f | %.5f | %+.5f | %.5f | %.5f | %.2f | %+.6f | %.6f | %+.6f | %.6f | %.6f | %.2f | %.2f s |\n",
-                names[k], heading[k].Mean(), heading[k].Rms(), heading_eff[k].Mean(), heading_eff[k].Rms(),
-                heading[k].MeanSigma(), heading_eff[k].Nees(), tilt[k].Mean(), tilt[k].Rms(), tilt_eff[k].Mean(),
-                tilt_eff[k].Rms(), tilt[k].MeanSigma(), tilt_eff[k].Nees(), runtime[k]);
+                row.label, h.truth_mean_error, h.truth_rms_error, h.errors.mean_error, h.errors.rms_error,
+                h.errors.mean_sigma, h.errors.nees, t.truth_mean_error, t.truth_rms_error, t.errors.mean_error,
+                t.errors.rms_error, t.errors.mean_sigma, t.errors.nees, runtime);
   }
+  const Interval band = MeanNeesInterval(seeds, 1);
   std::printf("\nAngles in degrees. NEES = mean of ((estimate - model value) / reported sigma)^2: 1 when the sigma "
-              "describes the spread (95 %% band for 20 seeds: [0.48, 1.71]).\n");
-  std::printf("Alignment (780 s static): yaw error mean %+.5f deg, RMS %.5f deg; reported heading sigma %.5f deg; "
-              "limit sigma_eps/(Omega cos L) %.5f deg; NEES %.2f.\n",
-              align_residual.Mean(), align_residual.Rms(), heading_sigma_align, limit, align_residual.Nees());
+              "describes the spread (95 %% band for %d seeds: [%.2f, %.2f]).\n",
+              seeds, band.lower, band.upper);
 }
 
 // The alignment alone over many seeds: the drive cut after its leading stops (the alignment
@@ -176,21 +145,24 @@ void PrintAlignment(const char* name, sim::Scenario scenario, int seeds) {
   }
   stops.back().duration_s += 1.0;  // a little after the static period
   scenario.drive.segments = stops;
-  Stats yaw, residual;
+  std::vector<double> yaw_errors, residuals, sigmas;
   double limit = 0.0, sigma = 0.0, lat = 0.0;
   for (int seed = 1; seed <= seeds; ++seed) {
     const Dataset data = sim::Simulate(scenario, seed);
     const AlignmentResult a = AlignDataset(data);
     double error = 0.0, predicted = 0.0;
     AlignmentYaw(data, a, &error, &predicted);
-    yaw.Add(error, a.heading_sigma_rad * kRadToDeg);
-    residual.Add(error - predicted, a.heading_sigma_rad * kRadToDeg);
+    yaw_errors.push_back(error);
+    residuals.push_back(error - predicted);
+    sigmas.push_back(a.heading_sigma_rad * kRadToDeg);
     limit = a.heading_limit_rad * kRadToDeg;
     sigma = a.heading_sigma_rad * kRadToDeg;
     lat = a.state.position.lat_rad * kRadToDeg;
   }
-  std::printf("| %s | %d | %.1f | %.5f | %.5f | %.5f | %+.5f | %.5f | %.2f |\n", name, seeds, lat, limit, sigma, yaw.Rms(),
-              residual.Mean(), residual.Rms(), yaw.Nees());
+  const evaluation::ErrorStatistics yaw = evaluation::ComputeErrorStatistics(yaw_errors, sigmas);
+  const evaluation::ErrorStatistics residual = evaluation::ComputeErrorStatistics(residuals, sigmas);
+  std::printf("| %s | %d | %.1f | %.5f | %.5f | %.5f | %+.5f | %.5f | %.2f |\n", name, seeds, lat, limit, sigma,
+              yaw.rms_error, residual.mean_error, residual.rms_error, yaw.nees);
 }
 
 void PrintDeadReckoningRow(const char* label, const DeadReckoningSummary& s) {
@@ -203,13 +175,15 @@ void PrintDeadReckoningRow(const char* label, const DeadReckoningSummary& s) {
 int main(int argc, char** argv) {
   int seeds = 20;
   bool random_biases = true, drive = true, alignment_only = false;
+  int threads = 1;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--seeds") && i + 1 < argc) seeds = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--no-random-biases")) random_biases = false;
     else if (!std::strcmp(argv[i], "--no-drive")) drive = false;
     else if (!std::strcmp(argv[i], "--alignment-only")) alignment_only = true;
+    else if (!std::strcmp(argv[i], "--threads") && i + 1 < argc) threads = std::atoi(argv[++i]);
     else {
-      std::fprintf(stderr, "usage: %s [--seeds N] [--no-random-biases] [--no-drive] [--alignment-only]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--seeds N] [--threads T] [--no-random-biases] [--no-drive] [--alignment-only]\n", argv[0]);
       return 2;
     }
   }
@@ -252,12 +226,12 @@ int main(int argc, char** argv) {
     }
   }
 
-  PrintMonteCarlo("Monte Carlo, paper-sim as specified (biases fixed at the paper's values)", paper_sim, seeds);
+  PrintMonteCarlo("Monte Carlo, paper-sim as specified (biases fixed at the paper's values)", paper_sim, seeds, threads);
   if (random_biases) {
     sim::Scenario drawn = paper_sim;
     drawn.imu.gyro_bias_radps.reset();
     drawn.imu.accel_bias_mps2.reset();
-    PrintMonteCarlo("Monte Carlo, paper-sim with the biases drawn per seed from their 1-sigma", drawn, seeds);
+    PrintMonteCarlo("Monte Carlo, paper-sim with the biases drawn per seed from their 1-sigma", drawn, seeds, threads);
   }
 
   if (drive) {

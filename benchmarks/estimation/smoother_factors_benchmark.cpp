@@ -74,25 +74,29 @@ void BM_ImuFactorWithJacobians(benchmark::State& state) {
 BENCHMARK(BM_ImuFactorWithJacobians);
 
 void BM_LdvFactorWithJacobians(benchmark::State& state) {
+  // state.range(0): 1 = with the LDV time-offset term (estimate_ldv_time_offset), 0 = without.
   const PreintegratedImu pre = OneSecond();
   LdvFrequencyResidual res;
+  res.use_time_offset = state.range(0) != 0;
   for (int j = 0; j < 100; ++j) {
     for (auto& beam : res.beam) {
       beam.Add(2.5e7, 0.01 * (j + 1), pre.delta_R, pre.delta_v_mps, pre.delta_p_m, pre.d_R_d_bg, pre.d_v_d_bg,
-               pre.d_v_d_ba, Eigen::Vector3d(0, 0, 0.05));
+               pre.d_v_d_ba, Eigen::Vector3d(0, 0, 0.05), j > 0);
     }
   }
+  for (auto& beam : res.beam) beam.Finish();
   std::unique_ptr<ceres::CostFunction> cost(LdvFrequencyResidual::Create(res));
   Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
   Eigen::Vector3d v(1, 20, 0), bg = Eigen::Vector3d::Zero(), ba = bg, mis(0.01, 0.005, 0.0), lever(0, 0.8, -0.3);
   Eigen::Vector2d tilt(0.01, 0.0);
-  const double* x[] = {q.coeffs().data(), v.data(), bg.data(), ba.data(), mis.data(), tilt.data(), lever.data()};
+  double offset = 0.02;
+  const double* x[] = {q.coeffs().data(), v.data(), bg.data(), ba.data(), mis.data(), tilt.data(), lever.data(), &offset};
   double r[3];
-  std::vector<double> storage(3 * 21);
-  const int sizes[] = {4, 3, 3, 3, 3, 2, 3};
-  double* J[7];
+  std::vector<double> storage(3 * 22);
+  const int sizes[] = {4, 3, 3, 3, 3, 2, 3, 1};
+  double* J[8];
   double* next = storage.data();
-  for (int b = 0; b < 7; ++b) {
+  for (int b = 0; b < 8; ++b) {
     J[b] = next;
     next += 3 * sizes[b];
   }
@@ -101,7 +105,7 @@ void BM_LdvFactorWithJacobians(benchmark::State& state) {
     benchmark::DoNotOptimize(r[0]);
   }
 }
-BENCHMARK(BM_LdvFactorWithJacobians);
+BENCHMARK(BM_LdvFactorWithJacobians)->Arg(0)->Arg(1);
 
 void BM_GnssFactorWithJacobians(benchmark::State& state) {
   const PreintegratedImu pre = OneSecond();

@@ -1,5 +1,7 @@
 #include "ldvcal/estimation/gnss_factor.h"
 
+#include <cmath>
+
 #include "ldvcal/estimation/so3_manifold.h"
 #include "ldvcal/geodesy/coordinates.h"
 #include "ldvcal/math/rotation.h"
@@ -32,7 +34,10 @@ GnssResidual GnssResidual::Make(const PreintegratedImu& at, const Eigen::Vector3
 
 ceres::CostFunction* GnssResidual::Create(const GnssResidual& r) { return new GnssFactor(r); }
 
-bool GnssFactor::Evaluate(double const* const* x, double* residuals, double** jacobians) const {
+namespace {
+
+// GnssFactor::Evaluate for any GnssResidual (shared with GnssNodeFactor).
+void EvaluateFix(const GnssResidual& r_, double const* const* x, double* residuals, double** jacobians) {
   const Eigen::Map<const Eigen::Quaterniond> q(x[0]);
   const Eigen::Map<const Eigen::Vector3d> v(x[1]), p(x[2]), bg(x[3]), ba(x[4]);
   const PreintegratedImu& at = r_.at;
@@ -47,7 +52,7 @@ bool GnssFactor::Evaluate(double const* const* x, double* residuals, double** ja
   const Eigen::Vector3d inner = p + (v + w.cross(p)) * tau + C * xb;
   Eigen::Map<Eigen::Vector3d> res(residuals);
   res = r_.whitening * (r_.constant_e_m + r_.C_e_i * inner - r_.measured_rel_e_m);
-  if (jacobians == nullptr) return true;
+  if (jacobians == nullptr) return;
   const Eigen::Matrix3d SC = r_.whitening * r_.C_e_i;
   using RowMajor33 = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
   using RowMajor34 = Eigen::Matrix<double, 3, 4, Eigen::RowMajor>;
@@ -61,6 +66,60 @@ bool GnssFactor::Evaluate(double const* const* x, double* residuals, double** ja
     Eigen::Map<RowMajor33>{jacobians[3]} = SC * C * (at.d_p_d_bg - at.delta_R * Skew(l) * at.d_R_d_bg);
   }
   if (jacobians[4] != nullptr) Eigen::Map<RowMajor33>{jacobians[4]} = SC * C * at.d_p_d_ba;
+}
+
+}  // namespace
+
+bool GnssFactor::Evaluate(double const* const* x, double* residuals, double** jacobians) const {
+  EvaluateFix(r_, x, residuals, jacobians);
+  return true;
+}
+
+GnssNodeFactor::GnssNodeFactor(const std::vector<GnssResidual>& fixes, const ceres::LossFunction* loss)
+    : fixes_(fixes), loss_(loss) {
+  set_num_residuals(static_cast<int>(3 * fixes.size()));
+  *mutable_parameter_block_sizes() = {4, 3, 3, 3, 3};
+}
+
+Eigen::Vector3d GnssNodeFactor::RawResidual(size_t i, double const* const* x) const {
+  Eigen::Vector3d r;
+  EvaluateFix(fixes_[i], x, r.data(), nullptr);
+  return r;
+}
+
+bool GnssNodeFactor::Evaluate(double const* const* x, double* residuals, double** jacobians) const {
+  constexpr int kSizes[5] = {4, 3, 3, 3, 3};
+  double J_storage[3 * 16];
+  double* J[5] = {J_storage, J_storage + 12, J_storage + 21, J_storage + 30, J_storage + 39};
+  for (size_t i = 0; i < fixes_.size(); ++i) {
+    Eigen::Map<Eigen::Vector3d> r(residuals + 3 * i);
+    EvaluateFix(fixes_[i], x, r.data(), jacobians != nullptr ? J : nullptr);
+    // Per-fix loss: r' = g(s) r, g = sqrt(rho(s)/s) (rho(0)/0 -> rho'(0) = 1 for Ceres' losses).
+    double g = 1.0, two_dg = 0.0;
+    if (loss_ != nullptr) {
+      const double s = r.squaredNorm();
+      double rho[3];
+      loss_->Evaluate(s, rho);
+      if (s > 0.0 && rho[0] != s) {
+        g = std::sqrt(rho[0] / s);
+        two_dg = (rho[1] * s - rho[0]) / (s * s * g);  // 2 dg/ds
+      }
+    }
+    const Eigen::Vector3d r_raw = r;
+    r = g * r_raw;
+    if (jacobians == nullptr) continue;
+    for (int b = 0; b < 5; ++b) {
+      if (jacobians[b] == nullptr) continue;
+      const Eigen::Map<const Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::RowMajor>> Ji(J[b], 3, kSizes[b]);
+      Eigen::Map<Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::RowMajor>> out(jacobians[b] + 3 * i * kSizes[b], 3,
+                                                                                 kSizes[b]);
+      if (two_dg == 0.0) {
+        out = g * Ji;
+      } else {
+        out = g * Ji + two_dg * r_raw * (r_raw.transpose() * Ji);
+      }
+    }
+  }
   return true;
 }
 

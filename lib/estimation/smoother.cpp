@@ -8,6 +8,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <memory>
 #include <thread>
@@ -47,12 +48,14 @@ bool SmootherOptions::IsValid(std::string* why) const {
   if (max_outlier_passes < 1) return fail("max_outlier_passes must be >= 1");
   if (!(side_slip_sigma_mps > 0.0)) return fail("side_slip_sigma_mps must be > 0");
   if (!(zero_velocity_sigma_mps > 0.0 && zero_rotation_sigma_rad > 0.0)) return fail("static-period sigmas must be > 0");
-  if (!(relinearize_gyro_bias_radps > 0.0 && relinearize_accel_bias_mps2 > 0.0)) {
+  if (!(relinearize_gyro_bias_radps > 0.0 && relinearize_accel_bias_mps2 > 0.0 && relinearize_position_m > 0.0)) {
     return fail("re-linearisation thresholds must be > 0");
   }
   if (max_iterations < 0) return fail("max_iterations must be >= 0");
   if (num_threads < 1) return fail("num_threads must be >= 1");
-  if (!(max_observable_sigma_deg > 0.0 && max_observable_sigma_m > 0.0)) return fail("observability thresholds must be > 0");
+  if (!(max_observable_sigma_deg > 0.0 && max_observable_sigma_m > 0.0 && max_observable_sigma_s > 0.0)) {
+    return fail("observability thresholds must be > 0");
+  }
   if (!(max_abs_correlation > 0.0 && max_abs_correlation <= 1.0)) return fail("max_abs_correlation must be in (0, 1]");
   return true;
 }
@@ -126,6 +129,7 @@ struct IntervalData {
 
 struct SensorTimes {
   std::vector<double> ldv_s, gnss_s;
+  double ldv_nominal_dt_s = 0.01;  // median spacing of the LDV rows
 };
 
 bool LdvValue(const LdvSeries& ldv, size_t j, int beam, double* value) {
@@ -172,10 +176,27 @@ void PreintegrateInterval(const Dataset& d, const NodeLayout& layout, const Sens
   auto add_ldv = [&](size_t j, double tau, const Eigen::Matrix3d& dR, const Eigen::Vector3d& dv,
                      const Eigen::Vector3d& dp, const Eigen::Vector3d& omega) {
     if (static_interval) return;
+    // A lost sample (f = 0, SPEC §3) or a missing row ends a run of consecutive epochs (the
+    // time-offset rate term, LdvBeamSums); it is never used as a zero speed.
+    const bool next_row = j > 0 && times.ldv_s[j] - times.ldv_s[j - 1] < 1.5 * times.ldv_nominal_dt_s;
+    double value[2] = {0.0, 0.0};
+    const bool valid[2] = {LdvValue(d.ldv, j, 0, &value[0]), LdvValue(d.ldv, j, 1, &value[1])};
+    if (!valid[0] && !valid[1]) return;
+    smoother::LdvEpoch e;
+    e.tau_s = tau;
+    e.delta_R = dR;
+    e.delta_v_mps = dv;
+    e.delta_p_m = dp;
+    e.d_R_d_bg = integ.d_R_d_bg();
+    e.d_v_d_bg = integ.d_v_d_bg();
+    e.d_v_d_ba = integ.d_v_d_ba();
+    e.omega_ib_radps = omega;
+    const smoother::LdvEpochTerms terms(e);  // shared by both beams
     for (int beam = 0; beam < 2; ++beam) {
-      double value = 0.0;
-      if (!LdvValue(d.ldv, j, beam, &value)) continue;
-      out->beam[beam].Add(value, tau, dR, dv, dp, integ.d_R_d_bg(), integ.d_v_d_bg(), integ.d_v_d_ba(), omega);
+      if (!valid[beam]) continue;
+      double previous = 0.0;
+      const bool continues = next_row && LdvValue(d.ldv, j - 1, beam, &previous);
+      out->beam[beam].Add(value[beam], terms, continues);
     }
   };
   for (size_t i = layout.imu_index[k] + 1; i <= layout.imu_index[k + 1]; ++i) {
@@ -208,6 +229,8 @@ void PreintegrateInterval(const Dataset& d, const NodeLayout& layout, const Sens
       }
     }
   }
+  out->beam[0].Finish();
+  out->beam[1].Finish();
   out->imu = integ.Result();
 }
 
@@ -240,6 +263,7 @@ struct Parameters {
   std::array<double, 3> misalignment{};       // heading, pitch, roll (rad)
   std::array<double, 2> tilt{};               // mean error, half difference (rad)
   std::array<double, 3> lever{};              // LDV lever arm in b (m)
+  std::array<double, 1> time_offset{};        // LDV time offset tau_L (s)
   double* Bg(size_t k) { return bg.size() == 1 ? bg[0].data() : bg[k].data(); }
   double* Ba(size_t k) { return ba.size() == 1 ? ba[0].data() : ba[k].data(); }
 };
@@ -260,10 +284,18 @@ struct BuiltProblem {
   std::unique_ptr<ceres::Problem> problem;
   struct Imu { ceres::ResidualBlockId id; const smoother::ImuFactor* factor; std::vector<double*> blocks; };
   struct Ldv { ceres::ResidualBlockId id; double sigma_mean[3]; int n_res; };  // sigma 0: unused
-  struct Gnss { ceres::ResidualBlockId id; size_t fix; Eigen::Vector3d sigma_enu; size_t node; };
+  // One residual block per node with all its fixes (GnssNodeFactor, 3 rows per fix).
+  struct Gnss {
+    ceres::ResidualBlockId id;
+    const smoother::GnssNodeFactor* factor;
+    std::array<double*, 5> blocks;
+    std::vector<size_t> fixes;             // indices into Dataset::gnss, in the factor's order
+    std::vector<Eigen::Vector3d> sigma_enu;
+  };
   std::vector<Imu> imu;
   std::vector<Ldv> ldv;
   std::vector<Gnss> gnss;
+  int gnss_fixes = 0;
   int ldv_epochs = 0;
 };
 
@@ -311,6 +343,8 @@ BuiltProblem BuildProblem(const Context& c, const std::vector<IntervalData>& int
   }
   P.AddParameterBlock(x->lever.data(), 3);
   if (!o.estimate_lever_arm) P.SetParameterBlockConstant(x->lever.data());
+  P.AddParameterBlock(x->time_offset.data(), 1);
+  if (!o.estimate_ldv_time_offset) P.SetParameterBlockConstant(x->time_offset.data());
 
   const ImuConfig& imu_cfg = c.d.config.imu;
   if (o.use_bias_prior) {
@@ -354,7 +388,7 @@ BuiltProblem BuildProblem(const Context& c, const std::vector<IntervalData>& int
       ctx.design_tilt_rad = c.d.config.ldv.design_tilt_rad;
       std::vector<double*> ldv_blocks = {x->q[k].data(),         x->v[k].data(),    x->Bg(k),
                                          x->Ba(k),               x->misalignment.data(), x->tilt.data(),
-                                         x->lever.data()};
+                                         x->lever.data(),        x->time_offset.data()};
       if (c.d.ldv.mode == LdvMode::kFrequencies && (iv.beam[0].count > 0 || iv.beam[1].count > 0)) {
         smoother::LdvFrequencyResidual r;
         r.beam[0] = iv.beam[0];
@@ -362,6 +396,7 @@ BuiltProblem BuildProblem(const Context& c, const std::vector<IntervalData>& int
         r.context = ctx;
         r.sigma_f_hz = c.sigma_f_hz;
         r.side_slip_sigma_mps = o.side_slip_sigma_mps;
+        r.use_time_offset = o.estimate_ldv_time_offset;
         BuiltProblem::Ldv entry{P.AddResidualBlock(smoother::LdvFrequencyResidual::Create(r), nullptr, ldv_blocks),
                                 {0.0, 0.0, 0.0}, 3};
         for (int i = 0; i < 2; ++i) {
@@ -376,6 +411,7 @@ BuiltProblem BuildProblem(const Context& c, const std::vector<IntervalData>& int
         r.context = ctx;
         r.sigma_speed_mps = c.d.config.ldv.velocity_noise_mps;
         r.side_slip_sigma_mps = o.side_slip_sigma_mps;
+        r.use_time_offset = o.estimate_ldv_time_offset;
         const double sqrt_n = std::sqrt(double(iv.beam[0].count));
         b.ldv.push_back({P.AddResidualBlock(smoother::LdvSpeedResidual::Create(r), nullptr, ldv_blocks),
                          {r.sigma_speed_mps / sqrt_n, o.side_slip_sigma_mps / sqrt_n, 0.0}, 2});
@@ -389,15 +425,23 @@ BuiltProblem BuildProblem(const Context& c, const std::vector<IntervalData>& int
     const Eigen::Vector3d G_k = grav[k].G_lin_e_mps2;
     const Eigen::Vector3d dG = k + 1 < n ? Eigen::Vector3d(grav[k + 1].G_lin_e_mps2 - G_k) : Eigen::Vector3d::Zero();
     const double T = k + 1 < n ? iv.imu.dt_s : 1.0;
+    BuiltProblem::Gnss node{nullptr, nullptr, {x->q[k].data(), x->v[k].data(), x->p[k].data(), x->Bg(k), x->Ba(k)},
+                            {}, {}};
+    std::vector<smoother::GnssResidual> residuals;
     for (const auto& [fix, at] : iv.gnss) {
       if (rejected[fix]) continue;
       const GnssSample& g = c.d.gnss[fix];
-      const smoother::GnssResidual r = smoother::GnssResidual::Make(at, c.d.config.gnss.lever_arm_b_m, c.origin,
-                                                                    c.fixes_e[fix], g.sigma_enu_m, G_k, dG, T);
-      const ceres::ResidualBlockId id = P.AddResidualBlock(smoother::GnssResidual::Create(r), gnss_loss, x->q[k].data(),
-                                                           x->v[k].data(), x->p[k].data(), x->Bg(k), x->Ba(k));
-      b.gnss.push_back({id, fix, g.sigma_enu_m, k});
+      residuals.push_back(smoother::GnssResidual::Make(at, c.d.config.gnss.lever_arm_b_m, c.origin, c.fixes_e[fix],
+                                                       g.sigma_enu_m, G_k, dG, T));
+      node.fixes.push_back(fix);
+      node.sigma_enu.push_back(g.sigma_enu_m);
     }
+    if (residuals.empty()) continue;
+    auto* factor = new smoother::GnssNodeFactor(residuals, gnss_loss);
+    node.factor = factor;
+    node.id = P.AddResidualBlock(factor, nullptr, node.blocks.data(), 5);
+    b.gnss_fixes += static_cast<int>(node.fixes.size());
+    b.gnss.push_back(std::move(node));
   }
   return b;
 }
@@ -441,10 +485,12 @@ class LinearizedNodeFactor final : public ceres::SizedCostFunction<15, 4, 3, 3, 
 };
 
 /// The problem ceres::Covariance works on: the solved problem's blocks, factors and manifolds,
-/// with each node's DGPS factors (ten a node at 10 Hz) replaced by one LinearizedNodeFactor
-/// carrying the same loss-corrected information. The covariance is the same (the test
-/// SmootherCovariance.CompressedDgpsGivesTheSameSigmas checks it); the QR has 4x fewer rows.
-std::unique_ptr<ceres::Problem> CovarianceProblem(const BuiltProblem& built, bool compress_gnss) {
+/// with each node's DGPS block (3 rows per fix, twenty fixes a node at 10 Hz) replaced by one
+/// LinearizedNodeFactor carrying the same loss-corrected information. The covariance is the
+/// same (the test SmootherCovariance.CompressedDgpsGivesTheSameSigmas checks it); the QR has 4x
+/// fewer rows. The linearised factors are owned by *owned.
+std::unique_ptr<ceres::Problem> CovarianceProblem(const BuiltProblem& built, bool compress_gnss,
+                                                  std::vector<std::unique_ptr<ceres::CostFunction>>* owned) {
   ceres::Problem& P = *built.problem;
   ceres::Problem::Options po;
   po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
@@ -470,29 +516,24 @@ std::unique_ptr<ceres::Problem> CovarianceProblem(const BuiltProblem& built, boo
                          const_cast<ceres::LossFunction*>(P.GetLossFunctionForResidualBlock(id)), blocks);
   }
   if (!compress_gnss) return cp;
-  size_t i = 0;
-  while (i < built.gnss.size()) {
-    size_t j = i;
-    while (j < built.gnss.size() && built.gnss[j].node == built.gnss[i].node) ++j;
-    std::vector<double*> blocks;
-    P.GetParameterBlocksForResidualBlock(built.gnss[i].id, &blocks);
-    Eigen::MatrixXd A(3 * (j - i), 15);
-    for (size_t g = i; g < j; ++g) {
-      double r[3], cost = 0.0;
-      Eigen::Matrix<double, 3, 4, Eigen::RowMajor> Jq;
-      Eigen::Matrix<double, 3, 3, Eigen::RowMajor> J[4];
-      double* jac[5] = {Jq.data(), J[0].data(), J[1].data(), J[2].data(), J[3].data()};
-      P.EvaluateResidualBlock(built.gnss[g].id, true, &cost, r, jac);
-      const Eigen::Index row = static_cast<Eigen::Index>(3 * (g - i));
-      A.block<3, 3>(row, 0) = Jq * smoother::QuaternionPlusJacobian(blocks[0]);
-      for (int b = 0; b < 4; ++b) A.block<3, 3>(row, 3 + 3 * b) = J[b];
-    }
+  for (const auto& node : built.gnss) {
+    const Eigen::Index rows = static_cast<Eigen::Index>(3 * node.fixes.size());
+    // The block's Jacobian (the per-fix loss is inside GnssNodeFactor), in the tangent space.
+    using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+    RowMajor Jq(rows, 4), J[4] = {RowMajor(rows, 3), RowMajor(rows, 3), RowMajor(rows, 3), RowMajor(rows, 3)};
+    Eigen::VectorXd r(rows);
+    double* jac[5] = {Jq.data(), J[0].data(), J[1].data(), J[2].data(), J[3].data()};
+    node.factor->Evaluate(node.blocks.data(), r.data(), jac);
+    Eigen::MatrixXd A(rows, 15);
+    A.leftCols<3>() = Jq * smoother::QuaternionPlusJacobian(node.blocks[0]);
+    for (int b = 0; b < 4; ++b) A.middleCols<3>(3 + 3 * b) = J[b];
     Eigen::Matrix<double, 15, 15> R = Eigen::Matrix<double, 15, 15>::Zero();
     const Eigen::HouseholderQR<Eigen::MatrixXd> qr(A);
-    const Eigen::Index rows = std::min<Eigen::Index>(15, A.rows());
-    R.topRows(rows) = qr.matrixQR().topRows(rows).triangularView<Eigen::Upper>();
-    cp->AddResidualBlock(new LinearizedNodeFactor(R, blocks.data()), nullptr, blocks);
-    i = j;
+    const Eigen::Index kept = std::min<Eigen::Index>(15, rows);
+    R.topRows(kept) = qr.matrixQR().topRows(kept).triangularView<Eigen::Upper>();
+    owned->push_back(std::make_unique<LinearizedNodeFactor>(R, node.blocks.data()));
+    std::vector<double*> blocks(node.blocks.begin(), node.blocks.end());
+    cp->AddResidualBlock(owned->back().get(), nullptr, blocks);
   }
   return cp;
 }
@@ -591,6 +632,12 @@ SmootherRun RunSmootherImpl(const Dataset& d, const SmootherOptions& o, const Sm
   SensorTimes times;
   for (const auto& s : d.ldv.samples) times.ldv_s.push_back(s.time_s);
   for (const auto& g : d.gnss) times.gnss_s.push_back(g.time_s);
+  if (times.ldv_s.size() > 2) {
+    std::vector<double> dts;
+    for (size_t i = 1; i < std::min<size_t>(times.ldv_s.size(), 1001); ++i) dts.push_back(times.ldv_s[i] - times.ldv_s[i - 1]);
+    std::nth_element(dts.begin(), dts.begin() + dts.size() / 2, dts.end());
+    times.ldv_nominal_dt_s = dts[dts.size() / 2];
+  }
 
   Context c{d, o, layout, Eigen::Vector3d::Zero(), {}, 1.0};
   for (const auto& g : d.gnss) c.fixes_e.push_back(geodesy::EcefFromGeodetic({g.lat_rad, g.lon_rad, g.height_m}));
@@ -642,6 +689,9 @@ SmootherRun RunSmootherImpl(const Dataset& d, const SmootherOptions& o, const Sm
   x.tilt = {init.calibration.mean_tilt_error_rad(), o.estimate_beam_tilts ? half_diff : 0.0};
   const Eigen::Vector3d lever0 = d.config.ldv.lever_arm_b_m;
   x.lever = {lever0.x(), lever0.y(), lever0.z()};
+  // The caller's calibration may carry a time offset (0 from the DGPS or filter start); without
+  // estimate_ldv_time_offset the block is constant and the LDV factors ignore it.
+  x.time_offset = {init.calibration.time_offset_s};
 
   smoother::So3RightManifold so3;
   std::unique_ptr<ceres::LossFunction> loss;
@@ -651,9 +701,14 @@ SmootherRun RunSmootherImpl(const Dataset& d, const SmootherOptions& o, const Sm
   std::vector<bool> rejected(d.gnss.size(), false);
   std::vector<std::unique_ptr<ceres::Manifold>> manifolds;
   BuiltProblem built;
-  const int max_passes = o.max_outlier_passes + 2;  // + bias re-linearisations
+  // + at most kMaxRelinearizations bias and as many gravitation re-linearisations.
+  constexpr int kMaxRelinearizations = 2;
+  const int max_passes = o.max_outlier_passes + 2 * kMaxRelinearizations;
   for (int pass = 0; pass < max_passes; ++pass) {
     manifolds.clear();
+    // BuildProblem evaluates the gravitation at these positions (GravitationLinearization, and
+    // constant over each interval in the LDV and DGPS factors).
+    const std::vector<std::array<double, 3>> p_gravitation = x.p;
     built = BuildProblem(c, intervals, rejected, &x, &so3, loss.get(), &manifolds);
     t0 = Clock::now();
     const SolveOutcome s = Solve(built.problem.get(), o);
@@ -671,11 +726,11 @@ SmootherRun RunSmootherImpl(const Dataset& d, const SmootherOptions& o, const Sm
     int new_rejections = 0;
     if (pass < o.max_outlier_passes) {
       for (const auto& g : built.gnss) {
-        double cost = 0.0, r[3];
-        built.problem->EvaluateResidualBlock(g.id, false, &cost, r, nullptr);
-        if (Eigen::Map<Eigen::Vector3d>(r).norm() > o.gnss_outlier_threshold) {
-          rejected[g.fix] = true;
-          ++new_rejections;
+        for (size_t i = 0; i < g.fixes.size(); ++i) {
+          if (g.factor->RawResidual(i, g.blocks.data()).norm() > o.gnss_outlier_threshold) {
+            rejected[g.fixes[i]] = true;
+            ++new_rejections;
+          }
         }
       }
     }
@@ -687,7 +742,7 @@ SmootherRun RunSmootherImpl(const Dataset& d, const SmootherOptions& o, const Sm
       relinearize |= (Vec(x.bg[k]) - bg_lin).cwiseAbs().maxCoeff() > o.relinearize_gyro_bias_radps;
       relinearize |= (Vec(x.ba[k]) - ba_lin).cwiseAbs().maxCoeff() > o.relinearize_accel_bias_mps2;
     }
-    if (relinearize && run.summary.relinearizations < 2) {
+    if (relinearize && run.summary.relinearizations < kMaxRelinearizations) {
       t0 = Clock::now();
       // With per-node biases the preintegration is redone at the mean bias; the remaining
       // per-node differences are tiny and handled by the Jacobians.
@@ -702,10 +757,21 @@ SmootherRun RunSmootherImpl(const Dataset& d, const SmootherOptions& o, const Sm
     } else {
       relinearize = false;
     }
-    if (new_rejections == 0 && !relinearize) break;
+    // Gravitation re-linearisation: through a DGPS outage the initial positions are the chord
+    // between the fixes around it (InitializeFromDgps), up to ~1 km off the road through a
+    // turn; a converged solve there is the optimum of a problem with the wrong gravity in its
+    // LDV factors (options.relinearize_position_m). Rebuilding at the solved positions and
+    // solving again removes it; with DGPS the nodes move by the DGPS noise and this never runs.
+    double moved_m = 0.0;
+    for (size_t k = 0; k < n; ++k) moved_m = std::max(moved_m, (Vec(x.p[k]) - Vec(p_gravitation[k])).norm());
+    const bool regravitate =
+        moved_m > o.relinearize_position_m && run.summary.gravity_relinearizations < kMaxRelinearizations;
+    if (regravitate) ++run.summary.gravity_relinearizations;
+    run.summary.max_node_move_m = moved_m;
+    if (new_rejections == 0 && !relinearize && !regravitate) break;
   }
   run.summary.rejected_gnss_epochs = static_cast<int>(std::count(rejected.begin(), rejected.end(), true));
-  run.summary.gnss_epochs_used = static_cast<int>(built.gnss.size());
+  run.summary.gnss_epochs_used = built.gnss_fixes;
   run.summary.ldv_epochs_used = built.ldv_epochs;
   run.summary.num_nodes = static_cast<int>(n);
   report(0.85);
@@ -713,12 +779,15 @@ SmootherRun RunSmootherImpl(const Dataset& d, const SmootherOptions& o, const Sm
   // ---- Covariance of the static parameters (only the blocks needed). ----
   t0 = Clock::now();
   ceres::Problem& P = *built.problem;
-  const std::unique_ptr<ceres::Problem> covariance_problem = CovarianceProblem(built, o.compress_gnss_for_covariance);
+  std::vector<std::unique_ptr<ceres::CostFunction>> linearized_factors;
+  const std::unique_ptr<ceres::Problem> covariance_problem =
+      CovarianceProblem(built, o.compress_gnss_for_covariance, &linearized_factors);
   ceres::Problem& CP = *covariance_problem;
   const bool const_bias = n_bias == 1;
   // Stacked ambient vector: misalignment(3) tilt(2) lever(3) bg(3) ba(3).
   std::vector<std::pair<double*, int>> blocks = {{x.misalignment.data(), 3}, {x.tilt.data(), 2}};
   if (o.estimate_lever_arm) blocks.push_back({x.lever.data(), 3});
+  if (o.estimate_ldv_time_offset) blocks.push_back({x.time_offset.data(), 1});
   if (const_bias) {
     blocks.push_back({x.bg[0].data(), 3});
     blocks.push_back({x.ba[0].data(), 3});
@@ -756,7 +825,8 @@ SmootherRun RunSmootherImpl(const Dataset& d, const SmootherOptions& o, const Sm
   Eigen::MatrixXd cov;
   bool have_cov = compute_covariance(&cov);
   bool optional_dropped = false;
-  if (!have_cov && (o.estimate_pitch_misalignment || o.estimate_beam_tilts || o.estimate_lever_arm)) {
+  if (!have_cov &&
+      (o.estimate_pitch_misalignment || o.estimate_beam_tilts || o.estimate_lever_arm || o.estimate_ldv_time_offset)) {
     // Rank deficient with the optional LDV parameters: hold them for the covariance only, so
     // that the always-estimated ones still get a sigma; the optional ones are unobservable.
     manifolds.push_back(std::make_unique<ceres::SubsetManifold>(3, std::vector<int>{1, 2}));
@@ -764,11 +834,12 @@ SmootherRun RunSmootherImpl(const Dataset& d, const SmootherOptions& o, const Sm
     manifolds.push_back(std::make_unique<ceres::SubsetManifold>(2, std::vector<int>{1}));
     CP.SetManifold(x.tilt.data(), manifolds.back().get());
     if (o.estimate_lever_arm) CP.SetParameterBlockConstant(x.lever.data());
+    if (o.estimate_ldv_time_offset) CP.SetParameterBlockConstant(x.time_offset.data());
     have_cov = compute_covariance(&cov);
     optional_dropped = true;
     run.result.warnings.push_back(
         "smoother: the covariance is rank deficient with the optional LDV parameters (pitch misalignment, "
-        "beam tilts, lever arm): the drive does not make them observable");
+        "beam tilts, lever arm, time offset): the drive does not make them observable");
   }
   run.summary.time_covariance_s = SecondsSince(t0);
 
@@ -805,6 +876,10 @@ SmootherRun RunSmootherImpl(const Dataset& d, const SmootherOptions& o, const Sm
     }
     next += 3;
   }
+  if (o.estimate_ldv_time_offset) {
+    add("ldv_time_offset_s", x.time_offset[0], unit_row(next, 1.0), "time");
+    next += 1;
+  }
   const size_t num_ldv_params = res.parameters.size();
   if (const_bias) {
     const char* axes[3] = {"x", "y", "z"};
@@ -824,30 +899,65 @@ SmootherRun RunSmootherImpl(const Dataset& d, const SmootherOptions& o, const Sm
   if (have_cov) {
     res.covariance = A * cov * A.transpose();
     for (size_t i = 0; i < m; ++i) res.parameters[i].sigma = std::sqrt(std::max(0.0, res.covariance(i, i)));
+    if (optional_dropped) {
+      // Held for the covariance only: they have no sigma (not the 0 of a constant block).
+      for (size_t i = 0; i < m; ++i) {
+        const std::string& name = res.parameters[i].name;
+        if (name == "heading_misalignment_deg" || name == "tilt_error_deg" || kinds[i] == "bias") continue;
+        res.parameters[i].sigma = std::numeric_limits<double>::quiet_NaN();
+        res.covariance.row(i).setConstant(std::numeric_limits<double>::quiet_NaN());
+        res.covariance.col(i).setConstant(std::numeric_limits<double>::quiet_NaN());
+      }
+    }
   } else {
     res.covariance = Eigen::MatrixXd::Constant(m, m, std::numeric_limits<double>::quiet_NaN());
     res.warnings.push_back("smoother: ceres::Covariance failed; no sigma is reported");
   }
   // Observability: no covariance, sigma above the threshold, or an LDV pair correlated to ~1.
+  // The warning names the parameter, the reason and its sigma, for the CLI to print as it is.
+  auto unit_of = [](const std::string& kind) {
+    return kind == "angle" ? std::string("deg") : kind == "length" ? std::string("m") : kind == "time" ? std::string("s") : std::string();
+  };
+  char buf[256];
   for (size_t i = 0; i < m; ++i) {
     CalibrationParameter& p = res.parameters[i];
     const bool optional = p.name != "heading_misalignment_deg" && p.name != "tilt_error_deg" && kinds[i] != "bias";
-    bool ok = have_cov && std::isfinite(p.sigma) && !(optional && optional_dropped);
-    if (kinds[i] == "angle" && p.sigma > o.max_observable_sigma_deg) ok = false;
-    if (kinds[i] == "length" && p.sigma > o.max_observable_sigma_m) ok = false;
-    if (ok && i < num_ldv_params) {
+    std::string reason;
+    if (have_cov && optional && optional_dropped) {
+      reason = "the covariance is rank deficient with it: no sigma";
+    } else if (!have_cov || !std::isfinite(p.sigma)) {
+      reason = "no covariance (ceres::Covariance failed)";
+    } else if (kinds[i] == "angle" && p.sigma > o.max_observable_sigma_deg) {
+      std::snprintf(buf, sizeof(buf), "sigma %.3g deg > max_observable_sigma_deg %.3g", p.sigma, o.max_observable_sigma_deg);
+      reason = buf;
+    } else if (kinds[i] == "length" && p.sigma > o.max_observable_sigma_m) {
+      std::snprintf(buf, sizeof(buf), "sigma %.3g m > max_observable_sigma_m %.3g", p.sigma, o.max_observable_sigma_m);
+      reason = buf;
+    } else if (kinds[i] == "time" && p.sigma > o.max_observable_sigma_s) {
+      std::snprintf(buf, sizeof(buf), "sigma %.3g s > max_observable_sigma_s %.3g", p.sigma, o.max_observable_sigma_s);
+      reason = buf;
+    }
+    if (reason.empty() && i < num_ldv_params) {
       for (size_t j = 0; j < num_ldv_params; ++j) {
-        if (j == i || !have_cov) continue;
+        if (j == i) continue;
         // beam1/beam2 share the mean tilt by construction; compare only independent parameters.
         const bool beams = (p.name.rfind("tilt_error", 0) == 0) && (res.parameters[j].name.rfind("tilt_error", 0) == 0);
         if (beams) continue;
         const double rho = res.covariance(i, j) / (p.sigma * res.parameters[j].sigma);
-        if (std::abs(rho) > o.max_abs_correlation) ok = false;
+        if (std::abs(rho) > o.max_abs_correlation) {
+          std::snprintf(buf, sizeof(buf), "correlation %.5f with %s beyond max_abs_correlation %.4g", rho,
+                        res.parameters[j].name.c_str(), o.max_abs_correlation);
+          reason = buf;
+          break;
+        }
       }
     }
-    if (!ok) {
+    if (!reason.empty()) {
       p.observable = false;
-      res.warnings.push_back("smoother: " + p.name + " is not observable from this drive");
+      std::snprintf(buf, sizeof(buf), "; sigma %.3g %s", p.sigma, unit_of(kinds[i]).c_str());
+      res.warnings.push_back("smoother: " + p.name + " is not observable from this drive (" + reason +
+                             (std::isfinite(p.sigma) && reason.rfind("sigma", 0) != 0 ? std::string(buf) : std::string()) +
+                             ")");
     }
   }
 
@@ -857,6 +967,7 @@ SmootherRun RunSmootherImpl(const Dataset& d, const SmootherOptions& o, const Sm
   res.calibration.tilt_error_beam1_rad = x.tilt[0] + x.tilt[1];
   res.calibration.tilt_error_beam2_rad = x.tilt[0] - x.tilt[1];
   res.calibration.lever_arm_b_m = Vec(x.lever);
+  res.calibration.time_offset_s = x.time_offset[0];
   run.gyro_bias_b_radps = Vec(x.bg[0]);
   run.accel_bias_b_mps2 = Vec(x.ba[0]);
 
@@ -902,12 +1013,12 @@ SmootherRun RunSmootherImpl(const Dataset& d, const SmootherOptions& o, const Sm
   ldv_stats.count = static_cast<int>(built.ldv.size());
   SensorResidualStatistics gnss_stats{"gnss", "m"};
   for (const auto& g : built.gnss) {
-    double white[3];
-    double cost = 0.0;
-    P.EvaluateResidualBlock(g.id, false, &cost, white, nullptr);
-    for (int i = 0; i < 3; ++i) accumulate(&gnss_stats, white[i] * g.sigma_enu(i), white[i]);
+    for (size_t f = 0; f < g.fixes.size(); ++f) {
+      const Eigen::Vector3d white = g.factor->RawResidual(f, g.blocks.data());
+      for (int i = 0; i < 3; ++i) accumulate(&gnss_stats, white(i) * g.sigma_enu[f](i), white(i));
+    }
   }
-  gnss_stats.count = static_cast<int>(built.gnss.size());
+  gnss_stats.count = built.gnss_fixes;
   auto finish = [](SensorResidualStatistics* s, int components) {
     if (components == 0) return;
     s->rms_raw = std::sqrt(s->rms_raw / components);
@@ -925,6 +1036,8 @@ SmootherRun RunSmootherImpl(const Dataset& d, const SmootherOptions& o, const Sm
                  {"iterations", run.summary.iterations},
                  {"solves", run.summary.solves},
                  {"relinearizations", run.summary.relinearizations},
+                 {"gravity_relinearizations", run.summary.gravity_relinearizations},
+                 {"max_node_move_m", run.summary.max_node_move_m},
                  {"initial_cost", run.summary.initial_cost},
                  {"final_cost", run.summary.final_cost},
                  {"converged", run.summary.converged ? 1.0 : 0.0},

@@ -55,6 +55,12 @@ bool AlignmentOptions::IsValid(std::string* why) const {
   if (!(prior_tilt_sigma_rad > 0.0) || !(prior_heading_sigma_rad > 0.0)) {
     return fail("prior sigmas must be > 0");
   }
+  if (known_gyro_bias_b_radps) {
+    if (!known_gyro_bias_b_radps->allFinite()) return fail("known_gyro_bias_b_radps must be finite");
+    if (!(known_gyro_bias_sigma_radps.minCoeff() > 0.0) || !known_gyro_bias_sigma_radps.allFinite()) {
+      return fail("known_gyro_bias_sigma_radps must be > 0 and finite on every axis");
+    }
+  }
   return mechanization.IsValid(why);
 }
 
@@ -72,7 +78,8 @@ CoarseAlignment CoarseAlign(const Eigen::Vector3d& f, const Eigen::Vector3d& ome
 }
 
 CoarseAlignment CoarseAlignFromImu(const std::vector<ImuSample>& imu, double start_s, double end_s,
-                                   double lat_rad, const ImuConfig& config) {
+                                   double lat_rad, const ImuConfig& config,
+                                   const Eigen::Vector3d& gyro_bias_b_radps) {
   Eigen::Vector3d sum_dv = Eigen::Vector3d::Zero(), sum_dtheta = Eigen::Vector3d::Zero();
   double duration = 0.0;
   for (std::size_t i = 0; i < imu.size(); ++i) {
@@ -85,7 +92,7 @@ CoarseAlignment CoarseAlignFromImu(const std::vector<ImuSample>& imu, double sta
     throw InputError("alignment: no IMU data in the static period (" + std::to_string(start_s) +
                      ", " + std::to_string(end_s) + "] s");
   }
-  CoarseAlignment out = CoarseAlign(sum_dv / duration, sum_dtheta / duration);
+  CoarseAlignment out = CoarseAlign(sum_dv / duration, sum_dtheta / duration - gyro_bias_b_radps);
   // Expected errors (docs/alignment.md §1): tilt nabla/g and VRW/(g sqrt T); heading
   // eps/(Omega cos L) and ARW/(Omega cos L sqrt T), plus the tilt seen through tan L.
   const double g = sum_dv.norm() / duration;
@@ -109,7 +116,17 @@ AlignmentResult Align(const std::vector<ImuSample>& imu, const geodesy::Geodetic
     throw InputError("alignment: the static period must last at least two update intervals");
   }
   AlignmentResult result;
-  result.coarse = CoarseAlignFromImu(imu, static_start_s, static_end_s, position.lat_rad, config);
+  // With a known gyro bias its sigma takes the place of the turn-on sigma in every expected
+  // error and prior below (the largest axis for the scalar ones: conservative).
+  const Eigen::Vector3d known_bias =
+      options.known_gyro_bias_b_radps ? *options.known_gyro_bias_b_radps : Eigen::Vector3d::Zero();
+  const Eigen::Vector3d gyro_bias_prior_sigma =
+      options.known_gyro_bias_b_radps ? options.known_gyro_bias_sigma_radps
+                                      : Eigen::Vector3d::Constant(config.gyro_bias_radps);
+  ImuConfig effective = config;
+  effective.gyro_bias_radps = gyro_bias_prior_sigma.maxCoeff();
+  result.coarse =
+      CoarseAlignFromImu(imu, static_start_s, static_end_s, position.lat_rad, effective, known_bias);
 
   std::size_t first = 0;
   while (first < imu.size() && imu[first].time_s <= static_start_s) ++first;
@@ -133,7 +150,7 @@ AlignmentResult Align(const std::vector<ImuSample>& imu, const geodesy::Geodetic
     P(as::kAccelBias + i, as::kAccelBias + i) = std::pow(config.accel_bias_mps2, 2);
   }
   for (int i = 0; i < 3; ++i) {
-    P(as::kGyroBias + i, as::kGyroBias + i) = std::pow(config.gyro_bias_radps, 2);
+    P(as::kGyroBias + i, as::kGyroBias + i) = std::pow(gyro_bias_prior_sigma(i), 2);
   }
   // Continuous process noise: ARW on the attitude, VRW on the horizontal velocity (isotropic,
   // so their rotation into n leaves them unchanged).
@@ -142,7 +159,7 @@ AlignmentResult Align(const std::vector<ImuSample>& imu, const geodesy::Geodetic
   for (int i = 0; i < 2; ++i) Qc(as::kVelocity + i, as::kVelocity + i) = std::pow(config.accel_vrw_mpspsqrts, 2);
   const double r_zv = std::pow(options.zero_velocity_sigma_mps, 2);
 
-  Eigen::Vector3d gyro_bias = Eigen::Vector3d::Zero(), accel_bias = Eigen::Vector3d::Zero();
+  Eigen::Vector3d gyro_bias = known_bias, accel_bias = Eigen::Vector3d::Zero();
   Eigen::Vector3d sum_dv_n = Eigen::Vector3d::Zero();
   double interval_s = 0.0;
   double next_update_s = initial.time_s + options.update_interval_s;
@@ -207,8 +224,9 @@ AlignmentResult Align(const std::vector<ImuSample>& imu, const geodesy::Geodetic
   result.gyro_bias_b_radps = gyro_bias;
   result.accel_bias_b_mps2 = accel_bias;
   result.heading_sigma_rad = std::sqrt(P(as::kAttitude + 2, as::kAttitude + 2));
+  // The East gyro's bias sigma; the body axes are not yet known in n, so the largest axis.
   result.heading_limit_rad =
-      config.gyro_bias_radps / (geodesy::kEarthRate_radps * std::cos(position.lat_rad));
+      effective.gyro_bias_radps / (geodesy::kEarthRate_radps * std::cos(position.lat_rad));
   return result;
 }
 

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "ldvcal/core/error.h"
+#include "ldvcal/core/units.h"
 #include "ldvcal/geodesy/earth.h"
 #include "ldvcal/ins/mechanization.h"
 #include "ldvcal/math/rotation.h"
@@ -62,6 +63,23 @@ bool DeadReckoningOptions::IsValid(std::string* why) const {
     return false;
   }
   return alignment.IsValid(why);
+}
+
+bool UseCalibratedGyroBias(const CalibrationResult& calibration, DeadReckoningOptions* options) {
+  static const char* const kNames[3] = {"gyro_bias_x_dph", "gyro_bias_y_dph", "gyro_bias_z_dph"};
+  Eigen::Vector3d bias_radps, sigma_radps;
+  for (int i = 0; i < 3; ++i) {
+    const CalibrationParameter* p = calibration.Find(kNames[i]);
+    if (p == nullptr || !p->observable || !std::isfinite(p->value) || !(p->sigma > 0.0) ||
+        !std::isfinite(p->sigma)) {
+      return false;
+    }
+    bias_radps[i] = p->value * kDphToRadps;
+    sigma_radps[i] = p->sigma * kDphToRadps;
+  }
+  options->alignment.known_gyro_bias_b_radps = bias_radps;
+  options->alignment.known_gyro_bias_sigma_radps = sigma_radps;
+  return true;
 }
 
 const char* LdvVelocityModelName(LdvVelocityModel model) {

@@ -1,6 +1,9 @@
 #include "ldvcal/sim/gnss_simulation.h"
 
+#include <algorithm>
 #include <cmath>
+
+#include "ldvcal/core/units.h"
 
 #include "ldvcal/sim/random.h"
 
@@ -27,14 +30,39 @@ std::vector<double> GnssEpochs(const Trajectory& trajectory, double rate_hz) {
   return epochs;
 }
 
+Eigen::Vector3d OutlierOffset_enu_m(const GnssOutliers& outliers, const double u[4]) {
+  if (!(u[0] < outliers.fraction)) return Eigen::Vector3d::Zero();
+  const double magnitude = outliers.min_m + u[1] * (outliers.max_m - outliers.min_m);
+  const double z = 2.0 * u[2] - 1.0;
+  const double azimuth = 2.0 * kPi * u[3];
+  const double horizontal = std::sqrt(std::max(0.0, 1.0 - z * z));
+  return magnitude * Eigen::Vector3d(horizontal * std::cos(azimuth), horizontal * std::sin(azimuth), z);
+}
+
+bool InGnssOutage(const std::vector<GnssOutage>& outages, double time_s) {
+  for (const GnssOutage& o : outages) {
+    if (time_s >= o.start_s && time_s < o.start_s + o.duration_s) return true;
+  }
+  return false;
+}
+
 std::vector<GnssSample> SimulateGnss(const Trajectory& trajectory, const GnssScenario& gnss,
-                                     const Eigen::Vector3d& noise_sigma_enu_m, std::uint64_t seed) {
+                                     const Eigen::Vector3d& noise_sigma_enu_m, std::uint64_t seed,
+                                     bool apply_faults, std::vector<std::size_t>* outlier_indices) {
   RandomSource noise(seed, RandomStream::kGnssNoise);
+  RandomSource faults(seed, RandomStream::kGnssOutliers);
+  if (outlier_indices) outlier_indices->clear();
   std::vector<GnssSample> samples;
   for (const double t : GnssEpochs(trajectory, gnss.rate_hz)) {
     Eigen::Vector3d offset;
     for (int i = 0; i < 3; ++i) offset[i] = noise_sigma_enu_m[i] * noise.Normal();
-    const geodesy::Geodetic p = AntennaPosition(trajectory.At(t), gnss.lever_arm_b_m, offset);
+    double u[4];
+    for (double& ui : u) ui = faults.Uniform();
+    if (apply_faults && InGnssOutage(gnss.outages, t)) continue;
+    const bool is_outlier = apply_faults && u[0] < gnss.outliers.fraction;
+    const Eigen::Vector3d outlier = is_outlier ? OutlierOffset_enu_m(gnss.outliers, u) : Eigen::Vector3d::Zero();
+    if (outlier_indices && is_outlier) outlier_indices->push_back(samples.size());
+    const geodesy::Geodetic p = AntennaPosition(trajectory.At(t), gnss.lever_arm_b_m, offset + outlier);
     GnssSample sample;
     sample.time_s = t;
     sample.lat_rad = p.lat_rad;

@@ -1,5 +1,6 @@
 #include "ldvcal/sim/ldv_simulation.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "ldvcal/geodesy/earth.h"
@@ -46,6 +47,49 @@ LdvSample LdvSimulator::FromIdeal(double time_s, const Eigen::Vector2d& f) {
   return sample;
 }
 
+std::vector<bool> LdvDropoutPattern(const LdvDropouts& dropouts, double sample_rate_hz, std::size_t count,
+                                    std::uint64_t seed) {
+  std::vector<bool> lost(count, false);
+  if (!(dropouts.fraction > 0.0)) return lost;
+  RandomSource random(seed, RandomStream::kLdvDropouts);
+  const double p = dropouts.fraction;
+  const double burst_samples = dropouts.mean_burst_s * sample_rate_hz;
+  if (!(burst_samples > 0.0)) {
+    for (std::size_t i = 0; i < count; ++i) lost[i] = random.Uniform() < p;
+    return lost;
+  }
+  const double recover = 1.0 / std::max(1.0, burst_samples);
+  const double lose = std::min(1.0, recover * p / (1.0 - p));
+  bool state = random.Uniform() < p;  // stationary start
+  for (std::size_t i = 0; i < count; ++i) {
+    if (i > 0) {
+      const double u = random.Uniform();
+      state = state ? !(u < recover) : u < lose;
+    }
+    lost[i] = state;
+  }
+  return lost;
+}
+
+std::size_t ApplyLdvDropouts(const LdvDropouts& dropouts, double sample_rate_hz, std::uint64_t seed,
+                             LdvSeries* series) {
+  const std::vector<bool> lost = LdvDropoutPattern(dropouts, sample_rate_hz, series->samples.size(), seed);
+  std::size_t count = 0;
+  std::vector<LdvSample> kept;
+  kept.reserve(series->samples.size());
+  for (std::size_t i = 0; i < lost.size(); ++i) {
+    LdvSample sample = series->samples[i];
+    if (lost[i]) {
+      ++count;
+      if (dropouts.mode == LdvDropoutMode::kMissing) continue;
+      sample.f1_hz = sample.f2_hz = sample.speed_mps = 0.0;
+    }
+    kept.push_back(sample);
+  }
+  series->samples = std::move(kept);
+  return count;
+}
+
 LdvSeries SimulateLdv(const Trajectory& trajectory, const std::vector<double>& times_s,
                       const LdvScenario& ldv, std::uint64_t seed) {
   LdvSimulator simulator(ldv, seed);
@@ -54,6 +98,10 @@ LdvSeries SimulateLdv(const Trajectory& trajectory, const std::vector<double>& t
   series.samples.reserve(times_s.size());
   for (const double t : times_s) {
     series.samples.push_back(simulator.Measure(t, trajectory.At(t - ldv.time_offset_s)));
+  }
+  if (times_s.size() >= 2) {
+    const double rate_hz = static_cast<double>(times_s.size() - 1) / (times_s.back() - times_s.front());
+    ApplyLdvDropouts(ldv.dropouts, rate_hz, seed, &series);
   }
   return series;
 }

@@ -197,6 +197,34 @@ bool Scenario::IsValid(std::string* why) const {
   if (!(gnss.sigma_enu_m.minCoeff() > 0.0 && gnss.sigma_enu_m.allFinite())) {
     return Fail(why, "gnss.sigma_enu_m must be positive (it weights the DGPS even when perfect)");
   }
+  const LdvDropouts& dropouts = ldv.dropouts;
+  if (!(dropouts.fraction >= 0.0 && dropouts.fraction < 1.0)) {
+    return Fail(why, "ldv.dropouts.fraction must be in [0, 1)");
+  }
+  if (!NonNegativeFinite(dropouts.mean_burst_s)) return Fail(why, "ldv.dropouts.mean_burst_s must be finite and >= 0");
+  // A burst shorter than a sample is a single sample; the chain needs mean length >= 1 sample
+  // and a recovery probability that keeps the stationary share at `fraction` (random.h).
+  if (dropouts.mean_burst_s > 0.0 && dropouts.mean_burst_s * imu.rate_hz < 1.0) {
+    return Fail(why, "ldv.dropouts.mean_burst_s must be 0 or at least one LDV sample period");
+  }
+  if (dropouts.mean_burst_s > 0.0 &&
+      dropouts.fraction / (1.0 - dropouts.fraction) > dropouts.mean_burst_s * imu.rate_hz) {
+    return Fail(why, "ldv.dropouts: so large a fraction needs longer bursts (fraction / (1 - fraction) "
+                     "must not exceed mean_burst_s in samples)");
+  }
+  const GnssOutliers& outliers = gnss.outliers;
+  if (!(outliers.fraction >= 0.0 && outliers.fraction <= 1.0)) {
+    return Fail(why, "gnss.outliers.fraction must be in [0, 1]");
+  }
+  if (!(NonNegativeFinite(outliers.min_m) && std::isfinite(outliers.max_m) && outliers.max_m >= outliers.min_m)) {
+    return Fail(why, "gnss.outliers: need 0 <= min_m <= max_m, finite");
+  }
+  for (std::size_t i = 0; i < gnss.outages.size(); ++i) {
+    const GnssOutage& o = gnss.outages[i];
+    if (!(NonNegativeFinite(o.start_s) && o.duration_s > 0.0 && std::isfinite(o.duration_s))) {
+      return Fail(why, "gnss.outages[" + std::to_string(i) + "]: need start_s >= 0 and duration_s > 0, finite");
+    }
+  }
   return true;
 }
 
@@ -317,6 +345,9 @@ Scenario WithPerfectSensors(Scenario scenario) {
   scenario.ldv.tilt_error_beam2_rad = 0.0;
   scenario.ldv.time_offset_s = 0.0;
   scenario.ldv.min_trackable_speed_mps = 0.0;
+  scenario.ldv.dropouts = {};
+  scenario.gnss.outliers.fraction = 0.0;
+  scenario.gnss.outages.clear();
   return scenario;
 }
 

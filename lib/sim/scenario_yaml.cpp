@@ -304,6 +304,21 @@ Scenario Parse(const YAML::Node& root, const std::string& source) {
     l.min_trackable_speed_mps =
         s.Number("min_trackable_speed_mps", l.min_trackable_speed_mps, 1.0, Range::kNonNegative);
     l.time_offset_s = s.Number("time_offset_s", l.time_offset_s, 1.0);
+    if (const YAML::Node faults = s.Get("dropouts")) {
+      Section f(faults, source, "ldv.dropouts");
+      LdvDropouts& dr = l.dropouts;
+      dr.fraction = f.Number("fraction", dr.fraction, 1.0, Range::kNonNegative);
+      dr.mean_burst_s = f.Number("mean_burst_s", dr.mean_burst_s, 1.0, Range::kNonNegative);
+      const std::string mode = f.Text("mode", "missing");
+      if (mode == "missing") {
+        dr.mode = LdvDropoutMode::kMissing;
+      } else if (mode == "zero") {
+        dr.mode = LdvDropoutMode::kZero;
+      } else {
+        throw f.Error(faults["mode"], "ldv.dropouts.mode: expected missing or zero, got '" + mode + "'");
+      }
+      f.Finish();
+    }
     s.Finish();
   }
 
@@ -313,6 +328,30 @@ Scenario Parse(const YAML::Node& root, const std::string& source) {
     g.rate_hz = s.Number("rate_hz", g.rate_hz, 1.0, Range::kPositive);
     g.sigma_enu_m = s.Vector("sigma_enu_m", g.sigma_enu_m, 1.0);
     g.lever_arm_b_m = s.Vector("lever_arm_b_m", g.lever_arm_b_m, 1.0);
+    if (const YAML::Node faults = s.Get("outliers")) {
+      Section f(faults, source, "gnss.outliers");
+      GnssOutliers& o = g.outliers;
+      o.fraction = f.Number("fraction", o.fraction, 1.0, Range::kNonNegative);
+      o.min_m = f.Number("min_m", o.min_m, 1.0, Range::kNonNegative);
+      o.max_m = f.Number("max_m", o.max_m, 1.0, Range::kNonNegative);
+      if (o.max_m < o.min_m) throw f.Error(faults, "gnss.outliers: max_m below min_m");
+      f.Finish();
+    }
+    if (const YAML::Node outages = s.Get("outages")) {
+      if (!outages.IsSequence()) throw s.Error(outages, "gnss.outages: expected a list of {start_s, duration_s}");
+      for (std::size_t i = 0; i < outages.size(); ++i) {
+        const std::string name = "gnss.outages[" + std::to_string(i) + "]";
+        Section f(outages[i], source, name);
+        if (!f.Has("start_s") || !f.Has("duration_s")) {
+          throw f.Error(outages[i], name + ": start_s and duration_s are required");
+        }
+        GnssOutage o;
+        o.start_s = f.Number("start_s", 0.0, 1.0, Range::kNonNegative);
+        o.duration_s = f.Number("duration_s", 0.0, 1.0, Range::kPositive);
+        f.Finish();
+        g.outages.push_back(o);
+      }
+    }
     s.Finish();
   }
   top.Finish();
@@ -468,11 +507,24 @@ std::string ScenarioToYaml(const Scenario& sc) {
       << "  velocity_noise_mps: " << Num(l.velocity_noise_mps) << "\n"
       << "  lever_arm_b_m: " << Vec(l.lever_arm_b_m, 1.0) << "\n"
       << "  min_trackable_speed_mps: " << Num(l.min_trackable_speed_mps) << "\n"
-      << "  time_offset_s: " << Num(l.time_offset_s) << "\n";
+      << "  time_offset_s: " << Num(l.time_offset_s) << "\n"
+      << "  dropouts: {fraction: " << Num(l.dropouts.fraction) << ", mean_burst_s: " << Num(l.dropouts.mean_burst_s)
+      << ", mode: " << (l.dropouts.mode == LdvDropoutMode::kZero ? "zero" : "missing") << "}\n";
   out << "gnss:\n"
       << "  rate_hz: " << Num(sc.gnss.rate_hz) << "\n"
       << "  sigma_enu_m: " << Vec(sc.gnss.sigma_enu_m, 1.0) << "\n"
       << "  lever_arm_b_m: " << Vec(sc.gnss.lever_arm_b_m, 1.0) << "\n";
+  const GnssOutliers& o = sc.gnss.outliers;
+  out << "  outliers: {fraction: " << Num(o.fraction) << ", min_m: " << Num(o.min_m) << ", max_m: " << Num(o.max_m)
+      << "}\n";
+  if (sc.gnss.outages.empty()) {
+    out << "  outages: []\n";
+  } else {
+    out << "  outages:\n";
+    for (const GnssOutage& w : sc.gnss.outages) {
+      out << "    - {start_s: " << Num(w.start_s) << ", duration_s: " << Num(w.duration_s) << "}\n";
+    }
+  }
   return out.str();
 }
 

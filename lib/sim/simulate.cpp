@@ -151,11 +151,22 @@ Dataset Simulate(const Scenario& scenario, std::uint64_t seed, const ProgressCal
     data.ldv.samples.push_back(ldv_simulator.FromIdeal(data.imu[i].time_s, ideal_hz[i]));
   }
 
+  const bool faults = !scenario.perfect_sensors;
+  std::size_t ldv_dropped = 0;
+  if (faults) ldv_dropped = ApplyLdvDropouts(ldv.dropouts, rate_hz, seed, &data.ldv);
+
   const Eigen::Vector3d gnss_noise =
       scenario.perfect_sensors ? Eigen::Vector3d::Zero() : scenario.gnss.sigma_enu_m;
-  data.gnss = SimulateGnss(trajectory, scenario.gnss, gnss_noise, seed);
+  std::vector<std::size_t> outliers;
+  data.gnss = SimulateGnss(trajectory, scenario.gnss, gnss_noise, seed, faults, &outliers);
+  const std::size_t gnss_epochs = GnssEpochs(trajectory, scenario.gnss.rate_hz).size();
+  const std::size_t outage_epochs = gnss_epochs - data.gnss.size();
 
   data.truth_values = TruthValues(scenario, imu_errors);
+  // What the faults put in, for whoever judges how an estimator coped with them.
+  if (scenario.gnss.outliers.fraction > 0.0) data.truth_values["gnss_outlier_epochs"] = static_cast<double>(outliers.size());
+  if (!scenario.gnss.outages.empty()) data.truth_values["gnss_outage_epochs"] = static_cast<double>(outage_epochs);
+  if (ldv.dropouts.fraction > 0.0) data.truth_values["ldv_dropped_samples"] = static_cast<double>(ldv_dropped);
   if (report) {
     report->duration_s = trajectory.end_time_s();
     report->distance_m = trajectory.total_distance_m();
@@ -163,6 +174,9 @@ Dataset Simulate(const Scenario& scenario, std::uint64_t seed, const ProgressCal
     report->imu_samples = data.imu.size();
     report->ldv_samples = data.ldv.samples.size();
     report->gnss_samples = data.gnss.size();
+    report->gnss_outlier_indices = outliers;
+    report->gnss_outage_epochs = outage_epochs;
+    report->ldv_dropped_samples = ldv_dropped;
   }
   if (progress) progress(1.0);
   return data;

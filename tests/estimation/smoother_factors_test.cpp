@@ -7,6 +7,8 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <memory>
 #include <random>
 #include <vector>
@@ -169,14 +171,17 @@ TEST(ImuFactor, JacobiansMatchNumericDifferencesThroughTheManifold) {
   }
 }
 
+// Random epochs in two runs (a lost sample after the first third), so that the time-offset
+// rate term has two runs' differences in it.
 LdvBeamSums RandomSums(int n) {
   LdvBeamSums s;
   const PreintegratedImu pre = RandomPreintegration(100, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
   for (int j = 0; j < n; ++j) {
     const double tau = 0.01 * (j + 1);
     s.Add(2.5e7 + Uniform(-1e5, 1e5), tau, ExpSO3(RandomVector(0.05)), pre.delta_v_mps * tau, pre.delta_p_m * tau * tau,
-          pre.d_R_d_bg * tau, pre.d_v_d_bg * tau, pre.d_v_d_ba * tau, RandomVector(0.1));
+          pre.d_R_d_bg * tau, pre.d_v_d_bg * tau, pre.d_v_d_ba * tau, RandomVector(0.1), j != n / 3);
   }
+  s.Finish();
   return s;
 }
 
@@ -198,14 +203,17 @@ TEST(LdvFactor, FrequencyJacobiansMatchNumericDifferences) {
     r.beam[1] = RandomSums(trial == 3 ? 0 : 97);  // one trial with a beam without signal
     r.context = RandomContext();
     r.sigma_f_hz = 1.6e5;
+    r.use_time_offset = trial != 2;  // one trial without the offset term
     std::unique_ptr<ceres::CostFunction> cost(LdvFrequencyResidual::Create(r));
     Eigen::Quaterniond q = RandomQuaternion();
     Eigen::Vector3d v = RandomVector(20.0), bg = RandomVector(1e-6), ba = RandomVector(1e-3);
     Eigen::Vector3d mis(Uniform(-0.02, 0.02), Uniform(-0.02, 0.02), Uniform(-0.01, 0.01));
     Eigen::Vector2d tilt(Uniform(-0.02, 0.02), Uniform(-0.01, 0.01));
     Eigen::Vector3d lever = RandomVector(1.0);
-    std::vector<double*> params = {q.coeffs().data(), v.data(), bg.data(), ba.data(), mis.data(), tilt.data(), lever.data()};
-    ExpectJacobiansCorrect(*cost, {&so3, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr}, params);
+    double offset = Uniform(-0.05, 0.05);
+    std::vector<double*> params = {q.coeffs().data(), v.data(),     bg.data(),    ba.data(),
+                                   mis.data(),        tilt.data(),  lever.data(), &offset};
+    ExpectJacobiansCorrect(*cost, {&so3, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr}, params);
   }
 }
 
@@ -216,15 +224,93 @@ TEST(LdvFactor, SpeedJacobiansMatchNumericDifferences) {
     r.sums = RandomSums(100);
     r.sums.sum_measured = 100 * 19.5;
     r.context = RandomContext();
+    r.use_time_offset = true;
     std::unique_ptr<ceres::CostFunction> cost(LdvSpeedResidual::Create(r));
     Eigen::Quaterniond q = RandomQuaternion();
     Eigen::Vector3d v = RandomVector(20.0), bg = RandomVector(1e-6), ba = RandomVector(1e-3);
     Eigen::Vector3d mis(Uniform(-0.02, 0.02), Uniform(-0.02, 0.02), 0.0);
     Eigen::Vector2d tilt(Uniform(-0.02, 0.02), 0.0);
     Eigen::Vector3d lever = RandomVector(1.0);
-    std::vector<double*> params = {q.coeffs().data(), v.data(), bg.data(), ba.data(), mis.data(), tilt.data(), lever.data()};
-    ExpectJacobiansCorrect(*cost, {&so3, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr}, params);
+    double offset = Uniform(-0.05, 0.05);
+    std::vector<double*> params = {q.coeffs().data(), v.data(),     bg.data(),    ba.data(),
+                                   mis.data(),        tilt.data(),  lever.data(), &offset};
+    ExpectJacobiansCorrect(*cost, {&so3, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr}, params);
   }
+}
+
+// The LDV time offset (docs/smoother.md §4.4): the first-order shifted mean from the `rate`
+// sums against the mean of the exact model evaluated at the shifted epochs, on a drive with a
+// forward acceleration, a turn and 2-Hz jolts in specific force and pitch rate. A sample stamped
+// t_j measures v(t_j - tau_L); tau_L = 20 ms is two IMU samples, so the shifted epochs are
+// earlier epochs of the same preintegration. The error must stay inside the bound
+// tau^2/2 max|dv^2/dt^2| + 2 tau max|dv/dt| / N of the docs and below a tenth of the LDV's
+// noise on the interval mean; leaving the term out errs by tau |mean dv/dt|.
+TEST(LdvFactor, TimeOffsetTermMatchesTheShiftedMeanWithinItsBound) {
+  const double dt = 0.01, tau_l = 0.02;
+  const int shift = 2, first = 10, n = 190;  // epochs first .. first + n - 1 of 200 samples
+  ImuPreintegrator integ(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), ImuNoiseDensities{}, false, true);
+  std::vector<LdvEpoch> epochs(1);  // epoch 0: the node itself
+  ImuIncrement prev;
+  for (int i = 1; i <= first + n; ++i) {
+    const double t = (i - 0.5) * dt;
+    const double jolt = std::sin(2.0 * kPi * 2.0 * t);
+    const Eigen::Vector3d omega(0.02 * jolt, 0.0, 0.05);                      // pitch jolts, 3 deg/s turn
+    const Eigen::Vector3d f(0.05, 1.0 + 0.3 * jolt, 9.8 + 0.5 * jolt);        // accelerate 1 m/s^2
+    ImuIncrement inc;
+    inc.dt_s = dt;
+    inc.dtheta_rad = omega * dt;
+    inc.dvel_mps = f * dt;
+    integ.Integrate(inc, i > 1 ? &prev : nullptr);
+    prev = inc;
+    LdvEpoch e;
+    e.tau_s = i * dt;
+    e.delta_R = integ.delta_R();
+    e.delta_v_mps = integ.delta_v_mps();
+    e.delta_p_m = integ.delta_p_m();
+    e.d_R_d_bg = integ.d_R_d_bg();
+    e.d_v_d_bg = integ.d_v_d_bg();
+    e.d_v_d_ba = integ.d_v_d_ba();
+    e.omega_ib_radps = omega;
+    epochs.push_back(e);
+  }
+  LdvIntervalContext c = RandomContext();
+  c.gravitation_change_e_mps2.setZero();
+  c.interval_s = (first + n) * dt;
+  c.gyro_bias_lin_radps.setZero();
+  c.accel_bias_lin_mps2.setZero();
+  const Eigen::Matrix3d C_k = ExpSO3(RandomVector(1.0));
+  c.gravity_e_mps2 = C_k * Eigen::Vector3d(0.0, 0.0, -9.8);  // level: the specific force holds the car up
+  const Eigen::Vector3d v_k = C_k * Eigen::Vector3d(0.1, 15.0, 0.0), zero = Eigen::Vector3d::Zero();
+  const Eigen::Vector3d lever(0.1, 0.8, -0.3);
+  const LdvNodeTerms<double> terms(c, C_k.transpose(), v_k, zero, zero);
+  auto single = [&](const LdvEpoch& e) {
+    LdvBeamSums s;
+    s.Add(0.0, LdvEpochTerms(e), false);
+    Eigen::Vector3d imu;
+    return MeanLdvOriginVelocity_b<double>(s, c, terms, lever, nullptr, &imu);
+  };
+  LdvBeamSums stamped;
+  Eigen::Vector3d truth = Eigen::Vector3d::Zero();
+  double max_rate = 0.0, max_rate2 = 0.0;
+  for (int j = first; j < first + n; ++j) {
+    stamped.Add(0.0, LdvEpochTerms(epochs[j]), j > first);
+    truth += single(epochs[j - shift]) / n;
+    const Eigen::Vector3d rate = (single(epochs[j + 1]) - single(epochs[j - 1])) / (2.0 * dt);
+    const Eigen::Vector3d rate2 = (single(epochs[j + 1]) - 2.0 * single(epochs[j]) + single(epochs[j - 1])) / (dt * dt);
+    max_rate = std::max(max_rate, rate.norm());
+    max_rate2 = std::max(max_rate2, rate2.norm());
+  }
+  stamped.Finish();
+  Eigen::Vector3d imu;
+  const Eigen::Vector3d predicted = MeanLdvOriginVelocity_b<double>(stamped, c, terms, lever, &tau_l, &imu);
+  const Eigen::Vector3d unshifted = MeanLdvOriginVelocity_b<double>(stamped, c, terms, lever, nullptr, &imu);
+  const double bound = 0.5 * tau_l * tau_l * max_rate2 + 2.0 * tau_l * max_rate / n;
+  std::printf("time offset: error %.3g m/s (bound %.3g), without the term %.3g m/s\n", (predicted - truth).norm(), bound,
+              (unshifted - truth).norm());
+  EXPECT_LT((predicted - truth).norm(), bound);
+  // Measured 6.9e-5 m/s: 5 % of the noise of this mean (0.02 m/s per sample / sqrt(N)).
+  EXPECT_LT((predicted - truth).norm(), 0.1 * 0.02 / std::sqrt(double(n)));
+  EXPECT_GT((unshifted - truth).norm(), 0.015);  // tau * 1 m/s^2 = 0.02 m/s, less the turn's share
 }
 
 TEST(GnssFactor, JacobiansMatchNumericDifferencesAtAndBetweenNodes) {

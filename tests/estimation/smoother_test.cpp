@@ -9,11 +9,13 @@
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <vector>
 
 #include "smoother_test_util.h"
 #include "ldvcal/core/error.h"
 #include "ldvcal/core/units.h"
 #include "ldvcal/sensors/janus_ldv.h"
+#include "ldvcal/sim/gnss_simulation.h"
 #include "ldvcal/sim/simulate.h"
 
 namespace ldvcal {
@@ -62,6 +64,9 @@ TEST(SmootherOptions, DefaultsAreValidAndBadValuesAreRejected) {
   o = SmootherOptions();
   o.num_threads = 0;
   EXPECT_FALSE(o.IsValid(nullptr));
+  o = SmootherOptions();
+  o.relinearize_position_m = 0.0;
+  EXPECT_FALSE(o.IsValid(nullptr));
   Dataset empty;
   EXPECT_THROW(RunSmoother(empty), InputError);
 }
@@ -109,6 +114,52 @@ TEST(Smoother, RecoversAKnownMisalignmentAndTiltWithPerfectSensors) {
   EXPECT_EQ(run.summary.rejected_gnss_epochs, 0);
   EXPECT_EQ(run.result.method, "smoother");
   ASSERT_EQ(run.trajectory.size(), static_cast<size_t>(run.summary.num_nodes));
+}
+
+// A DGPS outage through a turn: the initial positions there are the chord between the fixes
+// around it (InitializeFromDgps), ~1.2 km off the road at the turn, and the LDV factors hold
+// the gravity of the positions the problem was built at (the free-air gradient, 3.1e-6 s^-2,
+// makes that 4e-3 m/s^2 there). Ceres converges on that problem (parameter tolerance, gradient
+// 1e-11 of its start), so the smoother must rebuild it at the solved positions: then noise-free
+// data give the truth as with all the DGPS (measured: tilt +8e-8 deg, heading -1.7e-5 deg;
+// -6e-7 and -1.4e-5 with all of it). Without the rebuild: tilt +1.8e-5, heading +3.4e-4 deg.
+TEST(Smoother, RebuildsTheGravityAfterAnOutageThroughATurnAndGivesTheTruth) {
+  const Dataset all = PerfectDrive(1.0, 0.0, 1.0);
+  // 230-430 s: 70 s of the 150-s straight at 20 m/s, the 90-degree turn at ~300-335 s, ~100 s
+  // of the next straight.
+  const std::vector<sim::GnssOutage> outage = {{230.0, 200.0}};
+  Dataset cut = all;
+  cut.gnss.clear();
+  for (const GnssSample& g : all.gnss) {
+    if (!sim::InGnssOutage(outage, g.time_s)) cut.gnss.push_back(g);
+  }
+  ASSERT_EQ(all.gnss.size() - cut.gnss.size(), 2000u);  // 200 s at 10 Hz
+
+  const SmootherRun run = RunSmoother(cut);
+  EXPECT_NEAR(Value(run, "tilt_error_deg"), 1.0, 1e-6);
+  EXPECT_NEAR(Value(run, "heading_misalignment_deg"), 1.0, 1e-4);
+  EXPECT_TRUE(run.summary.converged) << run.summary.solver_report;
+  // One rebuild, after which the nodes settle (the second solve moves them by ~6 cm).
+  EXPECT_EQ(run.summary.gravity_relinearizations, 1);
+  EXPECT_LT(run.summary.max_node_move_m, SmootherOptions().relinearize_position_m);
+
+  // The same data without the rebuild: the first solve moved nodes by > 1 km and its tilt is
+  // 20x the tolerance above; this is what the rebuild is for.
+  SmootherOptions frozen;
+  frozen.relinearize_position_m = 1e9;
+  const SmootherRun stale = RunSmoother(cut, frozen);
+  EXPECT_EQ(stale.summary.gravity_relinearizations, 0);
+  EXPECT_GT(stale.summary.max_node_move_m, 1000.0);
+  EXPECT_GT(std::abs(Value(stale, "tilt_error_deg") - 1.0), 1e-5);
+  EXPECT_GT(std::abs(Value(stale, "heading_misalignment_deg") - 1.0), 2e-4);
+}
+
+// With all the DGPS the first solve moves the nodes only by the DGPS noise: no rebuild.
+TEST(Smoother, DoesNotRebuildTheGravityWithDgpsThroughout) {
+  const SmootherRun run = RunSmoother(sim::Simulate(ShortPaperSim(120.0, 150.0), 3));
+  EXPECT_EQ(run.summary.gravity_relinearizations, 0);
+  EXPECT_LT(run.summary.max_node_move_m, 2.0);
+  EXPECT_EQ(run.result.summary.at("gravity_relinearizations"), 0.0);
 }
 
 // Noisy sensors (the paper's IMU, LDV and DGPS): every estimated calibration parameter within
@@ -258,6 +309,159 @@ TEST(Smoother, LeverArmIsRecovered) {
     EXPECT_LT(p.sigma, 0.05) << names[i];
   }
   EXPECT_NEAR(Value(run, "tilt_error_deg"), 1.0, 1e-4);
+}
+
+}  // namespace
+}  // namespace ldvcal
+
+namespace ldvcal {
+namespace {
+
+// ---- LDV time offset (docs/smoother.md §4.4). ----
+
+// The perfect-sensor 12-minute drive with the LDV stamping 20 ms late (the simulator's
+// ldv.time_offset_s: the sample stamped t measured the velocity at t - 20 ms).
+Dataset PerfectDriveWithLatency(double offset_s) {
+  sim::Scenario s = PerfectWithCalibration(ShortPaperSim(120.0, 150.0), 1.0 * kDegToRad, 0.0, 1.0 * kDegToRad);
+  s.ldv.time_offset_s = offset_s;
+  return sim::Simulate(s, 1);
+}
+
+TEST(Smoother, RecoversTheLdvTimeOffsetWithPerfectSensors) {
+  const Dataset d = PerfectDriveWithLatency(0.020);
+  SmootherOptions o;
+  o.estimate_ldv_time_offset = true;
+  const SmootherRun run = RunSmoother(d, o);
+  const CalibrationParameter& tau = Param(run, "ldv_time_offset_s");
+  std::printf("time offset %.6f +- %.2g s; heading %.6f tilt %.7f deg\n", tau.value, tau.sigma,
+              Value(run, "heading_misalignment_deg"), Value(run, "tilt_error_deg"));
+  EXPECT_NEAR(tau.value, 0.020, 2e-4);
+  EXPECT_TRUE(tau.observable);
+  EXPECT_GT(tau.sigma, 0.0);
+  EXPECT_LT(tau.sigma, 0.005);
+  EXPECT_NEAR(run.result.calibration.time_offset_s, tau.value, 1e-15);
+  EXPECT_NEAR(Value(run, "heading_misalignment_deg"), 1.0, 1e-4);
+  EXPECT_NEAR(Value(run, "tilt_error_deg"), 1.0, 1e-5);
+}
+
+// The same data without the parameter: the latency is absorbed by the other parameters. The
+// 20-s accelerations to and from speed see a speed 20 ms old (2 cm/s at 1 m/s^2), which the
+// mean tilt takes up in part.
+TEST(Smoother, LeavingTheTimeOffsetOutBiasesTheCalibration) {
+  const Dataset d = PerfectDriveWithLatency(0.020);
+  const SmootherRun run = RunSmoother(d);
+  const double heading_err = Value(run, "heading_misalignment_deg") - 1.0;
+  const double tilt_err = Value(run, "tilt_error_deg") - 1.0;
+  std::printf("offset not estimated: heading error %.3g deg, tilt error %.3g deg (sigmas %.2g, %.2g)\n", heading_err,
+              tilt_err, Param(run, "heading_misalignment_deg").sigma, Param(run, "tilt_error_deg").sigma);
+  // With the parameter the errors are < 1e-4 / 1e-5 deg (test above); without it the tilt
+  // error is more than ten times that.
+  EXPECT_GT(std::abs(tilt_err), 1e-4);
+}
+
+// A drive without acceleration (constant speed, straight, no jolts): nothing changes the
+// velocity the LDV sees, so the time offset is unobservable and reported so, with a reason.
+sim::Scenario StraightConstantSpeed(double duration_s) {
+  sim::Scenario s = sim::WithPerfectSensors(sim::PaperSimScenario());
+  s.misalignment.heading_rad = 1.0 * kDegToRad;
+  s.ldv.tilt_error_beam1_rad = s.ldv.tilt_error_beam2_rad = 1.0 * kDegToRad;
+  s.drive.start_speed_mps = 20.0;
+  s.drive.segments.clear();
+  sim::DriveSegment cruise;
+  cruise.type = sim::SegmentType::kCruise;
+  cruise.duration_s = duration_s;
+  s.drive.segments.push_back(cruise);
+  s.drive.grade_changes.clear();
+  s.drive.jolts = sim::JoltOptions{};
+  s.drive.body = sim::BodyResponse{};
+  return s;
+}
+
+TEST(Smoother, FlagsTheTimeOffsetUnobservableWithoutAcceleration) {
+  const Dataset d = sim::Simulate(StraightConstantSpeed(300.0), 1);
+  SmootherOptions o;
+  o.estimate_ldv_time_offset = true;
+  o.estimate_pitch_misalignment = false;
+  const SmootherRun run = RunSmoother(d, o);
+  for (const auto& w : run.result.warnings) std::printf("warning: %s\n", w.c_str());
+  const CalibrationParameter& tau = Param(run, "ldv_time_offset_s");
+  std::printf("time offset %.4g +- %.3g s\n", tau.value, tau.sigma);
+  EXPECT_FALSE(tau.observable);
+  bool named = false;
+  for (const auto& w : run.result.warnings) named |= w.find("ldv_time_offset_s is not observable") != std::string::npos;
+  EXPECT_TRUE(named);
+}
+
+// Issue #8 item 5: a short straight drive at constant speed, no static period, no turn: the
+// heading misalignment is flagged with its sigma, and the warning says why in words the CLI
+// can print as they are.
+TEST(Smoother, FlagsHeadingMisalignmentOnAStraightDriveWithItsSigma) {
+  const Dataset d = sim::Simulate(StraightConstantSpeed(300.0), 1);
+  SmootherOptions o;
+  o.estimate_pitch_misalignment = false;
+  const SmootherRun run = RunSmoother(d, o);
+  const CalibrationParameter& h = Param(run, "heading_misalignment_deg");
+  std::printf("straight drive: heading %.4f +- %.3g deg%s\n", h.value, h.sigma, h.observable ? "" : " (unobservable)");
+  for (const auto& w : run.result.warnings) std::printf("warning: %s\n", w.c_str());
+  EXPECT_FALSE(h.observable);
+  EXPECT_TRUE(std::isfinite(h.sigma));
+  EXPECT_GT(h.sigma, o.max_observable_sigma_deg);
+  // Without turns the IMU's yaw comes from gyrocompassing on the move, limited by the gyro
+  // bias's prior: sigma_bg / (omega_ie cos lat) (Groves 2013 §5.6.2) = 0.043 deg here.
+  const double gyrocompass_deg =
+      d.config.imu.gyro_bias_radps / (7.292115e-5 * std::cos(d.gnss.front().lat_rad)) * kRadToDeg;
+  EXPECT_NEAR(h.sigma, gyrocompass_deg, 0.1 * gyrocompass_deg);
+  bool explained = false;
+  for (const auto& w : run.result.warnings) {
+    explained |= w.find("heading_misalignment_deg is not observable") != std::string::npos &&
+                 w.find("sigma") != std::string::npos;
+  }
+  EXPECT_TRUE(explained);
+  // The mean tilt needs no turn: the DGPS speed fixes it.
+  EXPECT_TRUE(Param(run, "tilt_error_deg").observable);
+}
+
+// ---- LDV dropouts (SPEC §3): lost samples (f1 = f2 = 0) and missing rows are skipped. ----
+TEST(Smoother, SkipsLostAndMissingLdvSamples) {
+  const Dataset clean = PerfectDrive(1.0, 0.0, 1.0);
+  const SmootherRun clean_run = RunSmoother(clean);
+  Dataset d = clean;
+  const double t0 = d.config.alignment.static_end_s + 20.0;
+  int lost = 0;
+  // A 6-s blackout (at least two whole 2-s node intervals without any valid sample), ...
+  for (auto& s : d.ldv.samples) {
+    if (s.time_s >= t0 && s.time_s < t0 + 6.0) {
+      s.f1_hz = s.f2_hz = 0.0;
+      ++lost;
+    }
+  }
+  // ... every 7th sample lost over a further minute, and every 11th row missing after it.
+  for (auto& s : d.ldv.samples) {
+    const long i = std::lround(s.time_s * 100.0);
+    if (s.time_s >= t0 + 30.0 && s.time_s < t0 + 90.0 && i % 7 == 0) {
+      s.f1_hz = s.f2_hz = 0.0;
+      ++lost;
+    }
+  }
+  const size_t before = d.ldv.samples.size();
+  d.ldv.samples.erase(std::remove_if(d.ldv.samples.begin(), d.ldv.samples.end(),
+                                     [&](const LdvSample& s) {
+                                       return s.time_s >= t0 + 100.0 && s.time_s < t0 + 160.0 &&
+                                              std::lround(s.time_s * 100.0) % 11 == 0;
+                                     }),
+                      d.ldv.samples.end());
+  const int missing = static_cast<int>(before - d.ldv.samples.size());
+  ASSERT_GT(missing, 400);
+  const SmootherRun run = RunSmoother(d);
+  // Every lost or missing epoch, and only those, is left out.
+  EXPECT_EQ(run.summary.ldv_epochs_used, clean_run.summary.ldv_epochs_used - lost - missing);
+  const int factors_clean = Stats(clean_run, "ldv").count, factors = Stats(run, "ldv").count;
+  EXPECT_GE(factors_clean - factors, 2);  // the blackout's whole intervals have no LDV factor
+  EXPECT_LE(factors_clean - factors, 3);
+  // Zero frequencies used as a zero speed would pull the tilt and heading by degrees.
+  EXPECT_NEAR(Value(run, "heading_misalignment_deg"), 1.0, 1e-4);
+  EXPECT_NEAR(Value(run, "tilt_error_deg"), 1.0, 1e-5);
+  EXPECT_LT(Stats(run, "ldv").rms_normalised, 0.02);
 }
 
 }  // namespace

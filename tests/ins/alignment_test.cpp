@@ -113,6 +113,41 @@ TEST(Alignment, GyroBiasLeavesTheHeadingErrorEpsEastOverEarthRateCosLatitude) {
               0.02 * std::abs(expected));
 }
 
+TEST(Alignment, KnownGyroBiasRemovesTheGyrocompassLimit) {
+  // The same bias as above, now known (as the smoother estimates it over a drive) to within
+  // sigma_k: the heading error is what is left of the bias, (eps - eps_known)_E / (Omega cos L),
+  // and the limit and sigma scale down with sigma_k.
+  StaticImuErrors e;
+  e.gyro_bias_b = Eigen::Vector3d(0.01, -0.006, 0.008) * kDphToRadps;
+  const std::vector<ImuSample> imu = StaticImu(kAttitude, kStatic_s, e);
+  const Eigen::Vector3d residual_b = Eigen::Vector3d(0.0004, -0.0003, 0.0002) * kDphToRadps;
+  AlignmentOptions options;
+  options.known_gyro_bias_b_radps = e.gyro_bias_b - residual_b;
+  options.known_gyro_bias_sigma_radps = Eigen::Vector3d::Constant(0.0005 * kDphToRadps);
+  const AlignmentResult r = Align(imu, kPosition, ImuConfig{}, 0.0, kStatic_s, options);
+  const double omega_h = geodesy::kEarthRate_radps * std::cos(kPosition.lat_rad);
+  const double expected = (kAttitude * residual_b).x() / omega_h;
+  const EulerAngles err = EulerError(r.state.q_n_b, kAttitude);
+  ASSERT_GT(std::abs(expected), 1.0 * kArcsecToRad);
+  EXPECT_NEAR(err.yaw_rad, expected, 0.05 * std::abs(expected));
+  EXPECT_NEAR(WrapToPi(r.coarse.euler.yaw_rad - EulerFromDcm(kAttitude).yaw_rad), expected,
+              0.05 * std::abs(expected));
+  EXPECT_NEAR(r.heading_limit_rad, 0.0005 * kDphToRadps / omega_h, 1e-15);
+  // The reported sigma is now the root sum of the smaller bias limit, the angle random walk and
+  // the tilt term of ImuConfig{}'s ratings (docs/alignment.md §3): above the new limit, within
+  // 25 % of that sum (measured: 1.18 x; the fine filter spends part of the 780 s converging
+  // from its wide prior), and far below the turn-on limit of 0.01 deg/h.
+  EXPECT_GE(r.heading_sigma_rad, r.heading_limit_rad);
+  EXPECT_LE(r.heading_sigma_rad, 1.25 * r.coarse.heading_sigma_rad);
+  EXPECT_LT(r.heading_sigma_rad, 0.2 * ImuConfig{}.gyro_bias_radps / omega_h);
+  // The bias reported is the whole bias: the known part plus the North residual it observed
+  // (to 5e-5 deg/h: 1 % of the known sigma).
+  EXPECT_NEAR((kAttitude * r.gyro_bias_b_radps).y(), (kAttitude * e.gyro_bias_b).y(), 5e-5 * kDphToRadps);
+  AlignmentOptions bad = options;
+  bad.known_gyro_bias_sigma_radps.setZero();
+  EXPECT_FALSE(bad.IsValid(nullptr));
+}
+
 TEST(Alignment, AccelerometerBiasLeavesTiltErrorsNablaOverG) {
   StaticImuErrors e;
   e.accel_bias_b = Eigen::Vector3d(40.0, -60.0, 0.0) * kMicroGToMps2;

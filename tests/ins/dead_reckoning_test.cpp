@@ -176,6 +176,31 @@ TEST(DeadReckoning, DropoutWhileMovingIsBridged) {
   EXPECT_LT(r.summary.max_horizontal_error_m, 0.005);
 }
 
+TEST(DeadReckoning, CalibratedGyroBiasGoesIntoTheAlignmentOnlyWhenComplete) {
+  CalibrationResult calibration;
+  calibration.parameters = {{"gyro_bias_x_dph", 0.01, 0.0005, true},
+                            {"gyro_bias_y_dph", -0.02, 0.0004, true},
+                            {"gyro_bias_z_dph", 0.005, 0.0006, true}};
+  DeadReckoningOptions options;
+  ASSERT_TRUE(UseCalibratedGyroBias(calibration, &options));
+  ASSERT_TRUE(options.alignment.known_gyro_bias_b_radps.has_value());
+  EXPECT_NEAR((*options.alignment.known_gyro_bias_b_radps - Eigen::Vector3d(0.01, -0.02, 0.005) * kDphToRadps).norm(),
+              0.0, 1e-20);
+  EXPECT_NEAR((options.alignment.known_gyro_bias_sigma_radps -
+               Eigen::Vector3d(0.0005, 0.0004, 0.0006) * kDphToRadps).norm(), 0.0, 1e-20);
+  EXPECT_TRUE(options.IsValid(nullptr));
+  // An axis missing, unobservable or without a sigma: the alignment keeps its own estimate.
+  for (int broken = 0; broken < 3; ++broken) {
+    CalibrationResult partial = calibration;
+    if (broken == 0) partial.parameters.pop_back();
+    if (broken == 1) partial.parameters[1].observable = false;
+    if (broken == 2) partial.parameters[2].sigma = std::nan("");
+    DeadReckoningOptions untouched;
+    EXPECT_FALSE(UseCalibratedGyroBias(partial, &untouched));
+    EXPECT_FALSE(untouched.alignment.known_gyro_bias_b_radps.has_value());
+  }
+}
+
 TEST(DeadReckoning, RejectsBadOptions) {
   const Dataset data = testing::PerfectShortDrive(1.0, 1.0);
   DeadReckoningOptions bad;

@@ -7,3 +7,5 @@ ldvcal_add_test(sim end_to_end_test.cpp road_trajectory_test.cpp scenario_test.c
   simulate_test.cpp smooth_profile_test.cpp)
 target_link_libraries(ldvcal_test_sim PRIVATE ldvcal::ins GeographicLib::GeographicLib)
 target_compile_definitions(ldvcal_test_sim PRIVATE LDVCAL_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
+# The simulator's faults (DGPS outliers and outages, LDV dropouts) and the shipped scenario files.
+ldvcal_add_test(sim fault_simulation_test.cpp)

@@ -15,6 +15,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <vector>
 
 #include "ldvcal/estimation/ecef_earth.h"
 #include "ldvcal/estimation/preintegration.h"
@@ -75,6 +76,28 @@ class GnssFactor final : public ceres::SizedCostFunction<3, 4, 3, 3, 3, 3> {
 
  private:
   GnssResidual r_;
+};
+
+/// All DGPS fixes of one node interval as one residual block, 3 whitened rows per fix, blocks
+/// as GnssResidual. One block per node instead of one per fix: at 10 Hz and 2-s nodes 20x fewer
+/// residual blocks for Ceres' per-block work (evaluation, J^T J assembly), the same cost.
+///
+/// The robust loss stays per fix: each fix's whitened residual r (s = |r|^2) is returned as
+/// g(s) r with g = sqrt(rho(s) / s), so that the block's cost 1/2 sum |g r|^2 = 1/2 sum rho(s)
+/// is exactly what Ceres would give one block per fix with that loss; the Jacobian is the exact
+/// derivative g J + 2 g'(s) r r^T J (for Huber inliers g = 1, g' = 0: the plain fix).
+class GnssNodeFactor final : public ceres::CostFunction {
+ public:
+  /// `loss` (nullptr: none) is applied per fix and must outlive the factor (not owned).
+  GnssNodeFactor(const std::vector<GnssResidual>& fixes, const ceres::LossFunction* loss);
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+  /// The whitened residual of fix i without the loss (outlier test, statistics).
+  Eigen::Vector3d RawResidual(size_t i, double const* const* parameters) const;
+  size_t num_fixes() const { return fixes_.size(); }
+
+ private:
+  std::vector<GnssResidual> fixes_;
+  const ceres::LossFunction* loss_;
 };
 
 }  // namespace ldvcal::smoother

@@ -22,6 +22,8 @@
 /// reference point is the IMU origin, as in the simulator (road_trajectory.h: the IMU origin
 /// moves along the road); the LDV origin ahead of it slips by yaw rate x lever arm in turns.
 /// Neglected: the gyro-bias dependence of Delta R^T acting on v_bk, |v| |d_R_d_bg db_g| < 1e-6 m/s.
+/// Optionally an LDV time offset tau_L (the sample stamped t measures the velocity at t - tau_L):
+/// applied to first order through LdvBeamSums::rate, error bound in docs/smoother.md §4.4.
 
 #include <ceres/ceres.h>
 
@@ -34,24 +36,79 @@
 
 namespace ldvcal::smoother {
 
+/// The inputs of one LDV epoch tau after the node: the preintegrated Delta R, Delta v, Delta p up
+/// to it, their bias Jacobians, and the raw gyro rate of the IMU interval containing it.
+struct LdvEpoch {
+  double tau_s = 0.0;
+  Eigen::Matrix3d delta_R = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d delta_v_mps = Eigen::Vector3d::Zero();
+  Eigen::Vector3d delta_p_m = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d d_R_d_bg = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d d_v_d_bg = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d d_v_d_ba = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d omega_ib_radps = Eigen::Vector3d::Zero();
+};
+
+/// The products of one epoch that the sums add up (computed once, shared by both beams).
+struct LdvEpochTerms {
+  double tau_s = 0.0;
+  Eigen::Matrix3d dRt = Eigen::Matrix3d::Zero();           ///< Delta R^T
+  Eigen::Vector3d dRt_dv = Eigen::Vector3d::Zero();        ///< Delta R^T Delta v
+  Eigen::Matrix3d dRt_skew_dp = Eigen::Matrix3d::Zero();   ///< Delta R^T [Delta p]x
+  Eigen::Matrix3d d_dRtdv_d_bg = Eigen::Matrix3d::Zero();  ///< d(Delta R^T Delta v)/d b_g
+  Eigen::Matrix3d d_dRtdv_d_ba = Eigen::Matrix3d::Zero();  ///< d(Delta R^T Delta v)/d b_a
+  Eigen::Vector3d omega_ib = Eigen::Vector3d::Zero();      ///< raw gyro rate, rad/s
+  LdvEpochTerms() = default;
+  explicit LdvEpochTerms(const LdvEpoch& e);
+};
+
+/// A weighted sum over epochs j of the terms of the affine body-velocity model (see the file
+/// comment): with it, sum_j w_j v_b(tau_j) is affine in the node state and the biases
+/// (AffineOriginVelocitySum_b). Weight 1 per epoch gives the interval sums; weights of zero
+/// total give a sum of velocity differences (the time-offset rate term of LdvBeamSums).
+struct LdvAffineSums {
+  double weight = 0.0;                                          ///< sum w_j
+  Eigen::Matrix3d dRt = Eigen::Matrix3d::Zero();                ///< sum w Delta R^T
+  Eigen::Matrix3d tau_dRt = Eigen::Matrix3d::Zero();            ///< sum w tau Delta R^T, s
+  Eigen::Matrix3d tau2_dRt = Eigen::Matrix3d::Zero();           ///< sum w tau^2 Delta R^T, s^2
+  Eigen::Vector3d dRt_dv = Eigen::Vector3d::Zero();             ///< sum w Delta R^T Delta v, m/s
+  Eigen::Matrix3d dRt_skew_dp = Eigen::Matrix3d::Zero();        ///< sum w Delta R^T [Delta p]x, m
+  Eigen::Matrix3d d_dRtdv_d_bg = Eigen::Matrix3d::Zero();       ///< d(sum w Delta R^T Delta v)/d b_g
+  Eigen::Matrix3d d_dRtdv_d_ba = Eigen::Matrix3d::Zero();       ///< d(sum w Delta R^T Delta v)/d b_a
+  Eigen::Vector3d omega_ib = Eigen::Vector3d::Zero();           ///< sum w raw gyro rate, rad/s
+
+  /// Adds epoch e with weight w.
+  void Add(double w, const LdvEpochTerms& e);
+};
+
 /// Sums over the valid LDV epochs of one beam (or of the combined speed) in one node interval.
+///
+/// `rate` carries the LDV time offset (docs/smoother.md §4.4): the sample stamped t measures
+/// the velocity at t - tau_L (sim::LdvScenario::time_offset_s), and to first order
+///   mean_j v(t_j - tau_L) = mean_j v(t_j) - tau_L mean_j dv/dt(t_j).
+/// Over a run of N_r consecutive valid epochs (no lost or missing sample between them) the sum
+/// of the derivatives is N_r (v_last - v_first) / (t_last - t_first) (exact for a constant
+/// acceleration); `rate` is the sum of these over the runs, a difference of two single-epoch
+/// velocity models, hence affine like the mean. A run of one epoch adds nothing.
 struct LdvBeamSums {
   int count = 0;
   double sum_measured = 0.0;  ///< sum of f (Hz) or of the speed (m/s)
-  Eigen::Matrix3d sum_dRt = Eigen::Matrix3d::Zero();          ///< sum Delta R^T
-  Eigen::Matrix3d sum_tau_dRt = Eigen::Matrix3d::Zero();      ///< sum tau Delta R^T, s
-  Eigen::Matrix3d sum_tau2_dRt = Eigen::Matrix3d::Zero();     ///< sum tau^2 Delta R^T, s^2
-  Eigen::Vector3d sum_dRt_dv = Eigen::Vector3d::Zero();       ///< sum Delta R^T Delta v, m/s
-  Eigen::Matrix3d sum_dRt_skew_dp = Eigen::Matrix3d::Zero();  ///< sum Delta R^T [Delta p]x, m
-  Eigen::Matrix3d sum_d_dRtdv_d_bg = Eigen::Matrix3d::Zero(); ///< d(sum Delta R^T Delta v)/d b_g
-  Eigen::Matrix3d sum_d_dRtdv_d_ba = Eigen::Matrix3d::Zero(); ///< d(sum Delta R^T Delta v)/d b_a
-  Eigen::Vector3d sum_omega_ib = Eigen::Vector3d::Zero();     ///< sum of raw gyro rates, rad/s
+  LdvAffineSums mean;         ///< weight 1 per epoch
+  LdvAffineSums rate;         ///< sum over closed runs of N_r/(t_last - t_first) (S_last - S_first), 1/s
 
-  /// Adds one epoch tau after the node: the preintegrated Delta R, Delta v, Delta p up to it,
-  /// their bias Jacobians, and the raw gyro rate of the IMU interval containing it.
+  /// Adds one valid epoch. `continues_run`: the previous LDV sample of this beam was valid and
+  /// one nominal LDV period before (false at the first epoch of an interval).
+  void Add(double measured, const LdvEpochTerms& epoch, bool continues_run);
+  /// The pre-existing form (a new run unless continues_run): kept for tests and benchmarks.
   void Add(double measured, double tau_s, const Eigen::Matrix3d& delta_R, const Eigen::Vector3d& delta_v_mps,
            const Eigen::Vector3d& delta_p_m, const Eigen::Matrix3d& d_R_d_bg, const Eigen::Matrix3d& d_v_d_bg,
-           const Eigen::Matrix3d& d_v_d_ba, const Eigen::Vector3d& omega_ib_radps);
+           const Eigen::Matrix3d& d_v_d_ba, const Eigen::Vector3d& omega_ib_radps, bool continues_run = false);
+  /// Closes the open run into `rate`; call once after the interval's last Add (idempotent).
+  void Finish();
+
+ private:
+  LdvEpochTerms run_first_, run_last_;
+  int run_count_ = 0;
 };
 
 /// What one interval's LDV factor needs besides the sums.
@@ -96,36 +153,55 @@ struct LdvNodeTerms {
   }
 };
 
-/// Mean body velocities over a beam's epochs (m/s, resolved in b): of the IMU origin in
-/// *imu_origin, and the return value, of the LDV origin at lever_b.
+/// sum_j w_j of the body velocities at the epochs of `s` (m/s, resolved in b): of the IMU
+/// origin in *imu_origin, and the return value, of the LDV origin at lever_b.
+template <typename T>
+Eigen::Matrix<T, 3, 1> AffineOriginVelocitySum_b(const LdvAffineSums& s, const LdvIntervalContext& c,
+                                                 const LdvNodeTerms<T>& n, const Eigen::Matrix<T, 3, 1>& lever_b,
+                                                 Eigen::Matrix<T, 3, 1>* imu_origin) {
+  const Eigen::Matrix<T, 3, 1> sum = s.dRt * n.v_bk - s.tau_dRt * n.w_b.cross(n.v_bk) + s.tau_dRt * n.g_b +
+                                     (0.5 / c.interval_s) * (s.tau2_dRt * n.dG_b) + s.d_dRtdv_d_bg * n.dbg +
+                                     s.d_dRtdv_d_ba * n.dba + s.dRt_skew_dp * n.w_b + s.dRt_dv;
+  // omega_eb_b = omega_ib_b - b_g - C_b_e omega_ie, and C_b_e(t) omega_ie = Delta R^T w_b.
+  const Eigen::Matrix<T, 3, 1> omega_eb = s.omega_ib - s.weight * n.bg - s.dRt * n.w_b;
+  *imu_origin = sum;
+  return sum + omega_eb.cross(lever_b);
+}
+
+/// The mean LDV-origin velocity the beams saw over the epochs of `s` (m/s, in b), with the
+/// time offset tau_L (s) applied to first order (LdvBeamSums::rate); *imu_origin: the mean
+/// velocity of the IMU origin at the stamped epochs (the side-slip reference, no offset).
 template <typename T>
 Eigen::Matrix<T, 3, 1> MeanLdvOriginVelocity_b(const LdvBeamSums& s, const LdvIntervalContext& c,
                                                const LdvNodeTerms<T>& n, const Eigen::Matrix<T, 3, 1>& lever_b,
-                                               Eigen::Matrix<T, 3, 1>* imu_origin) {
+                                               const T* time_offset_s, Eigen::Matrix<T, 3, 1>* imu_origin) {
   const double inv_n = 1.0 / s.count;
-  const Eigen::Matrix<T, 3, 1> sum = s.sum_dRt * n.v_bk - s.sum_tau_dRt * n.w_b.cross(n.v_bk) + s.sum_tau_dRt * n.g_b +
-                                     (0.5 / c.interval_s) * (s.sum_tau2_dRt * n.dG_b) + s.sum_d_dRtdv_d_bg * n.dbg +
-                                     s.sum_d_dRtdv_d_ba * n.dba + s.sum_dRt_skew_dp * n.w_b + s.sum_dRt_dv;
-  // omega_eb_b = omega_ib_b - b_g - C_b_e omega_ie, and C_b_e(t) omega_ie = Delta R^T w_b.
-  const Eigen::Matrix<T, 3, 1> omega_eb = (inv_n * s.sum_omega_ib) - n.bg - inv_n * (s.sum_dRt * n.w_b);
-  *imu_origin = inv_n * sum;
-  return inv_n * sum + omega_eb.cross(lever_b);
+  Eigen::Matrix<T, 3, 1> v = AffineOriginVelocitySum_b<T>(s.mean, c, n, lever_b, imu_origin);
+  *imu_origin *= T(inv_n);
+  if (time_offset_s != nullptr) {
+    Eigen::Matrix<T, 3, 1> unused;
+    v -= *time_offset_s * AffineOriginVelocitySum_b<T>(s.rate, c, n, lever_b, &unused);
+  }
+  return inv_n * v;
 }
 
 /// The residual of one interval in frequency mode: 3 residuals (beam 1, beam 2, lateral), the
 /// first two (mean measured - predicted) / (sigma_f / sqrt(N)), a beam without valid epochs
 /// giving 0; the lateral one -v_x,m / (side_slip_sigma / sqrt(N_1)) over beam 1's epochs.
 /// Blocks: q_e_b,k [4], v_k [3], gyro bias [3], accel bias [3], misalignment [heading, pitch,
-/// roll] (rad) [3], tilt [mean error, half difference] (rad) [2], LDV lever arm in b (m) [3].
+/// roll] (rad) [3], tilt [mean error, half difference] (rad) [2], LDV lever arm in b (m) [3],
+/// LDV time offset tau_L (s) [1] (ignored unless use_time_offset).
 struct LdvFrequencyResidual {
   LdvBeamSums beam[2];
   LdvIntervalContext context;
   double sigma_f_hz = 1.0;  ///< per-sample 1-sigma frequency noise of one beam
   double side_slip_sigma_mps = 0.02;  ///< per-sample 1-sigma of the lateral velocity in m
+  /// Apply the time-offset block (off: the prediction is that of tau_L = 0 and costs nothing).
+  bool use_time_offset = false;
 
   template <typename T>
   bool operator()(const T* q, const T* v, const T* bg, const T* ba, const T* mis, const T* tilt, const T* lever,
-                  T* residual) const {
+                  const T* time_offset, T* residual) const {
     using std::cos;
     using std::sin;
     const Eigen::Map<const Eigen::Quaternion<T>> q_e_b(q);
@@ -145,7 +221,8 @@ struct LdvFrequencyResidual {
       }
       Eigen::Matrix<T, 3, 1> v_imu_b;
       const Eigen::Matrix<T, 3, 1> v_m =
-          C_b_m.transpose() * MeanLdvOriginVelocity_b<T>(s, context, terms, l_b, &v_imu_b);
+          C_b_m.transpose() *
+          MeanLdvOriginVelocity_b<T>(s, context, terms, l_b, use_time_offset ? time_offset : nullptr, &v_imu_b);
       const T f = i == 0 ? k * (v_m.y() * cos(th1) - v_m.z() * sin(th1)) : k * (v_m.y() * cos(th2) + v_m.z() * sin(th2));
       const double sqrt_n = std::sqrt(static_cast<double>(s.count));
       residual[i] = (T(s.sum_measured / s.count) - f) / T(sigma_f_hz / sqrt_n);
@@ -156,7 +233,8 @@ struct LdvFrequencyResidual {
 
   /// Ceres cost function (automatic differentiation; Jacobians tested against numeric ones).
   static ceres::CostFunction* Create(const LdvFrequencyResidual& r) {
-    return new ceres::AutoDiffCostFunction<LdvFrequencyResidual, 3, 4, 3, 3, 3, 3, 2, 3>(new LdvFrequencyResidual(r));
+    return new ceres::AutoDiffCostFunction<LdvFrequencyResidual, 3, 4, 3, 3, 3, 3, 2, 3, 1>(
+        new LdvFrequencyResidual(r));
   }
 };
 
@@ -170,10 +248,11 @@ struct LdvSpeedResidual {
   LdvIntervalContext context;
   double sigma_speed_mps = 0.02;  ///< per-sample 1-sigma
   double side_slip_sigma_mps = 0.02;  ///< per-sample 1-sigma of the lateral velocity in m
+  bool use_time_offset = false;  ///< as LdvFrequencyResidual::use_time_offset
 
   template <typename T>
   bool operator()(const T* q, const T* v, const T* bg, const T* ba, const T* mis, const T* tilt, const T* lever,
-                  T* residual) const {
+                  const T* time_offset, T* residual) const {
     using std::cos;
     using std::sin;
     const Eigen::Map<const Eigen::Quaternion<T>> q_e_b(q);
@@ -185,7 +264,7 @@ struct LdvSpeedResidual {
     Eigen::Matrix<T, 3, 1> v_imu_b;
     const Eigen::Matrix<T, 3, 1> v_m =
         C_b_m.transpose() * MeanLdvOriginVelocity_b<T>(sums, context, LdvNodeTerms<T>(context, C_k_T, v_k, b_g, b_a),
-                                                       l_b, &v_imu_b);
+                                                       l_b, use_time_offset ? time_offset : nullptr, &v_imu_b);
     // lambda (f1 + f2) / (4 cos th_d) with f from paper eqs. 8-9.
     const T speed = (v_m.y() * (cos(th1) + cos(th2)) + v_m.z() * (sin(th2) - sin(th1))) /
                     T(2.0 * std::cos(context.design_tilt_rad));
@@ -196,7 +275,7 @@ struct LdvSpeedResidual {
   }
 
   static ceres::CostFunction* Create(const LdvSpeedResidual& r) {
-    return new ceres::AutoDiffCostFunction<LdvSpeedResidual, 2, 4, 3, 3, 3, 3, 2, 3>(new LdvSpeedResidual(r));
+    return new ceres::AutoDiffCostFunction<LdvSpeedResidual, 2, 4, 3, 3, 3, 3, 2, 3, 1>(new LdvSpeedResidual(r));
   }
 };
 

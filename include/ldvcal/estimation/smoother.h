@@ -51,6 +51,11 @@ struct SmootherOptions {
   bool estimate_beam_tilts = false;
   /// Estimate the LDV lever arm (starts from dataset.yaml ldv.lever_arm_b_m).
   bool estimate_lever_arm = false;
+  /// Estimate the LDV time offset tau_L (s; the sample stamped t measures the velocity at
+  /// t - tau_L, as sim::LdvScenario::time_offset_s), reported as ldv_time_offset_s. It is seen
+  /// only through the vehicle's accelerations (docs/smoother.md §4.4); starts at 0. Off by
+  /// default: docs/smoother.md §4.4 gives what it costs and what leaving it out biases.
+  bool estimate_ldv_time_offset = false;
 
   /// 1-sigma of the vehicle's (IMU origin's) velocity along X_m per LDV epoch (no side-slip,
   /// SPEC §2; paper eq. 13), treated as white like the LDV noise. The paper's filter gives the lateral
@@ -85,8 +90,21 @@ struct SmootherOptions {
   bool coning_sculling = true;
   /// The preintegration is redone at the new bias when the estimate moved further than this
   /// from its linearisation point (first-order bias Jacobians, Forster 2017 §VI.C).
+  /// Delta v and Delta p are linear in the accelerometer bias but for the rotation
+  /// compensation and sculling terms 1/2 theta x (db_a dt) the first-order Jacobians leave out:
+  /// at 1e-3 m/s^2 (100 micro-g) and 3 deg/s that is 5e-7 m/s per 2-s interval, 0.2 % of the
+  /// IMU factor's velocity sigma. (1e-4 re-integrated paper-sim's 50 micro-g bias for nothing.)
   double relinearize_gyro_bias_radps = 1e-6;
-  double relinearize_accel_bias_mps2 = 1e-4;
+  double relinearize_accel_bias_mps2 = 1e-3;
+  /// The problem is rebuilt at the solution and solved again when a node moved further than
+  /// this (m) from the position its gravitation was evaluated at. The IMU factor carries the
+  /// gravitation's gradient, but the LDV and DGPS factors hold g_e of the build position
+  /// constant over the interval: d metres off it errs by up to the free-air gradient
+  /// 2 g / R * d = 3.1e-6 d m/s^2 (the free-air gradient), 1.5e-5 m/s^2 at 5 m, 3e-5 m/s
+  /// over a 2-s interval. With DGPS the first solve moves the nodes by its noise (paper-sim:
+  /// < 2.5 m, never rebuilt); through an outage the initial positions are the chord between
+  /// the fixes around it (InitializeFromDgps), 900 m off the road through a turn.
+  double relinearize_position_m = 5.0;
 
   int max_iterations = 50;  ///< per solve; 0 evaluates at the initial values only
   int num_threads = 2;      ///< Ceres evaluation, linear solver, covariance, preintegration
@@ -98,8 +116,14 @@ struct SmootherOptions {
   bool compress_gnss_for_covariance = true;
 
   /// A parameter with a larger 1-sigma is reported observable = false (deg; m for lever arms).
-  double max_observable_sigma_deg = 0.1;
+  /// 0.01 deg is 5x the paper's heading target (~0.002 deg): a straight drive without turns
+  /// leaves the heading misalignment at the gyro bias's gyrocompassing limit, sigma_bg /
+  /// (omega_ie cos lat) = 0.043 deg for a 0.01 deg/h gyro, and is flagged (paper-sim: 0.0015 deg).
+  double max_observable_sigma_deg = 0.01;
   double max_observable_sigma_m = 0.5;
+  /// ... and for the LDV time offset (s): beyond 5 ms the drive does not pin the offset to a
+  /// useful fraction of a typical 10-50 ms latency.
+  double max_observable_sigma_s = 0.005;
   /// Two estimated LDV parameters correlated beyond this are both reported observable = false.
   double max_abs_correlation = 0.999;
 
@@ -124,6 +148,8 @@ struct SmootherSummary {
   int iterations = 0;         ///< Ceres iterations over all passes
   int solves = 0;             ///< passes (outlier rejection and bias re-linearisation)
   int relinearizations = 0;   ///< preintegrations redone at a new bias
+  int gravity_relinearizations = 0;  ///< rebuilds because nodes moved > relinearize_position_m
+  double max_node_move_m = 0.0;      ///< largest node move in the last solve, m
   double initial_cost = 0.0;  ///< Ceres cost of the first solve's initial values
   double final_cost = 0.0;
   bool converged = false;
@@ -158,7 +184,9 @@ struct SmootherInitialGuess {
   std::vector<NavState> trajectory;
   Eigen::Vector3d gyro_bias_b_radps = Eigen::Vector3d::Zero();
   Eigen::Vector3d accel_bias_b_mps2 = Eigen::Vector3d::Zero();
-  LdvCalibration calibration;  ///< lever_arm_b_m is ignored (dataset.yaml's is used)
+  /// lever_arm_b_m is ignored (dataset.yaml's is used); time_offset_s (s) starts the LDV time
+  /// offset (used only with estimate_ldv_time_offset).
+  LdvCalibration calibration;
 };
 
 /// Calibrates the LDV over the whole drive. Throws InputError for invalid options or a dataset

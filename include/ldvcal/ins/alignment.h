@@ -18,6 +18,7 @@
 /// docs/alignment.md.
 
 #include <Eigen/Core>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -94,6 +95,15 @@ struct AlignmentOptions {
   double prior_heading_sigma_rad = 1.0 * kDegToRad;
   /// Mechanization settings; the vertical channel is always held at the known height.
   MechanizationOptions mechanization;
+  /// A gyro bias known from elsewhere, body frame (rad/s): e.g. the batch smoother's estimate
+  /// over a calibration drive (calibration.json gyro_bias_{x,y,z}_dph). It is removed from the
+  /// increments of the coarse and the fine alignment, and the fine alignment's bias prior becomes
+  /// known_gyro_bias_sigma_radps instead of the dataset's turn-on sigma, so that the heading is
+  /// no longer limited by eps_E / (Omega cos L) of the turn-on bias but by the known bias's sigma
+  /// and the angle random walk (docs/alignment.md §4). Empty (default): not used.
+  std::optional<Eigen::Vector3d> known_gyro_bias_b_radps;
+  /// 1-sigma of known_gyro_bias_b_radps per body axis (rad/s); used only with it, must be > 0.
+  Eigen::Vector3d known_gyro_bias_sigma_radps = Eigen::Vector3d::Zero();
 
   bool IsValid(std::string* why) const;
 };
@@ -132,8 +142,10 @@ struct AlignmentResult {
 
 /// Coarse alignment over the samples with time in (start_s, end_s], with the expected errors of
 /// CoarseAlignment filled from `imu_config` and the averaging time.
+/// gyro_bias_b_radps (rad/s) is removed from the mean rate first (a known bias; zero: none).
 CoarseAlignment CoarseAlignFromImu(const std::vector<ImuSample>& imu, double start_s, double end_s,
-                                   double lat_rad, const ImuConfig& imu_config);
+                                   double lat_rad, const ImuConfig& imu_config,
+                                   const Eigen::Vector3d& gyro_bias_b_radps = Eigen::Vector3d::Zero());
 
 /// Coarse and fine alignment over (static_start_s, static_end_s] at the known IMU position.
 /// Throws InputError if the static period holds fewer than two update intervals of IMU data or

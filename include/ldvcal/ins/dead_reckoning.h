@@ -119,6 +119,13 @@ bool CalibratedLdvVelocity_m(const LdvSample& sample, LdvMode mode, const LdvCon
                              const LdvCalibration& calibration, LdvVelocityModel model,
                              Eigen::Vector3d* v_m_mps);
 
+/// Sets options->alignment.known_gyro_bias_b_radps (and its sigma) from a calibration that
+/// estimated the gyro biases (calibration.json gyro_bias_{x,y,z}_dph, observable, with a sigma:
+/// the batch smoother's), so that the static alignment is no longer limited by the turn-on
+/// bias's eps_E / (Omega cos L) (docs/alignment.md §5). Returns false and leaves the options
+/// unchanged when the calibration holds no usable gyro bias (the filters' and fixed point's).
+bool UseCalibratedGyroBias(const CalibrationResult& calibration, DeadReckoningOptions* options);
+
 /// Dead reckoning over the dataset from the end of the static period (dataset.yaml alignment),
 /// compared with DGPS. The LDV lever arm comes from options.lever_arm_source; the calibration's
 /// time_offset_s shifts the LDV samples (a sample stamped t measured at t - time_offset_s), as

@@ -53,8 +53,24 @@ class LdvSimulator {
   RandomSource noise_;
 };
 
+/// Which of `count` samples at `sample_rate_hz` (Hz) `dropouts` loses: the two-state chain of
+/// LdvDropouts from one uniform per sample of the stream RandomStream::kLdvDropouts (the first
+/// sample's state drawn from the stationary distribution). With mean_burst_s = 0 each sample
+/// is lost independently with probability fraction; otherwise, with L = mean_burst_s *
+/// sample_rate_hz samples, a lost sample recovers with probability q = 1/L and a good one is
+/// lost with probability r = q fraction / (1 - fraction), whose stationary share r / (r + q)
+/// is fraction and whose burst lengths are geometric with mean L.
+std::vector<bool> LdvDropoutPattern(const LdvDropouts& dropouts, double sample_rate_hz, std::size_t count,
+                                    std::uint64_t seed);
+
+/// Applies LdvDropoutPattern to `series`: a lost sample is removed (kMissing) or set to
+/// f1 = f2 = 0 and speed 0 (kZero, SPEC §3's "no Doppler signal"). Returns the number lost.
+std::size_t ApplyLdvDropouts(const LdvDropouts& dropouts, double sample_rate_hz, std::uint64_t seed,
+                             LdvSeries* series);
+
 /// LDV samples stamped at `times_s` (increasing), each measuring the motion at
-/// time - ldv.time_offset_s (LdvSimulator).
+/// time - ldv.time_offset_s (LdvSimulator), then ApplyLdvDropouts(ldv.dropouts) at the mean
+/// rate of `times_s`.
 LdvSeries SimulateLdv(const Trajectory& trajectory, const std::vector<double>& times_s,
                       const LdvScenario& ldv, std::uint64_t seed);
 

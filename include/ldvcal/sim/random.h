@@ -21,6 +21,8 @@ enum class RandomStream : std::uint64_t {
   kLdvNoise = 4,    ///< Doppler frequency noise
   kGnssNoise = 5,   ///< DGPS position noise
   kJolts = 6,       ///< jolt frequencies and phases (seeded by the drive's own jolt seed)
+  kGnssOutliers = 7,  ///< which DGPS epochs are outliers, and their displacements
+  kLdvDropouts = 8,   ///< which LDV samples are lost
 };
 
 /// The seed of one stream: SplitMix64 (Steele, Lea & Flood 2014) of seed and stream, which

@@ -48,6 +48,22 @@ struct ImuScenario {
   double accel_vrw_mpspsqrts = 20.0 * kUgpsHzToMpsps;
 };
 
+/// How a lost LDV sample appears in ldv.csv.
+enum class LdvDropoutMode {
+  kMissing,  ///< the row is absent (a logger that drops samples without a signal)
+  kZero,     ///< the row is there with f1 = f2 = 0, SPEC §3's "no Doppler signal"
+};
+
+/// LDV samples lost to a lack of signal while moving (wet or specular ground, dirt on the
+/// window): a two-state Markov chain per sample (Gilbert 1960's burst-loss channel) whose
+/// stationary share of lost samples is `fraction` and whose losses last `mean_burst_s` on
+/// average (geometric lengths); mean_burst_s = 0: every sample is lost independently.
+struct LdvDropouts {
+  double fraction = 0.0;      ///< long-run share of samples lost, in [0, 1)
+  double mean_burst_s = 0.0;  ///< mean length of one loss, s; 0: independent samples
+  LdvDropoutMode mode = LdvDropoutMode::kMissing;
+};
+
 /// The Janus LDV (SPEC §2). It samples at the IMU epochs.
 struct LdvScenario {
   double wavelength_m = 532.0e-9;             ///< paper §1.2: 532 nm green laser
@@ -61,6 +77,24 @@ struct LdvScenario {
   double min_trackable_speed_mps = 0.05;
   /// The sample stamped t measures the velocity at t - time_offset_s (latency), s.
   double time_offset_s = 0.0;
+  /// Samples lost while moving (stream RandomStream::kLdvDropouts); none by default.
+  LdvDropouts dropouts;
+};
+
+/// DGPS epochs with a gross error (a wrong ambiguity fix, multipath off a building): each
+/// epoch independently with probability `fraction`, displaced by a magnitude uniform in
+/// [min_m, max_m] in a direction uniform on the sphere, on top of the white noise.
+struct GnssOutliers {
+  double fraction = 0.0;  ///< probability per epoch, in [0, 1]
+  double min_m = 5.0;     ///< smallest displacement, m
+  double max_m = 50.0;    ///< largest displacement, m
+};
+
+/// A span without any DGPS fix (tunnel, underpass): epochs t with start_s <= t < start_s +
+/// duration_s are not output.
+struct GnssOutage {
+  double start_s = 0.0;     ///< drive time, s
+  double duration_s = 0.0;  ///< s, > 0
 };
 
 /// DGPS antenna positions.
@@ -70,6 +104,10 @@ struct GnssScenario {
   /// columns and dataset.yaml's gnss.sigma_enu_m.
   Eigen::Vector3d sigma_enu_m = Eigen::Vector3d::Constant(0.5);
   Eigen::Vector3d lever_arm_b_m = Eigen::Vector3d::Zero();  ///< antenna in b, m
+  /// Gross errors (stream RandomStream::kGnssOutliers); none by default.
+  GnssOutliers outliers;
+  /// Spans without fixes; none by default.
+  std::vector<GnssOutage> outages;
 };
 
 struct Scenario {
@@ -82,6 +120,7 @@ struct Scenario {
   GnssScenario gnss;
   /// No sensor error is put into the data: no IMU bias or noise, no LDV or DGPS noise.
   /// dataset.yaml still declares the ratings above (the estimators need them as weights).
+  /// Nor are the faults (DGPS outliers and outages, LDV dropouts) applied.
   /// WithPerfectSensors() also removes the misalignment, tilt errors and latency.
   bool perfect_sensors = false;
 
@@ -102,7 +141,8 @@ Scenario PaperDriveScenario();
 std::vector<std::string> BuiltInScenarioNames();
 
 /// The same drive with every sensor error and noise switched off: perfect_sensors set, zero
-/// misalignment, tilt errors and latency, and no low-speed dropout of the LDV, so the data are
+/// misalignment, tilt errors and latency, no faults (DGPS outliers, outages, LDV dropouts)
+/// and no low-speed dropout of the LDV, so the data are
 /// exactly consistent with the truth. Tests may then put a known misalignment or tilt back in.
 Scenario WithPerfectSensors(Scenario scenario);
 

@@ -6,6 +6,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <vector>
 
 #include "ldvcal/core/progress.h"
 #include "ldvcal/io/dataset.h"
@@ -21,6 +22,11 @@ struct SimulationReport {
   std::size_t imu_samples = 0;
   std::size_t ldv_samples = 0;
   std::size_t gnss_samples = 0;
+  /// The faults put in (none with perfect sensors): indices into Dataset::gnss of the outlier
+  /// epochs, the DGPS epochs removed by outages, the LDV samples lost.
+  std::vector<std::size_t> gnss_outlier_indices;
+  std::size_t gnss_outage_epochs = 0;
+  std::size_t ldv_dropped_samples = 0;
 };
 
 struct SimulationOptions {
@@ -34,15 +40,19 @@ struct SimulationOptions {
 ///   IdealImuIncrement over IdealImuIncrements' intervals (start + (k-1)/rate, start + k/rate],
 ///   computed in parallel chunks, equal to IdealImuIncrements bit for bit;
 /// - ldv: SimulateLdv at the IMU epochs;
-/// - gnss: SimulateGnss at gnss.rate_hz;
+/// - ldv faults: ApplyLdvDropouts(ldv.dropouts) at imu.rate_hz, after the noise;
+/// - gnss: SimulateGnss at gnss.rate_hz, with the outliers and outages of scenario.gnss;
 /// - truth: the IMU's state at the IMU epochs (lat, lon, h, ENU velocity, roll/pitch/yaw of
 ///   C_n_b);
 /// - truth_values: the true calibration under calibration.json's names (heading_, pitch_,
 ///   roll_misalignment_deg; tilt_error_deg (mean of the beams), tilt_error_beam1_deg,
 ///   tilt_error_beam2_deg; ldv_time_offset_s), the true IMU biases (gyro_bias_{x,y,z}_dph,
 ///   accel_bias_{x,y,z}_ug) and the lever arms (ldv_lever_arm_{x,y,z}_m, gnss_lever_arm_{x,y,z}_m);
+///   where the scenario has faults, also what was put in: gnss_outlier_epochs,
+///   gnss_outage_epochs, ldv_dropped_samples (counts);
 /// - config: Scenario::DeclaredSensors().
-/// With scenario.perfect_sensors no IMU error, LDV noise or DGPS noise is added. `progress` gets
+/// With scenario.perfect_sensors no IMU error, LDV noise, DGPS noise or fault is added. Each
+/// fault has its own random stream, so a seed gives the same noise with and without faults. `progress` gets
 /// the fraction done. Throws InputError if !scenario.IsValid().
 Dataset Simulate(const Scenario& scenario, std::uint64_t seed, const ProgressCallback& progress = {},
                  SimulationReport* report = nullptr, const SimulationOptions& options = {});

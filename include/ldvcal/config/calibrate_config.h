@@ -1,0 +1,93 @@
+#pragma once
+/// \file
+/// The configuration of `ldvcal calibrate --config FILE.yaml` (docs/configuration.md): which
+/// LDV parameters the smoother estimates, its node interval and robust loss, the filter's
+/// settings, and overrides of dataset.yaml's noise figures and lever arms. Every key is optional;
+/// a missing key keeps the default documented here (and in docs/configuration.md), which is what
+/// `calibrate` runs without --config. Values in the file carry their unit in the key name
+/// (`_s`, `_deg`, `_mps`, `_dph`, ...); in memory everything is SI and radians.
+///
+/// Reading is strict, like dataset.yaml's (io/dataset.h): an unknown section or key, a value of
+/// the wrong type, out of range, or given twice throws InputError "FILE:LINE: problem" with the
+/// line yaml-cpp's Mark gives. The library prints nothing: DescribeCalibrateConfig returns the
+/// echo that the command line prints.
+
+#include <Eigen/Core>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "ldvcal/estimation/kalman_calibrator.h"
+#include "ldvcal/estimation/smoother.h"
+#include "ldvcal/sensors/sensor_config.h"
+
+namespace ldvcal {
+
+/// Overrides of dataset.yaml (SPEC §3) for one calibration; an unset field keeps the dataset's.
+struct SensorOverrides {
+  std::optional<double> gyro_bias_radps;           ///< noise.gyro_bias_dph, 1-sigma turn-on, rad/s
+  std::optional<double> gyro_arw_radpsqrts;        ///< noise.gyro_arw_dpsh, rad/sqrt(s)
+  std::optional<double> accel_bias_mps2;           ///< noise.accel_bias_ug, 1-sigma turn-on, m/s^2
+  std::optional<double> accel_vrw_mpspsqrts;       ///< noise.accel_vrw_ugpsHz, m/s/sqrt(s)
+  std::optional<double> ldv_velocity_noise_mps;    ///< noise.ldv_velocity_noise_mps, 1-sigma, m/s
+  std::optional<Eigen::Vector3d> gnss_sigma_enu_m; ///< noise.gnss_sigma_enu_m, 1-sigma E, N, U, m
+  std::optional<Eigen::Vector3d> ldv_lever_arm_b_m;   ///< lever_arms.ldv_b_m, LDV origin in b, m
+  std::optional<Eigen::Vector3d> gnss_lever_arm_b_m;  ///< lever_arms.gnss_b_m, antenna in b, m
+};
+
+/// The smoother options `calibrate` uses by default: SmootherOptions' defaults, except that the
+/// initial values come from the paper's filter (SmootherInitialization::kKalmanFilter), which
+/// starts the solve next to the solution on every drive tried (docs/smoother.md).
+SmootherOptions CalibrateSmootherDefaults();
+
+/// Everything `calibrate` can be told besides DIR, --method and the output paths.
+struct CalibrateConfig {
+  /// Smoother (method "smoother"): estimate flags (section `estimate`) and solver settings
+  /// (section `smoother`).
+  SmootherOptions smoother = CalibrateSmootherDefaults();
+  /// Paper filter (methods "kf", "kf-veldiff"; section `kf`). `variant` is set by --method.
+  KalmanOptions kalman;
+  /// Sections `noise` and `lever_arms`.
+  SensorOverrides overrides;
+  /// Where the configuration came from ("defaults" or the file path), for the echo.
+  std::string source = "defaults";
+  /// Keys set by the file, as "section.key", in file order (the echo marks them).
+  std::vector<std::string> keys_from_file;
+
+  /// True when smoother and kalman options are valid; otherwise says why in *why.
+  bool IsValid(std::string* why) const;
+};
+
+/// One line of the echo: the effective value of an option with its unit and where it came from.
+struct ConfigEntry {
+  std::string key;     ///< "section.key" as in the YAML file, e.g. "smoother.node_interval_s"
+  std::string value;   ///< in the file's unit, e.g. "2"
+  std::string unit;    ///< e.g. "s", "deg", "-" for flags and names
+  std::string origin;  ///< "default", "config" (the file) or "dataset.yaml"
+};
+
+/// Every key the file accepts with its unit, in the order of docs/configuration.md.
+struct ConfigKey {
+  const char* key;
+  const char* unit;
+};
+const std::vector<ConfigKey>& CalibrateConfigKeys();
+
+/// Reads FILE.yaml. An empty file is the defaults. Throws InputError "FILE:LINE: problem".
+CalibrateConfig ReadCalibrateConfig(const std::string& path);
+/// As ReadCalibrateConfig, from text; `source` names it in error messages.
+CalibrateConfig ParseCalibrateConfig(std::string_view text, const std::string& source);
+
+/// The dataset's sensor description with the configuration's overrides applied.
+SensorConfig ApplySensorOverrides(const SensorOverrides& overrides, SensorConfig sensors);
+
+/// Every option of CalibrateConfigKeys() with its effective value: the configuration's, and for
+/// the `noise` and `lever_arms` keys the dataset's (`dataset`, before overrides) where the file
+/// sets none.
+std::vector<ConfigEntry> DescribeCalibrateConfig(const CalibrateConfig& config, const SensorConfig& dataset);
+
+/// The echo as text, one "  key = value unit  (origin)" line per entry under a title line.
+std::string FormatConfigEcho(const CalibrateConfig& config, const std::vector<ConfigEntry>& entries);
+
+}  // namespace ldvcal

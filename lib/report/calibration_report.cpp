@@ -1,0 +1,792 @@
+// The calibration report: report.md, the figures' CSV data and gnuplot scripts, and the PNGs
+// (docs/report.md). Each figure corresponds to one of the paper's (Wang et al. 2019): the filter
+// convergence of Figs. 4 and 9, the LDV speeds of Fig. 7, the dead-reckoning errors of Figs. 8,
+// 10 and 11; the track is the analogue of Fig. 6.
+
+#include "ldvcal/report/calibration_report.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <limits>
+#include <optional>
+#include <system_error>
+
+#include "ldvcal/core/error.h"
+#include "ldvcal/core/units.h"
+#include "ldvcal/geodesy/coordinates.h"
+#include "ldvcal/io/atomic_file.h"
+#include "ldvcal/report/gnuplot.h"
+#include "ldvcal/report/parameter_statistics.h"
+
+namespace ldvcal::report {
+
+bool ReportOptions::IsValid(std::string* why) const {
+  auto fail = [why](const std::string& m) {
+    if (why != nullptr) *why = m;
+    return false;
+  };
+  if (draw_figures && gnuplot_command.empty()) return fail("gnuplot_command must not be empty");
+  if (!(ldv_closeup_s > 0.0)) return fail("ldv_closeup_s must be > 0");
+  if (max_plot_points < 2) return fail("max_plot_points must be >= 2");
+  std::string reason;
+  if (!dead_reckoning.IsValid(&reason)) return fail("dead_reckoning: " + reason);
+  if (!filter.IsValid(&reason)) return fail("filter: " + reason);
+  return true;
+}
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+// Turning is summed over windows of this length (s), so that vibration and gyro noise, which
+// average out within a window, do not add up as if they were turns.
+constexpr double kTurnWindowS = 10.0;
+// The y range of a convergence zoom: this many 1-sigma either side of the final estimate.
+constexpr double kZoomSigmas = 6.0;
+// The top row of convergence.png shows the start of the drive up to kConvergenceWindows times
+// the convergence time (at least kMinConvergenceWindowS), where the estimate comes within
+// kConvergedFraction of its initial distance from the final value for good.
+constexpr double kConvergedFraction = 0.1;
+constexpr double kConvergenceWindows = 10.0;
+constexpr double kMinConvergenceWindowS = 60.0;
+
+std::string Num(double value, const char* format = "%.9g") {
+  if (!std::isfinite(value)) return "nan";
+  char buffer[48];
+  std::snprintf(buffer, sizeof buffer, format, value);
+  return buffer;
+}
+
+// A number for a gnuplot script: gnuplot knows NaN (a curve it does not draw), not "nan".
+std::string GpNum(double value) { return std::isfinite(value) ? Num(value) : std::string("NaN"); }
+
+// A value to the resolution of its sigma (two significant digits of sigma, at most 9 decimals).
+std::string ValueAtSigma(double value, double sigma) {
+  int decimals = 6;
+  if (std::isfinite(sigma) && sigma > 0.0) {
+    decimals = std::clamp(1 - static_cast<int>(std::floor(std::log10(sigma))), 0, 9);
+  }
+  char format[16];
+  std::snprintf(format, sizeof format, "%%.%df", decimals);
+  return Num(value, format);
+}
+
+// The figure data and scripts being written; every file goes through AtomicFile.
+class ReportWriter {
+ public:
+  explicit ReportWriter(std::string directory) : directory_(std::move(directory)) {}
+  std::string Path(const std::string& name) const { return (std::filesystem::path(directory_) / name).string(); }
+  void Write(const std::string& name, const std::string& contents) {
+    WriteFileAtomically(Path(name), contents);
+    files_.push_back(name);
+  }
+  const std::vector<std::string>& files() const { return files_; }
+
+ private:
+  std::string directory_;
+  std::vector<std::string> files_;
+};
+
+size_t Stride(size_t n, int max_points) {
+  return std::max<size_t>(1, (n + static_cast<size_t>(max_points) - 1) / static_cast<size_t>(max_points));
+}
+
+// gnuplot prologue shared by the scripts: CSV with a header line (skipped by `every ::1`).
+std::string ScriptHeader(const std::string& png, const std::string& title) {
+  return "# Written by ldvcal's report (docs/report.md); re-plot with: gnuplot " +
+         png.substr(0, png.size() - 4) + ".gp\n"
+         "set datafile separator ','\n"
+         "set terminal pngcairo size " + std::to_string(kFigureWidthPx) + "," + std::to_string(kFigureHeightPx) +
+         " font 'DejaVu Sans,10'\n"
+         "set output '" + png + "'\n"
+         "set grid\n"
+         "set title \"" + title + "\"\n";
+}
+
+// ---- Inputs derived from the dataset ----
+
+struct DriveFacts {
+  double start_s = 0.0, static_end_s = 0.0, end_s = 0.0;
+  /// Sum of |heading change| per kTurnWindowS after the static period, the rate at rest removed.
+  double turning_deg = 0.0;
+};
+
+DriveFacts FactsOf(const Dataset& d) {
+  DriveFacts f;
+  f.start_s = d.imu.empty() ? 0.0 : d.imu.front().time_s;
+  f.end_s = d.imu.empty() ? 0.0 : d.imu.back().time_s;
+  f.static_end_s = d.config.alignment.static_end_s;
+  // The rate the gyro about Z_b reads at rest (the Earth rate's Up part and the gyro bias) is
+  // not turning: it is measured over the static period and removed.
+  double static_angle = 0.0, static_time = 0.0, previous_s = f.start_s;
+  for (const ImuSample& s : d.imu) {
+    if (s.time_s > d.config.alignment.static_start_s && s.time_s <= f.static_end_s) {
+      static_angle += s.dtheta_b_rad.z();
+      static_time += s.time_s - previous_s;
+    }
+    previous_s = s.time_s;
+  }
+  const double rest_rate_radps = static_time > 0.0 ? static_angle / static_time : 0.0;
+  double window_sum = 0.0, window_start = f.static_end_s;
+  previous_s = f.start_s;
+  for (const ImuSample& s : d.imu) {
+    const double dt = s.time_s - previous_s;
+    previous_s = s.time_s;
+    if (s.time_s <= f.static_end_s) continue;
+    // About Z_b: the yaw change, to first order on a level road.
+    window_sum += s.dtheta_b_rad.z() - rest_rate_radps * dt;
+    if (s.time_s - window_start >= kTurnWindowS) {
+      f.turning_deg += std::abs(window_sum) * kRadToDeg;
+      window_sum = 0.0;
+      window_start = s.time_s;
+    }
+  }
+  f.turning_deg += std::abs(window_sum) * kRadToDeg;
+  return f;
+}
+
+const CalibrationResult* SmootherResult(const CalibrationReportInputs& in) {
+  if (in.result.method == "smoother") return &in.result;
+  for (const CalibrationResult& r : in.other_results) {
+    if (r.method == "smoother") return &r;
+  }
+  return nullptr;
+}
+
+std::optional<double> Truth(const Dataset& d, const std::string& name) {
+  const auto it = d.truth_values.find(name);
+  if (it == d.truth_values.end()) return std::nullopt;
+  return it->second;
+}
+
+// ---- Figure 1: the track ----
+
+std::string EnCsv(const std::string& comment, const std::vector<std::pair<double, Eigen::Vector3d>>& points,
+                  size_t stride) {
+  std::string csv = "# " + comment + "\ntime_s,east_m,north_m\n";
+  for (size_t i = 0; i < points.size(); i += stride) {
+    csv += Num(points[i].first) + "," + Num(points[i].second.x(), "%.4f") + "," + Num(points[i].second.y(), "%.4f") + "\n";
+  }
+  return csv;
+}
+
+std::string DrCsv(const std::string& label, const DeadReckoningResult& dr, const geodesy::LocalEnu& enu) {
+  std::string csv = "# dead reckoning " + label +
+                    ": DR antenna minus DGPS (error_*), and the DR IMU position (east_m, north_m) in the ENU "
+                    "frame of the first DGPS fix, metres\n"
+                    "time_s,distance_m,error_e_m,error_n_m,horizontal_error_m,east_m,north_m\n";
+  for (size_t i = 0; i < dr.errors.size(); ++i) {
+    const DeadReckoningErrorRow& r = dr.errors[i];
+    Eigen::Vector3d en = Eigen::Vector3d::Constant(kNaN);
+    if (i < dr.trajectory.size()) en = enu.Forward(dr.trajectory[i].position);
+    csv += Num(r.time_s) + "," + Num(r.distance_m, "%.3f") + "," + Num(r.error_en_m.x(), "%.4f") + "," +
+           Num(r.error_en_m.y(), "%.4f") + "," + Num(r.horizontal_error_m, "%.4f") + "," + Num(en.x(), "%.3f") + "," +
+           Num(en.y(), "%.3f") + "\n";
+  }
+  return csv;
+}
+
+// ---- Figure 2: convergence ----
+
+struct Range {
+  double low = 0.0, high = 0.0;
+};
+
+// The y range of a whole-history panel: every estimate after the first row, the smoother's
+// value and the truth, padded by a tenth.
+Range FullRange(const std::vector<double>& estimates, const std::vector<double>& extras) {
+  double low = HUGE_VAL, high = -HUGE_VAL;
+  for (double v : estimates) {
+    if (std::isfinite(v)) low = std::min(low, v), high = std::max(high, v);
+  }
+  for (double v : extras) {
+    if (std::isfinite(v)) low = std::min(low, v), high = std::max(high, v);
+  }
+  if (!(high >= low)) return {-1.0, 1.0};
+  const double pad = std::max(0.1 * (high - low), 1e-3);
+  return {low - pad, high + pad};
+}
+
+// The end of the filter's convergence: the time after which the estimate stays within
+// kConvergedFraction of its initial distance from the final value.
+double ConvergedTime(const std::vector<KalmanHistoryRow>& history, bool heading) {
+  if (history.empty()) return 0.0;
+  auto value = [&](size_t i) { return heading ? history[i].heading_misalignment_rad : history[i].tilt_error_rad; };
+  const double final_value = value(history.size() - 1);
+  const double tolerance = kConvergedFraction * std::abs(value(0) - final_value);
+  for (size_t i = history.size(); i-- > 0;) {
+    if (std::abs(value(i) - final_value) > tolerance) return history[std::min(i + 1, history.size() - 1)].time_s;
+  }
+  return history.front().time_s;
+}
+
+// The zoom: kZoomSigmas of the larger final sigma about the final filter estimate, widened to
+// show the smoother's value and the truth.
+Range ZoomRange(double final_estimate, double final_sigma, const std::vector<double>& extras,
+                const std::vector<double>& sigmas) {
+  double half = kZoomSigmas * (std::isfinite(final_sigma) ? final_sigma : 0.0);
+  for (double s : sigmas) {
+    if (std::isfinite(s)) half = std::max(half, kZoomSigmas * s);
+  }
+  for (double v : extras) {
+    if (std::isfinite(v)) half = std::max(half, 1.3 * std::abs(v - final_estimate));
+  }
+  half = std::max(half, 1e-5);
+  if (!std::isfinite(final_estimate)) return {-1.0, 1.0};
+  return {final_estimate - half, final_estimate + half};
+}
+
+// ---- Figure 3: LDV speed ----
+
+struct LdvSpeeds {
+  double time_s;
+  double janus_mps, single_mps, calibrated_mps;
+};
+
+std::vector<LdvSpeeds> LdvSpeedSeries(const Dataset& d, const LdvCalibration& calibration) {
+  std::vector<LdvSpeeds> out;
+  out.reserve(d.ldv.samples.size());
+  const LdvCalibration design;  // no tilt error: the LDV's raw output, as the paper's Fig. 7
+  for (const LdvSample& s : d.ldv.samples) {
+    Eigen::Vector3d janus, single, calibrated;
+    const bool ok = CalibratedLdvVelocity_m(s, d.ldv.mode, d.config.ldv, design, LdvVelocityModel::kJanusSpeed, &janus) &&
+                    CalibratedLdvVelocity_m(s, d.ldv.mode, d.config.ldv, design, LdvVelocityModel::kSingleBeam, &single) &&
+                    CalibratedLdvVelocity_m(s, d.ldv.mode, d.config.ldv, calibration, LdvVelocityModel::kJanusSpeed,
+                                            &calibrated);
+    if (ok) out.push_back({s.time_s, janus.y(), single.y(), calibrated.y()});
+  }
+  return out;
+}
+
+double TruthSpeedAt(const Dataset& d, double time_s) {
+  if (d.truth.empty()) return kNaN;
+  auto it = std::lower_bound(d.truth.begin(), d.truth.end(), time_s,
+                             [](const TruthSample& t, double x) { return t.time_s < x; });
+  if (it == d.truth.end()) it = std::prev(it);
+  return it->v_n_mps.norm();
+}
+
+// ---- report.md helpers ----
+
+std::string Row(const std::vector<std::string>& cells) {
+  std::string row = "|";
+  for (const std::string& c : cells) row += " " + c + " |";
+  return row + "\n";
+}
+
+std::string FigureBlock(int number, const ReportFigure& f, const std::string& error) {
+  std::string data;
+  for (const std::string& file : f.data_files) data += (data.empty() ? "" : ", ") + ("`" + file + "`");
+  std::string text;
+  if (f.drawn) {
+    text += "![Figure " + std::to_string(number) + "](" + f.png + ")\n\n";
+  } else {
+    text += "> Figure " + std::to_string(number) + " was not drawn" + (error.empty() ? "" : ": " + error) + ".\n\n";
+  }
+  text += "*Figure " + std::to_string(number) + ". " + f.caption + "* Data: " + data + "; script: `" + f.script +
+          "`.\n\n";
+  return text;
+}
+
+std::string DrRow(const std::string& label, const DeadReckoningSummary& s) {
+  return Row({label, Num(s.max_horizontal_error_m, "%.2f"), Num(s.max_error_percent, "%.4f"),
+              Num(s.max_error_time_s, "%.0f"), Num(s.final_horizontal_error_m, "%.2f"),
+              Num(s.final_error_percent, "%.4f"), Num(s.distance_m / 1000.0, "%.2f")});
+}
+
+}  // namespace
+
+ReportOutcome WriteCalibrationReport(const std::string& directory, const CalibrationReportInputs& in,
+                                     const ReportOptions& options, ProgressCallback progress) {
+  const auto report = [&](double f) {
+    if (progress) progress(f);
+  };
+  if (in.dataset == nullptr) throw InputError("report: no dataset given");
+  std::string why;
+  if (!options.IsValid(&why)) throw InputError("report options: " + why);
+  const Dataset& d = *in.dataset;
+  if (d.gnss.empty()) throw InputError("report: the dataset has no DGPS data");
+  std::error_code error;
+  std::filesystem::create_directories(directory, error);
+  if (error) throw InputError::In(directory, "cannot create directory: " + error.message());
+  ReportWriter out(directory);
+  ReportOutcome outcome;
+  outcome.report_path = out.Path("report.md");
+  report(0.0);
+
+  // ---- Dead reckoning: before (no calibration), after, and the fore beam alone (Figs. 8, 10, 11).
+  DeadReckoningOptions janus = options.dead_reckoning;
+  janus.velocity_model = LdvVelocityModel::kJanusSpeed;
+  janus.lever_arm_source = LeverArmSource::kDataset;
+  DeadReckoningOptions calibrated = janus;
+  // The lever arm is the calibration's only if it estimated one (as `ldvcal deadreckon` does).
+  if (in.result.Find("ldv_lever_arm_x_m") != nullptr) calibrated.lever_arm_source = LeverArmSource::kCalibration;
+  // The smoother's gyro bias, where the calibration has one, frees the alignment from its
+  // turn-on-bias heading limit (docs/alignment.md §5), as `ldvcal deadreckon` does by default.
+  UseCalibratedGyroBias(in.result, &calibrated);
+  DeadReckoningOptions single = calibrated;
+  single.velocity_model = LdvVelocityModel::kSingleBeam;
+  const DeadReckoningResult dr_before = DeadReckon(d, LdvCalibration{}, janus);
+  report(0.15);
+  const DeadReckoningResult dr_after = DeadReckon(d, in.result.calibration, calibrated);
+  report(0.3);
+  const DeadReckoningResult dr_single = DeadReckon(d, in.result.calibration, single);
+  report(0.45);
+  outcome.dead_reckoning_before = dr_before.summary;
+  outcome.dead_reckoning_after = dr_after.summary;
+  outcome.dead_reckoning_single_beam = dr_single.summary;
+
+  // ---- The filter history for Figs. 4/9.
+  std::vector<KalmanHistoryRow> history = in.filter_history;
+  std::string filter_method = in.filter_method.empty() ? "kf" : in.filter_method;
+  if (history.empty()) {
+    KalmanOptions filter = options.filter;
+    filter.variant = KalmanVariant::kPaperA;
+    filter_method = KalmanMethodName(filter.variant);
+    history = RunKalmanCalibration(d, filter, [&](double f) { report(0.45 + 0.4 * f); }).history;
+  }
+  report(0.85);
+
+  const DriveFacts facts = FactsOf(d);
+  const GnssSample& g0 = d.gnss.front();
+  const geodesy::LocalEnu enu({g0.lat_rad, g0.lon_rad, g0.height_m});
+
+  // ---- Figure data and scripts.
+  std::vector<ReportFigure> figures;
+
+  {  // Figure 1: track.
+    std::vector<std::pair<double, Eigen::Vector3d>> dgps, estimate;
+    for (const GnssSample& g : d.gnss) dgps.emplace_back(g.time_s, enu.Forward({g.lat_rad, g.lon_rad, g.height_m}));
+    for (const NavState& s : in.estimated_track) estimate.emplace_back(s.time_s, enu.Forward(s.position));
+    out.Write("track_dgps.csv", EnCsv("DGPS antenna positions, ENU metres from the first fix", dgps,
+                                      Stride(dgps.size(), options.max_plot_points)));
+    ReportFigure f{"track.png", "track.gp", {"track_dgps.csv", "dr_before.csv", "dr_after.csv"}, "", false};
+    std::string plot = "plot 'track_dgps.csv' every ::1 using ($2/1000):($3/1000) with lines lw 4 lc rgb '#1f77b4' "
+                       "title 'DGPS (reference)'";
+    if (!estimate.empty()) {
+      out.Write("track_estimate.csv", EnCsv(in.result.method + ": estimated IMU positions at the nodes, ENU metres",
+                                            estimate, Stride(estimate.size(), options.max_plot_points)));
+      f.data_files.push_back("track_estimate.csv");
+      plot += ", \\\n     'track_estimate.csv' every ::1 using ($2/1000):($3/1000) with lines lw 1.5 lc rgb "
+              "'#ff7f0e' title '" + in.result.method + " estimate'";
+    }
+    plot += ", \\\n     'dr_before.csv' every ::1 using ($6/1000):($7/1000) with lines lw 2 dt 2 lc rgb '#d62728' "
+            "title 'dead reckoning, before calibration'"
+            ", \\\n     'dr_after.csv' every ::1 using ($6/1000):($7/1000) with lines lw 2 lc rgb '#2ca02c' "
+            "title 'dead reckoning, after calibration'"
+            ", \\\n     'track_dgps.csv' every ::1::1 using ($2/1000):($3/1000) with points pt 7 ps 2.5 lc rgb "
+            "'black' title 'start'"
+            ", \\\n     'dr_after.csv' every ::" + std::to_string(std::max<size_t>(dr_after.errors.size(), 1)) +
+            "::" + std::to_string(std::max<size_t>(dr_after.errors.size(), 1)) +
+            " using ($6/1000):($7/1000) with points pt 9 ps 2.5 lc rgb '#2ca02c' "
+            "title 'end, after calibration'\n";
+    // The right panel: a square about the DGPS end point, wide enough for the calibrated end.
+    const Eigen::Vector3d end = dgps.back().second;
+    const double half_km = std::max(3.0 * dr_after.summary.final_horizontal_error_m, 50.0) / 1000.0;
+    auto range = [](double centre, double half) { return "[" + Num(centre - half) + ":" + Num(centre + half) + "]"; };
+    std::string script = ScriptHeader("track.png", "") +
+                         "unset title\nset multiplot layout 1,2 title \"Track: DGPS, and LDV + gyro dead reckoning "
+                         "before and after calibration (" + in.result.method + ")\"\n"
+                         "set xlabel 'East (km)'\nset ylabel 'North (km)'\nset size ratio -1\n"
+                         "set key outside bottom center vertical maxrows 3\n"
+                         "set title 'the whole drive'\n" + plot +
+                         "set title sprintf('close-up of the end, %.0f m across', " + Num(2000.0 * half_km) + ")\n"
+                         "unset key\n"
+                         "set xrange " + range(end.x() / 1000.0, half_km) + "\nset yrange " +
+                         range(end.y() / 1000.0, half_km) + "\n" + plot + "unset multiplot\n";
+    out.Write("track.gp", script);
+    f.caption = "Track of the drive in the East-North frame of the first DGPS fix: DGPS (the reference), "
+                "the LDV + gyro dead reckoning from the end of the static alignment without calibration "
+                "(red, dashed) and with the calibration (green)" +
+                std::string(estimate.empty() ? "" : ", and the " + in.result.method + "'s estimated track") +
+                "; on the right a close-up about the DGPS end point (the calibrated dead reckoning's end "
+                "marked), as wide as three times its final error. The analogue of the paper's Fig. 6.";
+    figures.push_back(f);
+  }
+
+  const CalibrationResult* smoother = SmootherResult(in);
+  auto smoother_value = [&](const std::string& name, bool sigma) {
+    const CalibrationParameter* p = smoother ? smoother->Find(name) : nullptr;
+    return p ? (sigma ? p->sigma : p->value) : kNaN;
+  };
+  {  // Figure 2: convergence of the heading misalignment and tilt error (Figs. 4, 9).
+    std::string csv = "# " + filter_method +
+                      " filter history: LDV heading misalignment and mean tilt error with 1-sigma from P, "
+                      "degrees (SPEC signs: heading > 0 = LDV forward axis counter-clockwise of the IMU's; "
+                      "tilt error = true - design)\n"
+                      "time_s,heading_misalignment_deg,heading_sigma_deg,tilt_error_deg,tilt_sigma_deg\n";
+    std::vector<double> headings, tilts;
+    for (size_t i = 0; i < history.size(); ++i) {
+      const KalmanHistoryRow& h = history[i];
+      csv += Num(h.time_s) + "," + Num(h.heading_misalignment_rad * kRadToDeg) + "," + Num(h.heading_sigma_rad * kRadToDeg) +
+             "," + Num(h.tilt_error_rad * kRadToDeg) + "," + Num(h.tilt_sigma_rad * kRadToDeg) + "\n";
+      if (i > 0) headings.push_back(h.heading_misalignment_rad * kRadToDeg), tilts.push_back(h.tilt_error_rad * kRadToDeg);
+    }
+    out.Write("convergence.csv", csv);
+    const double sh = smoother_value("heading_misalignment_deg", false), ssh = smoother_value("heading_misalignment_deg", true);
+    const double st = smoother_value("tilt_error_deg", false), sst = smoother_value("tilt_error_deg", true);
+    const double th = Truth(d, "heading_misalignment_deg").value_or(kNaN), tt = Truth(d, "tilt_error_deg").value_or(kNaN);
+    const KalmanHistoryRow last = history.empty() ? KalmanHistoryRow{} : history.back();
+    const Range full_h = FullRange(headings, {sh, th}), full_t = FullRange(tilts, {st, tt});
+    const Range zoom_h = ZoomRange(last.heading_misalignment_rad * kRadToDeg, last.heading_sigma_rad * kRadToDeg, {sh, th}, {ssh});
+    const Range zoom_t = ZoomRange(last.tilt_error_rad * kRadToDeg, last.tilt_sigma_rad * kRadToDeg, {st, tt}, {sst});
+    const double t0 = history.empty() ? facts.start_s : history.front().time_s;
+    const double t1 = history.empty() ? facts.end_s : history.back().time_s;
+    const bool have_smoother = std::isfinite(sh) && std::isfinite(st);
+    auto window_end = [&](bool heading) {
+      const double converged = ConvergedTime(history, heading);
+      return std::min(t1, t0 + std::max(kConvergenceWindows * (converged - t0), kMinConvergenceWindowS));
+    };
+    const double start_end_h = window_end(true), start_end_t = window_end(false);
+    const bool have_truth = std::isfinite(th) && std::isfinite(tt);
+
+    std::string gp = ScriptHeader("convergence.png", "") +
+                     "unset title\n"
+                     "# the smoother's estimate and 1-sigma (NaN: no smoother result), the truth (NaN: unknown)\n"
+                     "smoother_heading = " + GpNum(sh) + "\nsmoother_heading_sigma = " + GpNum(ssh) +
+                     "\nsmoother_tilt = " + GpNum(st) + "\nsmoother_tilt_sigma = " + GpNum(sst) +
+                     "\ntruth_heading = " + GpNum(th) + "\ntruth_tilt = " + GpNum(tt) + "\n" +
+                     "set multiplot layout 3,2 title \"" + filter_method +
+                     " filter convergence of (a) the heading misalignment and (b) the tilt error, ±1σ (paper Figs. 4, 9)" +
+                     (have_smoother ? ", beside the batch smoother's estimate ±1σ" : "") + "\"\n" +
+                     "set samples 2\nset format y '%g'\n"
+                     "set style fill transparent solid 0.25 noborder\n"
+                     "set xlabel 'time (s)'\n";
+    auto panel = [&](const std::string& title, const std::string& ylabel, int value_col, int sigma_col,
+                     const Range& range, double x_end, const std::string& sv, const std::string& ss,
+                     const std::string& tv) {
+      // The legend only where the curves leave room: bottom right of the start-of-drive panels.
+      std::string p = "set title '" + title + "'\nset ylabel '" + ylabel + "'\nset yrange [" + Num(range.low) + ":" +
+                      Num(range.high) + "]\nset xrange [" + Num(t0) + ":" + Num(x_end) + "]\n" +
+                      (x_end < t1 ? "set key bottom right opaque box\n" : "unset key\n");
+      const std::string v = "$" + std::to_string(value_col), s = "$" + std::to_string(sigma_col);
+      p += "plot 'convergence.csv' every ::1 using 1:(" + v + "-" + s + "):(" + v + "+" + s +
+           ") with filledcurves lc rgb '#1f77b4' title 'filter ±1σ', \\\n"
+           "     '' every ::1 using 1:" + std::to_string(value_col) + " with lines lw 2 lc rgb '#1f77b4' title 'filter estimate'";
+      if (have_smoother) {
+        p += ", \\\n     '+' using 1:(" + sv + "-" + ss + "):(" + sv + "+" + ss +
+             ") with filledcurves lc rgb '#ff7f0e' title 'smoother ±1σ', \\\n"
+             "     " + sv + " with lines lw 2 lc rgb '#ff7f0e' title 'smoother estimate'";
+      }
+      if (have_truth) p += ", \\\n     " + tv + " with lines lw 1.5 dt 2 lc rgb 'black' title 'truth'";
+      return p + "\n";
+    };
+    gp += panel("(a) heading misalignment φmψ, the first " + Num(start_end_h - t0, "%.0f") + " s", "φmψ (deg)", 2, 3,
+                full_h, start_end_h, "smoother_heading", "smoother_heading_sigma", "truth_heading");
+    gp += panel("(b) tilt error δθ, the first " + Num(start_end_t - t0, "%.0f") + " s", "δθ (deg)", 4, 5, full_t,
+                start_end_t, "smoother_tilt", "smoother_tilt_sigma", "truth_tilt");
+    gp += panel("(a) φmψ, whole drive, zoom on the final value", "φmψ (deg)", 2, 3, zoom_h, t1, "smoother_heading",
+                "smoother_heading_sigma", "truth_heading");
+    gp += panel("(b) δθ, whole drive, zoom on the final value", "δθ (deg)", 4, 5, zoom_t, t1, "smoother_tilt",
+                "smoother_tilt_sigma", "truth_tilt");
+    auto sigma_panel = [&](const std::string& title, int sigma_col, const std::string& ss) {
+      std::string p = "set title '" + title + "'\nset ylabel '1σ (deg)'\nset logscale y\nset yrange [*:*]\n"
+                      "set xrange [" + Num(t0) + ":" + Num(t1) + "]\nset key top right\n"
+                      "plot 'convergence.csv' every ::1 using 1:" + std::to_string(sigma_col) +
+                      " with lines lw 2 lc rgb '#1f77b4' title 'filter 1σ'";
+      if (have_smoother) p += ", \\\n     " + ss + " with lines lw 2 lc rgb '#ff7f0e' title 'smoother 1σ'";
+      return p + "\nunset logscale y\n";
+    };
+    gp += sigma_panel("(a) 1σ of φmψ", 3, "smoother_heading_sigma");
+    gp += sigma_panel("(b) 1σ of δθ", 5, "smoother_tilt_sigma");
+    gp += "unset multiplot\n";
+    out.Write("convergence.gp", gp);
+    figures.push_back({"convergence.png", "convergence.gp", {"convergence.csv"},
+                       "The paper's filter (" + filter_method +
+                           ") estimating the LDV heading misalignment φmψ (left) and the mean beam tilt error δθ "
+                           "(right) over the drive, with its ±1σ band from the covariance P: the start of the drive "
+                           "where it converges (top), the whole drive zoomed on the final value (middle) and the "
+                           "1σ on a log scale (bottom)" +
+                           (have_smoother ? "; the batch smoother's estimate and ±1σ in orange" : "") +
+                           (have_truth ? "; the simulation's truth dashed" : "") +
+                           ". The paper's Figs. 4 (simulation) and 9 (experiment). Turns are where the heading "
+                           "misalignment's σ drops.",
+                       false});
+  }
+
+  {  // Figure 3: LDV speed, Janus against the fore beam alone (Fig. 7).
+    const std::vector<LdvSpeeds> speeds = LdvSpeedSeries(d, in.result.calibration);
+    const size_t stride = Stride(speeds.size(), options.max_plot_points);
+    const std::string header =
+        "time_s,janus_mps,single_beam_mps,janus_calibrated_mps,truth_speed_mps\n";
+    std::string whole = "# LDV speed along Y_m: Janus pair (eq. 11) and fore beam alone (eq. 3) at the design tilt "
+                        "(the raw output), and the Janus speed with the calibrated tilt; truth: |v| of the IMU "
+                        "(simulation only, else nan)\n" + header;
+    for (size_t i = 0; i < speeds.size(); i += stride) {
+      const LdvSpeeds& s = speeds[i];
+      whole += Num(s.time_s) + "," + Num(s.janus_mps, "%.5f") + "," + Num(s.single_mps, "%.5f") + "," +
+               Num(s.calibrated_mps, "%.5f") + "," + Num(TruthSpeedAt(d, s.time_s), "%.5f") + "\n";
+    }
+    out.Write("ldv_speed.csv", whole);
+    const double moving_end = speeds.empty() ? facts.end_s : speeds.back().time_s;
+    const double c0 = std::max(facts.static_end_s, 0.5 * (facts.static_end_s + moving_end));
+    const double c1 = std::min(moving_end, c0 + options.ldv_closeup_s);
+    std::string closeup = "# the same at every sample, " + Num(c0, "%.1f") + "-" + Num(c1, "%.1f") + " s\n" + header;
+    for (const LdvSpeeds& s : speeds) {
+      if (s.time_s < c0 || s.time_s > c1) continue;
+      closeup += Num(s.time_s) + "," + Num(s.janus_mps, "%.5f") + "," + Num(s.single_mps, "%.5f") + "," +
+                 Num(s.calibrated_mps, "%.5f") + "," + Num(TruthSpeedAt(d, s.time_s), "%.5f") + "\n";
+    }
+    out.Write("ldv_speed_closeup.csv", closeup);
+    const bool frequencies = d.ldv.mode == LdvMode::kFrequencies;
+    const std::string curves =
+        " every ::1 using 1:3 with lines lw 1 lc rgb '#d62728' title 'single beam (fore, eq. 3), design tilt', \\\n"
+        "     '' every ::1 using 1:2 with lines lw 2 lc rgb '#1f77b4' title 'Janus (eq. 11), design tilt', \\\n"
+        "     '' every ::1 using 1:4 with lines lw 1.5 lc rgb '#2ca02c' title 'Janus, calibrated tilt'" +
+        std::string(d.truth.empty() ? "" : ", \\\n     '' every ::1 using 1:5 with lines lw 1 dt 2 lc rgb 'black' "
+                                           "title 'true speed (truth.csv)'") + "\n";
+    out.Write("ldv_speed.gp", ScriptHeader("ldv_speed.png", "") +
+                                  "set multiplot layout 2,1 title \"LDV speed: Janus pair against the fore beam "
+                                  "alone (paper Fig. 7)\"\n"
+                                  "set xlabel 'time (s)'\nset ylabel 'speed (m/s)'\nset key bottom right opaque box\n"
+                                  "set autoscale xfix\n"
+                                  "set title 'the whole drive'\n"
+                                  "plot 'ldv_speed.csv'" + curves +
+                                  "set title sprintf('close-up, %g-%g s, every sample', " + Num(c0, "%.1f") + ", " +
+                                  Num(c1, "%.1f") + ")\n"
+                                  "plot 'ldv_speed_closeup.csv'" + curves + "unset multiplot\n");
+    figures.push_back({"ldv_speed.png", "ldv_speed.gp", {"ldv_speed.csv", "ldv_speed_closeup.csv"},
+                       std::string("LDV speed over the whole drive (top) and a close-up at every sample (bottom): the "
+                                   "fore beam alone at the design tilt (eq. 3, red), the Janus pair at the design "
+                                   "tilt (eq. 11, blue), which jolts move far less, and the Janus speed with the "
+                                   "calibrated tilt error (green)") +
+                           (d.truth.empty() ? "" : ", beside the true speed (dashed)") +
+                           (frequencies ? "" : ". This dataset gives a combined speed (v_mps), so the single-beam "
+                                               "curve equals the Janus one") +
+                           ". The paper's Fig. 7.",
+                       false});
+  }
+
+  {  // Figure 4: dead-reckoning error (Figs. 8, 10, 11).
+    out.Write("dr_before.csv", DrCsv("before calibration (Janus, design tilt, no misalignment)", dr_before, enu));
+    out.Write("dr_after.csv", DrCsv("after calibration (Janus, " + in.result.method + ")", dr_after, enu));
+    out.Write("dr_single_beam.csv", DrCsv("single (fore) beam with the calibration (" + in.result.method + ")",
+                                          dr_single, enu));
+    auto panel = [](const std::string& title, const std::string& file, double max_m) {
+      return "set title '" + title + " (max " + Num(max_m, "%.2f") + " m)'\n"
+             "plot '" + file + "' every ::1 using 1:5 with lines lw 2 lc rgb 'black' title 'horizontal', \\\n"
+             "     '' every ::1 using 1:3 with lines lw 1 lc rgb '#1f77b4' title 'East', \\\n"
+             "     '' every ::1 using 1:4 with lines lw 1 lc rgb '#d62728' title 'North'\n";
+    };
+    out.Write("dead_reckoning_error.gp",
+              ScriptHeader("dead_reckoning_error.png", "") +
+                  "set multiplot layout 2,2 title \"LDV + gyro dead reckoning minus DGPS (paper Figs. 8, 10, 11)\"\n"
+                  "set xlabel 'time (s)'\nset ylabel 'position error (m)'\nset key top left opaque box\n"
+                  "set autoscale xfix\n" +
+                  panel("before calibration (Fig. 8)", "dr_before.csv", dr_before.summary.max_horizontal_error_m) +
+                  panel("after calibration, Janus (Fig. 10)", "dr_after.csv", dr_after.summary.max_horizontal_error_m) +
+                  panel("after calibration, fore beam alone (Fig. 11)", "dr_single_beam.csv",
+                        dr_single.summary.max_horizontal_error_m) +
+                  "set title 'horizontal error of all three, log scale'\nset logscale y\nset ylabel 'horizontal error (m)'\n"
+                  "plot 'dr_before.csv' every ::1 using 1:($5 > 0 ? $5 : NaN) with lines lw 2 dt 2 lc rgb '#d62728' "
+                  "title 'before', \\\n"
+                  "     'dr_after.csv' every ::1 using 1:($5 > 0 ? $5 : NaN) with lines lw 2 lc rgb '#2ca02c' "
+                  "title 'after (Janus)', \\\n"
+                  "     'dr_single_beam.csv' every ::1 using 1:($5 > 0 ? $5 : NaN) with lines lw 2 lc rgb "
+                  "'#9467bd' title 'after (single beam)'\n"
+                  "unset multiplot\n");
+    figures.push_back({"dead_reckoning_error.png", "dead_reckoning_error.gp",
+                       {"dr_before.csv", "dr_after.csv", "dr_single_beam.csv"},
+                       "Dead-reckoned position (LDV speed and gyros from the end of the static alignment) minus "
+                       "DGPS, East, North and horizontal, over time: before calibration (the paper's Fig. 8), "
+                       "after calibration with the Janus pair (Fig. 10), after calibration with the fore beam "
+                       "alone (Fig. 11), and the three horizontal errors on a log scale.",
+                       false});
+  }
+  report(0.9);
+
+  // ---- Draw.
+  if (options.draw_figures) {
+    for (ReportFigure& f : figures) {
+      // A PNG left from an earlier report must not pass for this one's.
+      std::error_code stale;
+      std::filesystem::remove(out.Path(f.png), stale);
+      const GnuplotStatus status = RunGnuplot(options.gnuplot_command, directory, f.script);
+      std::error_code size_error;
+      const auto bytes = std::filesystem::file_size(out.Path(f.png), size_error);
+      f.drawn = status.ok && !size_error && bytes > 0;
+      if (!f.drawn && outcome.figure_error.empty()) {
+        outcome.figure_error = status.ok ? f.script + " ran but wrote no " + f.png : status.message;
+      }
+      if (!status.ok && status.message.rfind("gnuplot not found", 0) == 0) break;  // no point trying the rest
+    }
+  }
+  report(0.97);
+
+  // ---- report.md.
+  const CalibrationResult& r = in.result;
+  const std::vector<std::string> poorly = PoorlyObservableWarnings(r);
+  std::string md = "# ldvcal calibration report\n\n";
+  if (!in.command_line.empty()) md += "Produced by `" + in.command_line + "`.\n\n";
+  md += "Dataset: `" + in.dataset_label + "`. Method: **" + r.method + "** (" + Num(r.runtime_s, "%.2f") + " s).\n\n";
+
+  md += "## 1. Summary\n\n";
+  if (poorly.empty()) {
+    md += "**Verdict: every estimated LDV parameter is observable on this drive.**\n\n";
+  } else {
+    md += "**Verdict: POORLY OBSERVABLE parameters — do not use them:**\n\n";
+    for (const std::string& w : poorly) md += "- " + w + "\n";
+    md += "\n";
+  }
+  for (const char* name : {"heading_misalignment_deg", "tilt_error_deg"}) {
+    if (const CalibrationParameter* p = r.Find(name)) {
+      md += "- " + std::string(name) + " = **" + ValueAtSigma(p->value, p->sigma) + " ± " + Num(p->sigma, "%.3g") +
+            " " + ParameterUnit(name) + "** (1σ)\n";
+    }
+  }
+  md += "- dead reckoning, max horizontal error: " + Num(dr_before.summary.max_horizontal_error_m, "%.2f") +
+        " m before calibration, " + Num(dr_after.summary.max_horizontal_error_m, "%.2f") + " m after, " +
+        Num(dr_single.summary.max_horizontal_error_m, "%.2f") + " m with the fore beam alone (paper §3.2: 253 m, "
+        "5.2 m, 22 m)\n";
+  md += "- drive: " + Num(facts.end_s - facts.start_s, "%.0f") + " s of IMU data, static alignment to " +
+        Num(facts.static_end_s, "%.0f") + " s, " + Num(dr_after.summary.distance_m / 1000.0, "%.2f") +
+        " km dead-reckoned, total turning " + Num(facts.turning_deg, "%.0f") +
+        " deg (gyros after the alignment, rest rate removed), " +
+        std::to_string(d.imu.size()) + " IMU / " + std::to_string(d.ldv.samples.size()) + " LDV (" +
+        (d.ldv.mode == LdvMode::kFrequencies ? "f1, f2" : "v_mps") + ") / " + std::to_string(d.gnss.size()) +
+        " DGPS samples\n\n";
+  md += FigureBlock(1, figures[0], outcome.figure_error);
+
+  md += "## 2. Configuration\n\n";
+  if (in.configuration_text.empty()) {
+    md += "Defaults (docs/configuration.md).\n\n";
+  } else {
+    md += "```\n" + in.configuration_text + (in.configuration_text.back() == '\n' ? "" : "\n") + "```\n\n";
+  }
+
+  md += "## 3. Calibration estimates\n\n";
+  md += "Every estimate with its 1σ from the method's own covariance, in the unit of its name (SPEC §5).";
+  const bool have_truth = !d.truth_values.empty();
+  if (have_truth) md += " The truth is the simulation's (truth.yaml); error = estimate − truth.";
+  md += "\n\n";
+  std::vector<std::string> head = {"parameter", "estimate", "± 1σ", "unit", "observable"};
+  if (have_truth) head.insert(head.end(), {"truth", "error", "error / σ"});
+  head.push_back("sign convention");
+  md += Row(head);
+  md += Row(std::vector<std::string>(head.size(), "---"));
+  for (const CalibrationParameter& p : r.parameters) {
+    std::vector<std::string> row = {"`" + p.name + "`", ValueAtSigma(p.value, p.sigma), Num(p.sigma, "%.3g"),
+                                    ParameterUnit(p.name), p.observable ? "yes" : "**no**"};
+    if (have_truth) {
+      const std::optional<double> t = Truth(d, p.name);
+      row.push_back(t ? Num(*t, "%.6g") : "");
+      row.push_back(t ? Num(p.value - *t, "%+.3g") : "");
+      row.push_back(t && std::isfinite(p.sigma) && p.sigma > 0 ? Num((p.value - *t) / p.sigma, "%+.2f") : "");
+    }
+    row.push_back(SignConvention(p.name));
+    md += Row(row);
+  }
+  md += "\nFrames (SPEC §2): n = East-North-Up; b = IMU body, X right, Y forward, Z up; m = LDV frame, Y_m along "
+        "the direction of travel, beams in its Y-Z plane at the design angle θd = " +
+        Num(d.config.ldv.design_tilt_rad * kRadToDeg, "%.3g") + " deg from Y_m (fore beam forward-down, aft beam "
+        "aft-down). C_a_b takes b-vectors to a.\n\n";
+  md += FigureBlock(2, figures[1], outcome.figure_error);
+
+  md += "## 4. Observability\n\n";
+  md += "A parameter is reported observable when the method's covariance gives it a finite σ below the method's "
+        "threshold and it is not correlated to ±1 with another LDV parameter (docs/report.md).\n\n";
+  md += Row({"LDV parameter", "σ", "unit", "verdict"}) + Row({"---", "---", "---", "---"});
+  for (const CalibrationParameter& p : r.parameters) {
+    if (!IsLdvParameter(p.name)) continue;
+    md += Row({"`" + p.name + "`", Num(p.sigma, "%.3g"), ParameterUnit(p.name),
+               p.observable ? "observable" : "**poorly observable**"});
+  }
+  md += "\n";
+  if (!poorly.empty()) {
+    for (const std::string& w : poorly) md += "- **warning:** " + w + "\n";
+    md += "\n";
+  }
+  if (!r.warnings.empty()) {
+    md += "Messages of the method:\n\n";
+    for (const std::string& w : r.warnings) md += "- " + w + "\n";
+    md += "\n";
+  }
+  md += "Excitation: " + Num(facts.turning_deg, "%.0f") +
+        " deg of turning after the alignment (the heading misalignment is separated from the INS heading error "
+        "by turns, the paper's §3.1).\n\n";
+
+  md += "## 5. Correlation matrix\n\n";
+  const Eigen::MatrixXd rho = CorrelationMatrix(r);
+  if (rho.rows() == 0 || rho.rows() != static_cast<Eigen::Index>(r.covariance_names.size())) {
+    md += "The method reports no covariance.\n\n";
+  } else {
+    md += "ρ_ij = P_ij / (σ_i σ_j) of the estimated parameters (rows and columns in this order).\n\n";
+    std::vector<std::string> h = {""};
+    for (size_t j = 0; j < r.covariance_names.size(); ++j) h.push_back(std::to_string(j + 1));
+    md += Row(h) + Row(std::vector<std::string>(h.size(), "---"));
+    for (Eigen::Index i = 0; i < rho.rows(); ++i) {
+      std::vector<std::string> row = {std::to_string(i + 1) + " `" + r.covariance_names[i] + "`"};
+      for (Eigen::Index j = 0; j < rho.cols(); ++j) row.push_back(Num(rho(i, j), "%+.3f"));
+      md += Row(row);
+    }
+    md += "\n";
+  }
+
+  md += "## 6. Residuals per sensor\n\n";
+  if (in.residuals.empty()) {
+    md += "The " + r.method + " method reports no residual statistics (the batch smoother does: run "
+          "`--method smoother`). The dead-reckoning errors of §7 are an independent check of the LDV calibration "
+          "against DGPS.\n\n";
+  } else {
+    md += "At the solution. Raw RMS in the sensor's unit; normalised = divided by its noise σ, so that an RMS "
+          "near 1 means the noise model fits.\n\n";
+    md += Row({"sensor", "blocks", "RMS (raw)", "unit", "RMS (normalised)", "max abs (normalised)"}) +
+          Row({"---", "---", "---", "---", "---", "---"});
+    for (const SensorResidualStatistics& s : in.residuals) {
+      md += Row({s.sensor, std::to_string(s.count), Num(s.rms_raw, "%.4g"), s.unit, Num(s.rms_normalised, "%.3f"),
+                 Num(s.max_abs_normalised, "%.2f")});
+    }
+    md += "\n";
+  }
+  md += FigureBlock(3, figures[2], outcome.figure_error);
+
+  md += "## 7. Dead reckoning\n\n";
+  md += "LDV + gyro dead reckoning from the end of the static alignment (" +
+        std::string(LdvVelocityModelName(janus.velocity_model)) +
+        " velocity model), compared with DGPS at every epoch; percentages of the distance travelled.\n\n";
+  md += Row({"case", "max error (m)", "max (% of distance)", "at (s)", "final error (m)", "final (% of distance)",
+             "distance (km)"}) +
+        Row({"---", "---", "---", "---", "---", "---", "---"});
+  md += DrRow("before calibration (Janus)", dr_before.summary);
+  md += DrRow("after calibration (Janus, " + r.method + ")", dr_after.summary);
+  md += DrRow("after calibration, fore beam alone", dr_single.summary);
+  md += "\n";
+  md += FigureBlock(4, figures[3], outcome.figure_error);
+
+  md += "## 8. Comparison of methods\n\n";
+  if (in.other_results.empty()) {
+    md += "Only " + r.method + " was run (`ldvcal demo` compares every method).\n\n";
+  } else {
+    md += Row({"method", "heading misalignment (deg)", "tilt error (deg)", "runtime (s)"}) +
+          Row({"---", "---", "---", "---"});
+    std::vector<const CalibrationResult*> all = {&r};
+    for (const CalibrationResult& o : in.other_results) all.push_back(&o);
+    for (const CalibrationResult* c : all) {
+      auto cell = [&](const char* name) {
+        const CalibrationParameter* p = c->Find(name);
+        if (p == nullptr) return std::string("-");
+        return ValueAtSigma(p->value, p->sigma) + (std::isfinite(p->sigma) ? " ± " + Num(p->sigma, "%.3g") : "") +
+               (p->observable ? "" : " (poorly observable)");
+      };
+      md += Row({c->method, cell("heading_misalignment_deg"), cell("tilt_error_deg"), Num(c->runtime_s, "%.2f")});
+    }
+    if (have_truth) {
+      md += Row({"truth", Num(Truth(d, "heading_misalignment_deg").value_or(kNaN), "%.6g"),
+                 Num(Truth(d, "tilt_error_deg").value_or(kNaN), "%.6g"), ""});
+    }
+    md += "\n";
+  }
+
+  md += "## 9. Files\n\n";
+  md += "Every figure is drawn by gnuplot from the CSV files beside this report; re-plot one with "
+        "`gnuplot NAME.gp` in this directory.\n\n";
+  for (const std::string& f : out.files()) md += "- `" + f + "`\n";
+  md += "\n";
+  out.Write("report.md", md);
+  outcome.figures = figures;
+  report(1.0);
+  return outcome;
+}
+
+}  // namespace ldvcal::report

@@ -1,0 +1,12 @@
+# The `ldvcal` command line against the bad-input corpus (issue #8): the tests run the built
+# binary, whose path they get at compile time, so the binary is built first.
+add_executable(ldvcal_test_apps cli_corpus_test.cpp)
+ldvcal_configure_target(ldvcal_test_apps)
+target_link_libraries(ldvcal_test_apps PRIVATE ldvcal::io GTest::gtest_main GTest::gmock nlohmann_json::nlohmann_json)
+# io/io_test_util.h: the corpus paths, scratch directories and file helpers of the io tests.
+target_include_directories(ldvcal_test_apps PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_compile_definitions(ldvcal_test_apps PRIVATE
+  LDVCAL_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
+  LDVCAL_CLI="$<TARGET_FILE:ldvcal_cli>")
+add_dependencies(ldvcal_test_apps ldvcal_cli)
+gtest_discover_tests(ldvcal_test_apps DISCOVERY_TIMEOUT 60 PROPERTIES LABELS apps)

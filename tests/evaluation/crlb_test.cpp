@@ -1,0 +1,114 @@
+// The Cramér-Rao bound: evaluated at a zero-residual truth, equal to the smoother's own sigma on
+// noisy data of the same drive, scaling exactly with all the noise, and growing by at most the
+// factor of one noise source when only that source is scaled.
+#include "ldvcal/evaluation/crlb.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+#include "evaluation_test_util.h"
+#include "ldvcal/core/units.h"
+#include "ldvcal/sim/simulate.h"
+
+namespace ldvcal::evaluation {
+namespace {
+
+using testing::ShortPaperSim;
+
+const std::vector<std::string> kParameters = {"heading_misalignment_deg", "pitch_misalignment_deg",
+                                              "tilt_error_deg"};
+
+TEST(Crlb, NoiseFreeScenarioKeepsTheDeclaredNoiseAndTheTrueCalibration) {
+  sim::Scenario s = ShortPaperSim();
+  s.ldv.time_offset_s = 0.02;
+  const sim::Scenario n = NoiseFreeWithTrueCalibration(s);
+  EXPECT_TRUE(n.perfect_sensors);
+  EXPECT_EQ(n.misalignment.heading_rad, s.misalignment.heading_rad);
+  EXPECT_EQ(n.misalignment.pitch_rad, s.misalignment.pitch_rad);
+  EXPECT_EQ(n.ldv.tilt_error_beam1_rad, s.ldv.tilt_error_beam1_rad);
+  EXPECT_EQ(n.ldv.time_offset_s, 0.02);
+  EXPECT_EQ(n.ldv.min_trackable_speed_mps, s.ldv.min_trackable_speed_mps);
+  // The weights the smoother uses come from dataset.yaml: the same as for the noisy data.
+  const SensorConfig a = s.DeclaredSensors(), b = n.DeclaredSensors();
+  EXPECT_EQ(a.imu.gyro_arw_radpsqrts, b.imu.gyro_arw_radpsqrts);
+  EXPECT_EQ(a.imu.accel_vrw_mpspsqrts, b.imu.accel_vrw_mpspsqrts);
+  EXPECT_EQ(a.imu.gyro_bias_radps, b.imu.gyro_bias_radps);
+  EXPECT_EQ(a.imu.accel_bias_mps2, b.imu.accel_bias_mps2);
+  EXPECT_EQ(a.ldv.velocity_noise_mps, b.ldv.velocity_noise_mps);
+  EXPECT_EQ(a.gnss.sigma_enu_m, b.gnss.sigma_enu_m);
+  // And the simulated datasets declare them too.
+  EXPECT_EQ(sim::Simulate(n, 1).config.ldv.velocity_noise_mps, s.ldv.velocity_noise_mps);
+}
+
+TEST(Crlb, TruthIsAZeroResidualPointAndTheBoundMatchesTheSmootherSigma) {
+  const sim::Scenario s = ShortPaperSim();
+  SmootherOptions o;
+  o.num_threads = 1;
+  const CrlbResult crlb = ComputeCrlb(s, o);
+  // The model reproduces the noise-free data: every sensor's whitened residual far below 1.
+  ASSERT_FALSE(crlb.residuals.empty());
+  for (const SensorResidualStatistics& r : crlb.residuals) {
+    EXPECT_LT(r.rms_normalised, 0.1) << r.sensor;
+  }
+  // The parameters are the truth; the bound is finite and positive.
+  for (const std::string& name : kParameters) {
+    ASSERT_TRUE(std::isfinite(crlb.Sigma(name)) && crlb.Sigma(name) > 0.0) << name;
+  }
+  EXPECT_NEAR(crlb.parameters[0].value, 1.0, 1e-12);
+  // On noisy data of the same drive the smoother's sigma is the inverse information at its
+  // estimate, a few sigma from the truth: the same to a few per cent (measured: < 1 %).
+  const SmootherRun noisy = RunSmoother(sim::Simulate(s, 3), o);
+  for (const std::string& name : kParameters) {
+    const double sigma = noisy.result.Find(name)->sigma;
+    EXPECT_NEAR(sigma / crlb.Sigma(name), 1.0, 0.03) << name;
+  }
+}
+
+// Every weight of the model scaled by k: the information scales by 1/k^2, the bound by k.
+// Scaling only the LDV noise by 2 can raise a bound by at most 2 (the other sources' information
+// is unchanged) and at least not lower it.
+TEST(Crlb, BoundScalesWithTheNoise) {
+  const sim::Scenario s = ShortPaperSim();
+  SmootherOptions o;
+  o.num_threads = 1;
+  const CrlbResult base = ComputeCrlb(s, o);
+
+  constexpr double k = 2.0;
+  sim::Scenario all = s;
+  all.imu.gyro_arw_radpsqrts *= k;
+  all.imu.accel_vrw_mpspsqrts *= k;
+  all.imu.gyro_bias_sigma_radps *= k;
+  all.imu.accel_bias_sigma_mps2 *= k;
+  all.ldv.velocity_noise_mps *= k;
+  all.gnss.sigma_enu_m *= k;
+  SmootherOptions all_o = o;
+  all_o.side_slip_sigma_mps *= k;
+  all_o.zero_velocity_sigma_mps *= k;
+  all_o.zero_rotation_sigma_rad *= k;
+  const CrlbResult scaled = ComputeCrlb(all, all_o);
+  for (const std::string& name : kParameters) {
+    EXPECT_NEAR(scaled.Sigma(name) / base.Sigma(name), k, 2e-3 * k) << name;
+  }
+
+  sim::Scenario ldv = s;
+  ldv.ldv.velocity_noise_mps *= k;
+  const CrlbResult ldv_only = ComputeCrlb(ldv, o);
+  for (const std::string& name : kParameters) {
+    const double ratio = ldv_only.Sigma(name) / base.Sigma(name);
+    EXPECT_GE(ratio, 1.0 - 1e-6) << name;
+    EXPECT_LE(ratio, k + 1e-6) << name;
+    std::printf("LDV noise x2: %s bound x%.3f\n", name.c_str(), ratio);
+  }
+  // The mean tilt error is a scale factor of the LDV speed against the DGPS/INS velocity: the
+  // LDV noise dominates it, so its bound grows by most of the factor (measured x1.47: the LDV
+  // holds ~72 % of the tilt's information), more than the heading's (x1.12), which the
+  // no-side-slip constraint and the DGPS track also fix.
+  const double tilt_ratio = ldv_only.Sigma("tilt_error_deg") / base.Sigma("tilt_error_deg");
+  EXPECT_GT(tilt_ratio, 1.3);
+  EXPECT_GT(tilt_ratio, ldv_only.Sigma("heading_misalignment_deg") / base.Sigma("heading_misalignment_deg"));
+}
+
+}  // namespace
+}  // namespace ldvcal::evaluation

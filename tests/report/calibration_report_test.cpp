@@ -1,0 +1,312 @@
+// The whole report on a short simulated drive (tests/data/estimation/kf_short.yaml: 200 s
+// static, two 90 deg turns, 1 deg heading misalignment and tilt error): report.md has every
+// section, every figure is a PNG well above the size of an empty plot, the data files hold
+// their columns, and the numbers in them show what the figures claim (the filter converges,
+// calibration shrinks the dead-reckoning error, the calibrated speed matches the truth).
+
+#include "ldvcal/report/calibration_report.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "ldvcal/core/error.h"
+#include "ldvcal/estimation/kalman_calibrator.h"
+#include "ldvcal/estimation/smoother.h"
+#include "ldvcal/report/gnuplot.h"
+#include "ldvcal/sim/scenario.h"
+#include "ldvcal/sim/simulate.h"
+
+namespace ldvcal::report {
+namespace {
+
+using ::testing::HasSubstr;
+using ::testing::StartsWith;
+
+namespace fs = std::filesystem;
+
+bool HaveGnuplot() { return std::system("command -v gnuplot > /dev/null 2>&1") == 0; }
+
+std::string ReadText(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+// The CSV's column header (the first line not starting with '#') and its data rows.
+struct Csv {
+  std::string header;
+  std::vector<std::vector<double>> rows;
+};
+
+Csv ReadCsv(const fs::path& path) {
+  Csv csv;
+  std::ifstream in(path);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    if (csv.header.empty()) {
+      csv.header = line;
+      continue;
+    }
+    std::vector<double> row;
+    std::stringstream cells(line);
+    std::string cell;
+    while (std::getline(cells, cell, ',')) row.push_back(std::strtod(cell.c_str(), nullptr));
+    csv.rows.push_back(row);
+  }
+  return csv;
+}
+
+struct Shared {
+  Dataset dataset;
+  CalibrationReportInputs inputs;
+  fs::path root;
+};
+
+class ReportOnShortDrive : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    shared_ = new Shared;
+    shared_->root = fs::temp_directory_path() / ("ldvcal_report_test_" + std::to_string(getpid()));
+    fs::remove_all(shared_->root);
+    shared_->dataset =
+        sim::Simulate(sim::LoadScenario(std::string(LDVCAL_TEST_DATA_DIR) + "/estimation/kf_short.yaml"), 3);
+    SmootherOptions smoother;
+    smoother.initialization = SmootherInitialization::kKalmanFilter;
+    const SmootherRun run = RunSmoother(shared_->dataset, smoother);
+    CalibrationReportInputs& in = shared_->inputs;
+    in.dataset = &shared_->dataset;
+    in.dataset_label = "kf_short.yaml, seed 3";
+    in.command_line = "calibration_report_test";
+    in.result = run.result;
+    in.residuals = run.residuals;
+    in.estimated_track = run.trajectory;
+    in.configuration_text = "configuration (defaults)\n  smoother.node_interval_s = 2 s\n";
+    // No filter history: the report runs method A itself.
+    outcome_ = new ReportOutcome(WriteCalibrationReport(Dir().string(), in));
+  }
+  static void TearDownTestSuite() {
+    fs::remove_all(shared_->root);
+    delete outcome_;
+    delete shared_;
+  }
+  static fs::path Dir() { return shared_->root / "report"; }
+
+  static Shared* shared_;
+  static ReportOutcome* outcome_;
+};
+Shared* ReportOnShortDrive::shared_ = nullptr;
+ReportOutcome* ReportOnShortDrive::outcome_ = nullptr;
+
+TEST_F(ReportOnShortDrive, ReportMdHasEverySection) {
+  const std::string md = ReadText(Dir() / "report.md");
+  EXPECT_THAT(md, StartsWith("# ldvcal calibration report\n"));
+  for (const char* heading : {"## 1. Summary", "## 2. Configuration",
+                              "## 3. Calibration estimates", "## 4. Observability", "## 5. Correlation matrix",
+                              "## 6. Residuals per sensor", "## 7. Dead reckoning", "## 8. Comparison of methods",
+                              "## 9. Files"}) {
+    EXPECT_THAT(md, HasSubstr(std::string("\n") + heading + "\n")) << heading;
+  }
+  // Estimates with sigma, units and sign conventions; the verdict; the sensors; the config echo.
+  EXPECT_THAT(md, HasSubstr("| `heading_misalignment_deg` |"));
+  EXPECT_THAT(md, HasSubstr("counter-clockwise"));
+  EXPECT_THAT(md, HasSubstr("| deg |"));
+  EXPECT_THAT(md, HasSubstr("**Verdict:"));
+  for (const char* sensor : {"| imu_rotation |", "| ldv |", "| gnss |"}) EXPECT_THAT(md, HasSubstr(sensor));
+  EXPECT_THAT(md, HasSubstr("smoother.node_interval_s = 2 s"));
+  EXPECT_THAT(md, HasSubstr("1 `heading_misalignment_deg` | +1.000 |"));  // the correlation diagonal
+  // The drive's excitation: two 90 deg turns (the Earth rate, 0.14 deg/min here, removed).
+  std::smatch turning;
+  ASSERT_TRUE(std::regex_search(md, turning, std::regex("total turning ([0-9]+) deg")));
+  EXPECT_NEAR(std::stod(turning[1].str()), 180.0, 2.0);
+  // Each figure referenced with its caption and its paper figure.
+  if (outcome_->figure_error.empty()) {
+    for (const char* png : {"(track.png)", "(convergence.png)", "(ldv_speed.png)", "(dead_reckoning_error.png)"}) {
+      EXPECT_THAT(md, HasSubstr(png));
+    }
+  }
+  for (const char* paper : {"Figs. 4 (simulation) and 9", "Fig. 7", "Fig. 8", "Fig. 10", "Fig. 11"}) {
+    EXPECT_THAT(md, HasSubstr(paper));
+  }
+}
+
+// Width and height from the PNG's IHDR chunk (big-endian, bytes 16-23).
+void PngSize(const std::string& bytes, uint32_t* width, uint32_t* height) {
+  auto be32 = [&](size_t at) {
+    return (uint32_t(uint8_t(bytes[at])) << 24) | (uint32_t(uint8_t(bytes[at + 1])) << 16) |
+           (uint32_t(uint8_t(bytes[at + 2])) << 8) | uint32_t(uint8_t(bytes[at + 3]));
+  };
+  *width = be32(16);
+  *height = be32(20);
+}
+
+// The size of an empty gnuplot PNG with `panels` empty plots (axes, no data), same terminal.
+uintmax_t EmptyPlotBytes(const fs::path& dir, int panels) {
+  const std::string name = "empty_" + std::to_string(panels);
+  std::ofstream gp(dir / (name + ".gp"));
+  gp << "set terminal pngcairo size " << kFigureWidthPx << "," << kFigureHeightPx << " font 'DejaVu Sans,10'\n"
+     << "set output '" << name << ".png'\nset grid\nset multiplot layout " << (panels > 2 ? 3 : panels) << ","
+     << (panels > 2 ? 2 : 1) << "\n";
+  for (int i = 0; i < panels; ++i) gp << "plot [0:1][0:1] NaN notitle\n";
+  gp << "unset multiplot\n";
+  gp.close();
+  EXPECT_TRUE(RunGnuplot("gnuplot", dir.string(), name + ".gp").ok);
+  return fs::file_size(dir / (name + ".png"));
+}
+
+TEST_F(ReportOnShortDrive, EveryFigureIsANonEmptyPng) {
+  if (!HaveGnuplot()) GTEST_SKIP() << "gnuplot is not installed (CI installs gnuplot-nox)";
+  ASSERT_TRUE(outcome_->figure_error.empty()) << outcome_->figure_error;
+  ASSERT_EQ(outcome_->figures.size(), 4u);
+  const fs::path scratch = shared_->root / "empty";
+  fs::create_directories(scratch);
+  const int panels[] = {2, 6, 2, 4};  // track, convergence, ldv_speed, dead_reckoning_error
+  const char* names[] = {"track.png", "convergence.png", "ldv_speed.png", "dead_reckoning_error.png"};
+  for (size_t i = 0; i < 4; ++i) {
+    const ReportFigure& f = outcome_->figures[i];
+    EXPECT_EQ(f.png, names[i]);
+    EXPECT_TRUE(f.drawn) << f.png;
+    const std::string bytes = ReadText(Dir() / f.png);
+    ASSERT_GT(bytes.size(), 24u) << f.png;
+    EXPECT_EQ(bytes.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8)) << f.png;
+    uint32_t width = 0, height = 0;
+    PngSize(bytes, &width, &height);
+    EXPECT_EQ(width, uint32_t(kFigureWidthPx)) << f.png;
+    EXPECT_EQ(height, uint32_t(kFigureHeightPx)) << f.png;
+    // Curves, legends and titles add far more than the empty axes weigh (measured with gnuplot
+    // 5.4: empty 2-panel 18 kB against the track's 61 kB; empty 6-panel 27 kB against the
+    // convergence's 120 kB; empty 4-panel 19 kB against the dead reckoning's 330 kB).
+    const uintmax_t empty = EmptyPlotBytes(scratch, panels[i]);
+    EXPECT_GT(bytes.size(), 2 * empty) << f.png << " is hardly bigger than an empty plot (" << empty << " bytes)";
+    EXPECT_TRUE(fs::exists(Dir() / f.script)) << f.script;
+    for (const std::string& data : f.data_files) EXPECT_TRUE(fs::exists(Dir() / data)) << data;
+  }
+}
+
+TEST_F(ReportOnShortDrive, DataFilesHoldTheirColumns) {
+  const struct {
+    const char* file;
+    const char* header;
+  } expected[] = {
+      {"track_dgps.csv", "time_s,east_m,north_m"},
+      {"track_estimate.csv", "time_s,east_m,north_m"},
+      {"convergence.csv", "time_s,heading_misalignment_deg,heading_sigma_deg,tilt_error_deg,tilt_sigma_deg"},
+      {"ldv_speed.csv", "time_s,janus_mps,single_beam_mps,janus_calibrated_mps,truth_speed_mps"},
+      {"ldv_speed_closeup.csv", "time_s,janus_mps,single_beam_mps,janus_calibrated_mps,truth_speed_mps"},
+      {"dr_before.csv", "time_s,distance_m,error_e_m,error_n_m,horizontal_error_m,east_m,north_m"},
+      {"dr_after.csv", "time_s,distance_m,error_e_m,error_n_m,horizontal_error_m,east_m,north_m"},
+      {"dr_single_beam.csv", "time_s,distance_m,error_e_m,error_n_m,horizontal_error_m,east_m,north_m"},
+  };
+  for (const auto& e : expected) {
+    const Csv csv = ReadCsv(Dir() / e.file);
+    EXPECT_EQ(csv.header, e.header) << e.file;
+    ASSERT_GT(csv.rows.size(), 10u) << e.file;
+    const size_t columns = std::count(csv.header.begin(), csv.header.end(), ',') + 1;
+    for (const auto& row : csv.rows) ASSERT_EQ(row.size(), columns) << e.file;
+  }
+}
+
+TEST_F(ReportOnShortDrive, TheDataShowWhatTheCaptionsSay) {
+  // Convergence (Figs. 4, 9): the filter's sigma shrinks by orders of magnitude from its 3 deg prior
+  // and its final heading estimate is within 4 sigma of the smoother's... and of the truth (1 deg).
+  const Csv conv = ReadCsv(Dir() / "convergence.csv");
+  const auto& first = conv.rows.front();
+  const auto& last = conv.rows.back();
+  EXPECT_LT(last[2], first[2] / 100.0);
+  EXPECT_LT(last[4], first[4] / 100.0);
+  EXPECT_NEAR(last[1], 1.0, 4.0 * last[2]);
+  EXPECT_NEAR(last[3], 1.0, 4.0 * last[4] + 1e-3);
+
+  // Dead reckoning (Figs. 8, 10): 1 deg of heading misalignment over ~6 km is ~100 m across the
+  // track; the calibration removes almost all of it.
+  EXPECT_GT(outcome_->dead_reckoning_before.max_horizontal_error_m, 30.0);
+  EXPECT_LT(outcome_->dead_reckoning_after.max_horizontal_error_m,
+            outcome_->dead_reckoning_before.max_horizontal_error_m / 5.0);
+  const Csv after = ReadCsv(Dir() / "dr_after.csv");
+  double max_after = 0.0;
+  for (const auto& row : after.rows) max_after = std::max(max_after, row[4]);
+  EXPECT_NEAR(max_after, outcome_->dead_reckoning_after.max_horizontal_error_m,
+              0.5 * outcome_->dead_reckoning_after.max_horizontal_error_m);
+
+  // LDV speed (Fig. 7): the raw Janus speed reads low by ~tan(70 deg) x 1 deg = 4.8 %; with the
+  // calibrated tilt it matches the true speed to the LDV noise.
+  const Csv closeup = ReadCsv(Dir() / "ldv_speed_closeup.csv");
+  double raw_error = 0.0, calibrated_error = 0.0, speed = 0.0;
+  for (const auto& row : closeup.rows) {
+    raw_error += row[1] - row[4];
+    calibrated_error += row[3] - row[4];
+    speed += row[4];
+  }
+  const double n = static_cast<double>(closeup.rows.size());
+  EXPECT_NEAR(raw_error / speed, -std::tan(70.0 * M_PI / 180.0) * (1.0 * M_PI / 180.0), 0.005);
+  EXPECT_LT(std::abs(calibrated_error / n), 0.01);  // m/s
+}
+
+TEST_F(ReportOnShortDrive, MissingGnuplotIsAClearErrorNotACrash) {
+  ReportOptions options;
+  options.gnuplot_command = "/nonexistent/gnuplot";
+  const fs::path dir = shared_->root / "no_gnuplot";
+  fs::create_directories(dir);
+  std::ofstream(dir / "track.png") << "a figure of an earlier report";  // must not survive
+  const ReportOutcome outcome = WriteCalibrationReport(dir.string(), shared_->inputs, options);
+  EXPECT_THAT(outcome.figure_error, StartsWith("gnuplot not found"));
+  for (const ReportFigure& f : outcome.figures) {
+    EXPECT_FALSE(f.drawn);
+    EXPECT_FALSE(fs::exists(dir / f.png)) << f.png;
+    EXPECT_TRUE(fs::exists(dir / f.script)) << f.script;  // the reader can still plot
+  }
+  const std::string md = ReadText(dir / "report.md");
+  EXPECT_THAT(md, HasSubstr("Figure 2 was not drawn: gnuplot not found"));
+  EXPECT_THAT(md, HasSubstr("## 9. Files"));
+}
+
+TEST_F(ReportOnShortDrive, FailingGnuplotIsReported) {
+  ReportOptions options;
+  options.gnuplot_command = "false";  // exits 1 like a gnuplot that rejects its script
+  const ReportOutcome outcome = WriteCalibrationReport((shared_->root / "failing").string(), shared_->inputs, options);
+  EXPECT_THAT(outcome.figure_error, HasSubstr("failed (exit status 1)"));
+}
+
+TEST_F(ReportOnShortDrive, PoorlyObservableParametersAreTheVerdict) {
+  CalibrationReportInputs inputs = shared_->inputs;
+  for (CalibrationParameter& p : inputs.result.parameters) {
+    if (p.name == "heading_misalignment_deg") p.observable = false;
+  }
+  ReportOptions options;
+  options.draw_figures = false;
+  const ReportOutcome outcome = WriteCalibrationReport((shared_->root / "poor").string(), inputs, options);
+  EXPECT_TRUE(outcome.figure_error.empty());
+  const std::string md = ReadText(fs::path(outcome.report_path));
+  EXPECT_THAT(md, HasSubstr("**Verdict: POORLY OBSERVABLE parameters"));
+  EXPECT_THAT(md, HasSubstr("heading_misalignment_deg is poorly observable on this drive (smoother)"));
+  EXPECT_THAT(md, HasSubstr("**poorly observable**"));
+}
+
+TEST(ReportOptions, RejectsUnusableSettings) {
+  ReportOptions o;
+  std::string why;
+  EXPECT_TRUE(o.IsValid(&why)) << why;
+  o.max_plot_points = 1;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_THAT(why, HasSubstr("max_plot_points"));
+  o = ReportOptions{};
+  o.ldv_closeup_s = 0.0;
+  EXPECT_FALSE(o.IsValid(&why));
+  CalibrationReportInputs no_dataset;
+  EXPECT_THROW(WriteCalibrationReport("/tmp/unused", no_dataset), InputError);
+}
+
+}  // namespace
+}  // namespace ldvcal::report
