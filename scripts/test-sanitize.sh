@@ -1,14 +1,16 @@
 #!/usr/bin/env bash
 # Builds the whole project with AddressSanitizer and UndefinedBehaviorSanitizer
-# (-DLDVCAL_SANITIZE=ON, GCC, Release optimisation so the statistical tests stay fast) into
+# (-DLDVCAL_SANITIZE=ON, GCC, -O1: instrumented -O3 takes 2.3x as long to compile, e.g. 147 s
+# against 65 s for lib/estimation/smoother.cpp, and -O1 keeps the statistical tests fast) into
 # build-sanitize/ (or $LDVCAL_SANITIZE_BUILD_DIR) and runs the whole CTest suite there. Every
 # sanitizer report aborts the test that triggers it (-fno-sanitize-recover=all), so a report is
 # a failing test. Benchmarks are not built (they are not tests).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build_dir="${LDVCAL_SANITIZE_BUILD_DIR:-build-sanitize}"
-LDVCAL_BUILD_DIR="$build_dir" bash scripts/build.sh -DLDVCAL_SANITIZE=ON -DLDVCAL_BUILD_BENCHMARKS=OFF
-# detect_leaks: a leak is a finding too; halt_on_error with print_summary keeps one report per test.
+LDVCAL_BUILD_DIR="$build_dir" bash scripts/build.sh -DLDVCAL_SANITIZE=ON -DLDVCAL_BUILD_BENCHMARKS=OFF \
+  "-DCMAKE_CXX_FLAGS_RELEASE=-O1 -DNDEBUG"
+# detect_leaks: a leak is a finding too; halt_on_error stops a test at its first report.
 export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:halt_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
 ctest --test-dir "$build_dir" --output-on-failure --parallel "$(nproc)" --timeout 1500

@@ -2,7 +2,8 @@
 # Installs the dependencies, builds everything, runs the whole test suite with CTest, installs
 # the library and builds and runs examples/ against the installed package only; then runs the
 # whole suite again under AddressSanitizer + UndefinedBehaviorSanitizer (scripts/test-sanitize.sh)
-# and every libFuzzer target for LDVCAL_FUZZ_SECONDS (default 60) seconds (scripts/fuzz.sh).
+# and every libFuzzer target for LDVCAL_FUZZ_SECONDS (default 30, two at a time, to keep CI
+# under 30 minutes on 2 cores) seconds (scripts/fuzz.sh).
 # A failing build, test, sanitizer report or fuzzer finding makes this script fail; nothing here
 # hides a failure. LDVCAL_SKIP_SANITIZE=1 / LDVCAL_SKIP_FUZZ=1 skip those stages for a quick
 # local run (CI runs them all).
@@ -23,6 +24,6 @@ if [ "${LDVCAL_SKIP_SANITIZE:-0}" != 1 ]; then
 fi
 if [ "${LDVCAL_SKIP_FUZZ:-0}" != 1 ]; then
   stage "fuzzing"
-  bash scripts/fuzz.sh "${LDVCAL_FUZZ_SECONDS:-60}"
+  bash scripts/fuzz.sh "${LDVCAL_FUZZ_SECONDS:-30}"
 fi
 stage "all passed"

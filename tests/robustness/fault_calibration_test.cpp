@@ -56,18 +56,13 @@ struct Estimate {
   SmootherSummary summary;
 };
 
-// The smoother's options for bridging a DGPS outage. The default re-preintegrates only when an
-// accelerometer bias estimate moved more than relinearize_accel_bias_mps2 = 1e-4 m/s^2 (10
-// micro-g) from its linearisation point; below that the first-order bias correction is used.
-// With DGPS that is harmless; without DGPS through a turn the residual error of that correction
-// goes into the calibration: on noise-free data (paper-sim's sensors, a 300 s outage through the
-// right turn) the tilt error comes out -8.9e-5 deg (1.1 sigma) and the heading +3.6e-4 deg
-// instead of < 1e-6 deg, and a second solve from the first's solution (or this threshold at
-// 1e-12) restores both (report of the robustness helper, issue #8). Until the smoother's default
-// changes, the outage tests relinearise always.
+// The smoother's options for bridging a DGPS outage: the defaults. Through an outage the DGPS
+// initial positions cut the corner of a turn by up to ~900 m, and the LDV factors' gravity is
+// evaluated at those positions; the smoother rebuilds the problem at the solved positions when a
+// node moved more than relinearize_position_m (5 m). Before that rebuild existed, the noise-free
+// outage case below came out 1.1 sigma off in tilt (found by these tests, issue #8).
 SmootherOptions OutageOptions() {
   SmootherOptions o;
-  o.relinearize_accel_bias_mps2 = 1e-12;
   return o;
 }
 

@@ -30,7 +30,8 @@ namespace ldvcal::smoother {
 class ImuFactor final : public ceres::SizedCostFunction<9, 4, 3, 3, 4, 3, 3, 3, 3> {
  public:
   /// `origin_e_m` is the ECEF point the position blocks are offsets from; gravitation is
-  /// linearised at each node (positions move by metres at most during a solve).
+  /// linearised at each node; the smoother rebuilds the problem when a node moved more than
+  /// SmootherOptions::relinearize_position_m from where it was linearised (a DGPS outage).
   ImuFactor(const PreintegratedImu& preintegrated, const Eigen::Vector3d& origin_e_m,
             const GravitationLinearization& gravitation_k, const GravitationLinearization& gravitation_k1);
 

@@ -99,11 +99,13 @@ struct SmootherOptions {
   /// The problem is rebuilt at the solution and solved again when a node moved further than
   /// this (m) from the position its gravitation was evaluated at. The IMU factor carries the
   /// gravitation's gradient, but the LDV and DGPS factors hold g_e of the build position
-  /// constant over the interval: d metres off it errs by up to the free-air gradient
-  /// 2 g / R * d = 3.1e-6 d m/s^2 (the free-air gradient), 1.5e-5 m/s^2 at 5 m, 3e-5 m/s
-  /// over a 2-s interval. With DGPS the first solve moves the nodes by its noise (paper-sim:
-  /// < 2.5 m, never rebuilt); through an outage the initial positions are the chord between
-  /// the fixes around it (InitializeFromDgps), 900 m off the road through a turn.
+  /// constant over the interval: d metres off, it errs by up to the free-air gradient times d,
+  /// 2 g / R * d = 3.1e-6 d m/s^2, so 1.5e-5 m/s^2 (3e-5 m/s over a 2-s interval) at 5 m.
+  /// With DGPS the first solve moves the nodes by its noise (a simulated paper-sim drive with
+  /// 0.5-m DGPS: 2.1 m at most, never rebuilt); through an outage the initial positions are
+  /// the chord between the fixes around it (InitializeFromDgps), 900 m off the road through a
+  /// 90-degree turn after 5 min without DGPS, and without the rebuild the converged solve
+  /// biased the tilt by 1 sigma there (tests/estimation/smoother_test.cpp).
   double relinearize_position_m = 5.0;
 
   int max_iterations = 50;  ///< per solve; 0 evaluates at the initial values only
