@@ -153,6 +153,24 @@ struct LdvNodeTerms {
   }
 };
 
+/// What both LDV residuals first evaluate from their parameter blocks (the same layout):
+/// the node terms of the IMU state at t_k, the mount C_b_m, and the beams' true tilts
+/// th_1,2 = th_d + mean tilt error +- half the difference (tilt = [mean, half difference]).
+template <typename T>
+struct LdvBlockValues {
+  LdvNodeTerms<T> terms;
+  Eigen::Matrix<T, 3, 3> C_b_m;
+  T th1, th2;
+  LdvBlockValues(const LdvIntervalContext& context, const T* q, const T* v, const T* bg, const T* ba, const T* mis,
+                 const T* tilt)
+      : terms(context, Eigen::Map<const Eigen::Quaternion<T>>(q).toRotationMatrix().transpose(),
+              Eigen::Map<const Eigen::Matrix<T, 3, 1>>(v), Eigen::Map<const Eigen::Matrix<T, 3, 1>>(bg),
+              Eigen::Map<const Eigen::Matrix<T, 3, 1>>(ba)),
+        C_b_m(MisalignmentDcm(mis[0], mis[1], mis[2])),
+        th1(T(context.design_tilt_rad) + tilt[0] + tilt[1]),
+        th2(T(context.design_tilt_rad) + tilt[0] - tilt[1]) {}
+};
+
 /// sum_j w_j of the body velocities at the epochs of `s` (m/s, resolved in b): of the IMU
 /// origin in *imu_origin, and the return value, of the LDV origin at lever_b.
 template <typename T>
@@ -204,14 +222,9 @@ struct LdvFrequencyResidual {
                   const T* time_offset, T* residual) const {
     using std::cos;
     using std::sin;
-    const Eigen::Map<const Eigen::Quaternion<T>> q_e_b(q);
-    const Eigen::Matrix<T, 3, 3> C_k_T = q_e_b.toRotationMatrix().transpose();
-    const Eigen::Matrix<T, 3, 3> C_b_m = MisalignmentDcm(mis[0], mis[1], mis[2]);
-    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> v_k(v), b_g(bg), b_a(ba), l_b(lever);
-    const LdvNodeTerms<T> terms(context, C_k_T, v_k, b_g, b_a);
+    const LdvBlockValues<T> b(context, q, v, bg, ba, mis, tilt);
+    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> l_b(lever);
     const T k = T(2.0 / context.wavelength_m);
-    const T th1 = T(context.design_tilt_rad) + tilt[0] + tilt[1];
-    const T th2 = T(context.design_tilt_rad) + tilt[0] - tilt[1];
     residual[2] = T(0);
     for (int i = 0; i < 2; ++i) {
       const LdvBeamSums& s = beam[i];
@@ -221,12 +234,13 @@ struct LdvFrequencyResidual {
       }
       Eigen::Matrix<T, 3, 1> v_imu_b;
       const Eigen::Matrix<T, 3, 1> v_m =
-          C_b_m.transpose() *
-          MeanLdvOriginVelocity_b<T>(s, context, terms, l_b, use_time_offset ? time_offset : nullptr, &v_imu_b);
-      const T f = i == 0 ? k * (v_m.y() * cos(th1) - v_m.z() * sin(th1)) : k * (v_m.y() * cos(th2) + v_m.z() * sin(th2));
+          b.C_b_m.transpose() *
+          MeanLdvOriginVelocity_b<T>(s, context, b.terms, l_b, use_time_offset ? time_offset : nullptr, &v_imu_b);
+      const T f = i == 0 ? k * (v_m.y() * cos(b.th1) - v_m.z() * sin(b.th1))
+                         : k * (v_m.y() * cos(b.th2) + v_m.z() * sin(b.th2));
       const double sqrt_n = std::sqrt(static_cast<double>(s.count));
       residual[i] = (T(s.sum_measured / s.count) - f) / T(sigma_f_hz / sqrt_n);
-      if (i == 0) residual[2] = -(C_b_m.col(0).dot(v_imu_b)) / T(side_slip_sigma_mps / sqrt_n);
+      if (i == 0) residual[2] = -(b.C_b_m.col(0).dot(v_imu_b)) / T(side_slip_sigma_mps / sqrt_n);
     }
     return true;
   }
@@ -255,22 +269,18 @@ struct LdvSpeedResidual {
                   const T* time_offset, T* residual) const {
     using std::cos;
     using std::sin;
-    const Eigen::Map<const Eigen::Quaternion<T>> q_e_b(q);
-    const Eigen::Matrix<T, 3, 3> C_k_T = q_e_b.toRotationMatrix().transpose();
-    const Eigen::Matrix<T, 3, 3> C_b_m = MisalignmentDcm(mis[0], mis[1], mis[2]);
-    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> v_k(v), b_g(bg), b_a(ba), l_b(lever);
-    const T th1 = T(context.design_tilt_rad) + tilt[0] + tilt[1];
-    const T th2 = T(context.design_tilt_rad) + tilt[0] - tilt[1];
+    const LdvBlockValues<T> b(context, q, v, bg, ba, mis, tilt);
+    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> l_b(lever);
     Eigen::Matrix<T, 3, 1> v_imu_b;
     const Eigen::Matrix<T, 3, 1> v_m =
-        C_b_m.transpose() * MeanLdvOriginVelocity_b<T>(sums, context, LdvNodeTerms<T>(context, C_k_T, v_k, b_g, b_a),
-                                                       l_b, use_time_offset ? time_offset : nullptr, &v_imu_b);
+        b.C_b_m.transpose() *
+        MeanLdvOriginVelocity_b<T>(sums, context, b.terms, l_b, use_time_offset ? time_offset : nullptr, &v_imu_b);
     // lambda (f1 + f2) / (4 cos th_d) with f from paper eqs. 8-9.
-    const T speed = (v_m.y() * (cos(th1) + cos(th2)) + v_m.z() * (sin(th2) - sin(th1))) /
+    const T speed = (v_m.y() * (cos(b.th1) + cos(b.th2)) + v_m.z() * (sin(b.th2) - sin(b.th1))) /
                     T(2.0 * std::cos(context.design_tilt_rad));
     const double sqrt_n = std::sqrt(static_cast<double>(sums.count));
     residual[0] = (T(sums.sum_measured / sums.count) - speed) / T(sigma_speed_mps / sqrt_n);
-    residual[1] = -(C_b_m.col(0).dot(v_imu_b)) / T(side_slip_sigma_mps / sqrt_n);
+    residual[1] = -(b.C_b_m.col(0).dot(v_imu_b)) / T(side_slip_sigma_mps / sqrt_n);
     return true;
   }
 
