@@ -129,7 +129,12 @@ int RunCalibrate(const CalibrateOptions& options) {
     throw InputError("--history: method " + options.method + " has no time history");
   }
   const CalibrateConfig config = options.config.empty() ? CalibrateConfig{} : ReadCalibrateConfig(options.config);
-  Dataset dataset = ReadDataset(options.directory);
+  // truth.csv, the simulated true trajectory, is used only by the report (the true speed in the
+  // LDV speed figure); no estimator reads it, and it is the largest file of a simulated drive
+  // (about half the reading time of paper-sim, issue #5). truth.yaml is read either way.
+  DatasetReadOptions read_options;
+  read_options.read_truth_trajectory = !options.report.empty();
+  Dataset dataset = ReadDataset(options.directory, read_options);
   for (const std::string& w : dataset.warnings) {
     if (!options.quiet) std::fprintf(stderr, "ldvcal calibrate: warning: %s\n", w.c_str());
   }

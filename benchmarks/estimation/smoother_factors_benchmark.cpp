@@ -73,11 +73,11 @@ void BM_ImuFactorWithJacobians(benchmark::State& state) {
 }
 BENCHMARK(BM_ImuFactorWithJacobians);
 
-void BM_LdvFactorWithJacobians(benchmark::State& state) {
-  // state.range(0): 1 = with the LDV time-offset term (estimate_ldv_time_offset), 0 = without.
+// One LDV interval of 100 epochs per beam (the smoother's 1-s nodes at 100 Hz).
+LdvFrequencyResidual OneLdvInterval(bool use_time_offset) {
   const PreintegratedImu pre = OneSecond();
   LdvFrequencyResidual res;
-  res.use_time_offset = state.range(0) != 0;
+  res.use_time_offset = use_time_offset;
   for (int j = 0; j < 100; ++j) {
     for (auto& beam : res.beam) {
       beam.Add(2.5e7, 0.01 * (j + 1), pre.delta_R, pre.delta_v_mps, pre.delta_p_m, pre.d_R_d_bg, pre.d_v_d_bg,
@@ -85,7 +85,12 @@ void BM_LdvFactorWithJacobians(benchmark::State& state) {
     }
   }
   for (auto& beam : res.beam) beam.Finish();
-  std::unique_ptr<ceres::CostFunction> cost(LdvFrequencyResidual::Create(res));
+  return res;
+}
+
+// Evaluates `cost` with Jacobians of all blocks, or (constant_lever_and_offset) with nullptr for
+// the lever arm and time offset, as Ceres passes them when those blocks are held constant.
+void RunLdvFactor(benchmark::State& state, const ceres::CostFunction& cost, bool constant_lever_and_offset) {
   Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
   Eigen::Vector3d v(1, 20, 0), bg = Eigen::Vector3d::Zero(), ba = bg, mis(0.01, 0.005, 0.0), lever(0, 0.8, -0.3);
   Eigen::Vector2d tilt(0.01, 0.0);
@@ -100,12 +105,38 @@ void BM_LdvFactorWithJacobians(benchmark::State& state) {
     J[b] = next;
     next += 3 * sizes[b];
   }
+  if (constant_lever_and_offset) J[6] = J[7] = nullptr;
   for (auto _ : state) {
-    cost->Evaluate(x, r, J);
+    cost.Evaluate(x, r, J);
     benchmark::DoNotOptimize(r[0]);
+    benchmark::DoNotOptimize(storage.data());
   }
 }
+
+// state.range(0): 1 = with the LDV time-offset term (estimate_ldv_time_offset), 0 = without.
+// Create(): the analytic Jacobians the smoother uses.
+void BM_LdvFactorWithJacobians(benchmark::State& state) {
+  std::unique_ptr<ceres::CostFunction> cost(LdvFrequencyResidual::Create(OneLdvInterval(state.range(0) != 0)));
+  RunLdvFactor(state, *cost, false);
+}
 BENCHMARK(BM_LdvFactorWithJacobians)->Arg(0)->Arg(1);
+
+// The same with automatic differentiation (Jet<double, 22>), the pre-analytic reference.
+void BM_LdvFactorAutoDiffWithJacobians(benchmark::State& state) {
+  std::unique_ptr<ceres::CostFunction> cost(LdvFrequencyResidual::CreateAutoDiff(OneLdvInterval(state.range(0) != 0)));
+  RunLdvFactor(state, *cost, false);
+}
+BENCHMARK(BM_LdvFactorAutoDiffWithJacobians)->Arg(0)->Arg(1);
+
+// The smoother's usual case: lever arm and time offset constant (their Jacobians nullptr), no
+// offset term. state.range(0): 0 = analytic, 1 = autodiff.
+void BM_LdvFactorConstantLeverAndOffset(benchmark::State& state) {
+  const LdvFrequencyResidual res = OneLdvInterval(false);
+  std::unique_ptr<ceres::CostFunction> cost(state.range(0) == 0 ? LdvFrequencyResidual::Create(res)
+                                                                : LdvFrequencyResidual::CreateAutoDiff(res));
+  RunLdvFactor(state, *cost, true);
+}
+BENCHMARK(BM_LdvFactorConstantLeverAndOffset)->Arg(0)->Arg(1);
 
 void BM_GnssFactorWithJacobians(benchmark::State& state) {
   const PreintegratedImu pre = OneSecond();

@@ -3,14 +3,20 @@
 // estimates against the truth. Usage:
 //   whole_drive_smoother [--dir DATASET_DIR] [--seed N] [--perfect] [--node-interval S]
 //                        [--kf-init] [--beam-tilts] [--no-pitch] [--repeat N] [--compare-kf]
-//                        [--latency S] [--time-offset]
+//                        [--latency S] [--time-offset] [--read-threads N] [--read-truth]
+//                        [--ceres-covariance]
 // Without --dir the drive is simulated (seed N, default 1) into a temporary directory first,
 // so that the timing includes reading the files exactly as `ldvcal calibrate` does.
 // --compare-kf also times files -> the paper's filter (method A) the same way and prints the
-// ratio smoother / filter. Times are wall clock and process CPU (user + sys, all threads):
-// the machine is shared, so the CPU time is the steadier measure. --latency S simulates the LDV
+// ratio smoother / filter. Both read the files as `ldvcal calibrate` without --report does:
+// without truth.csv (DatasetReadOptions::read_truth_trajectory = false), with truth.yaml for the
+// truth columns. --read-threads N sets DatasetReadOptions::num_threads (default 2) and
+// --read-truth reads truth.csv as well, to see what each part of the reading costs. Times are
+// wall clock and process CPU (user + sys, all threads): the machine is shared, so the CPU time
+// is the steadier measure (but a concurrent read shows as wall < CPU). --latency S simulates the LDV
 // stamping S seconds late (sim ldv.time_offset_s); --time-offset estimates it
-// (SmootherOptions::estimate_ldv_time_offset).
+// (SmootherOptions::estimate_ldv_time_offset). --ceres-covariance computes the covariance with
+// ceres::Covariance (SPARSE_QR) instead of the chain elimination (SmootherCovarianceAlgorithm).
 #include <sys/resource.h>
 
 #include <chrono>
@@ -55,6 +61,8 @@ int main(int argc, char** argv) {
   bool compare_kf = false;
   double latency_s = 0.0;
   ldvcal::SmootherOptions options;
+  ldvcal::DatasetReadOptions read_options;  // as `ldvcal calibrate` without --report
+  read_options.read_truth_trajectory = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string {
@@ -71,10 +79,13 @@ int main(int argc, char** argv) {
     else if (a == "--kf-init") options.initialization = ldvcal::SmootherInitialization::kKalmanFilter;
     else if (a == "--beam-tilts") options.estimate_beam_tilts = true;
     else if (a == "--no-pitch") options.estimate_pitch_misalignment = false;
+    else if (a == "--ceres-covariance") options.covariance_algorithm = ldvcal::SmootherCovarianceAlgorithm::kCeresSparseQr;
     else if (a == "--repeat") repeat = std::stoi(next());
     else if (a == "--compare-kf") compare_kf = true;
     else if (a == "--latency") latency_s = std::stod(next());
     else if (a == "--time-offset") options.estimate_ldv_time_offset = true;
+    else if (a == "--read-threads") read_options.num_threads = std::stoi(next());
+    else if (a == "--read-truth") read_options.read_truth_trajectory = true;
     else {
       std::fprintf(stderr, "unknown argument %s\n", a.c_str());
       return 2;
@@ -103,7 +114,7 @@ int main(int argc, char** argv) {
   for (int r = 0; r < repeat; ++r) {
     const auto t0 = std::chrono::steady_clock::now();
     const double c0 = CpuSeconds();
-    const ldvcal::Dataset d = ldvcal::ReadDataset(dir);
+    const ldvcal::Dataset d = ldvcal::ReadDataset(dir, read_options);
     const double t_read = Seconds(t0), c_read = CpuSeconds() - c0;
     const ldvcal::SmootherRun run = ldvcal::RunSmoother(d, options);
     const double t_total = Seconds(t0), c_total = CpuSeconds() - c0;
@@ -119,7 +130,7 @@ int main(int argc, char** argv) {
     if (compare_kf) {
       const auto t1 = std::chrono::steady_clock::now();
       const double c1 = CpuSeconds();
-      const ldvcal::Dataset dk = ldvcal::ReadDataset(dir);
+      const ldvcal::Dataset dk = ldvcal::ReadDataset(dir, read_options);
       const ldvcal::KalmanRun kf = ldvcal::RunKalmanCalibration(dk);
       const double t_kf = Seconds(t1), c_kf = CpuSeconds() - c1;
       std::printf("filter (method A) files->result %.3f s (cpu %.3f s); smoother / filter = %.2f wall, %.2f cpu\n",

@@ -11,8 +11,9 @@
 //
 //   whole_drive_growth [--hours 1,2,5,10] [--no-paper-sim] [--threads T] [--csv FILE] [--keep]
 //
-// --threads: the smoother's num_threads (default 1, so that wall ~ CPU on a loaded machine; the
-// filter is single-threaded). Temporary datasets go to $TMPDIR/ldvcal_growth_<pid>/ and are
+// --threads: the smoother's num_threads and the reading's (default 1, so that wall ~ CPU on a
+// loaded machine; the filter is single-threaded). Both read as `ldvcal calibrate` does, without
+// truth.csv. Temporary datasets go to $TMPDIR/ldvcal_growth_<pid>/ and are
 // removed unless --keep.
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -128,7 +129,11 @@ int Child(const std::string& job, double hours, const std::string& dir, int thre
     return 0;
   }
   const auto t0 = Clock::now();
-  const ldvcal::Dataset d = ldvcal::ReadDataset(dir);
+  // As `ldvcal calibrate` reads (no truth.csv), with the run's thread count.
+  ldvcal::DatasetReadOptions read_options;
+  read_options.read_truth_trajectory = false;
+  read_options.num_threads = threads;
+  const ldvcal::Dataset d = ldvcal::ReadDataset(dir, read_options);
   const double t_read = Since(t0);
   if (job == "smoother") {
     ldvcal::SmootherOptions o;

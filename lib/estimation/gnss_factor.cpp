@@ -1,6 +1,7 @@
 #include "ldvcal/estimation/gnss_factor.h"
 
 #include <cmath>
+#include <utility>
 
 #include "ldvcal/estimation/so3_manifold.h"
 #include "ldvcal/geodesy/coordinates.h"
@@ -8,82 +9,121 @@
 
 namespace ldvcal::smoother {
 
+Eigen::Matrix3d GnssResidual::Whitening(double lat_rad, double lon_rad, const Eigen::Vector3d& sigma_enu_m) {
+  return sigma_enu_m.cwiseInverse().asDiagonal() * RotationEcefFromEnu(lat_rad, lon_rad).transpose();
+}
+
 GnssResidual GnssResidual::Make(const PreintegratedImu& at, const Eigen::Vector3d& lever_arm_b_m,
                                 const Eigen::Vector3d& origin_e_m, const Eigen::Vector3d& fix_e_m,
                                 const Eigen::Vector3d& sigma_enu_m, const Eigen::Vector3d& G_k,
                                 const Eigen::Vector3d& dG, double interval_s) {
+  const geodesy::Geodetic fix = geodesy::GeodeticFromEcef(fix_e_m);
+  return MakeWhitened(at, lever_arm_b_m, origin_e_m, fix_e_m, Whitening(fix.lat_rad, fix.lon_rad, sigma_enu_m), G_k,
+                      dG, interval_s);
+}
+
+GnssResidual GnssResidual::MakeWhitened(const PreintegratedImu& at, const Eigen::Vector3d& lever_arm_b_m,
+                                        const Eigen::Vector3d& origin_e_m, const Eigen::Vector3d& fix_e_m,
+                                        const Eigen::Matrix3d& whitening, const Eigen::Vector3d& G_k,
+                                        const Eigen::Vector3d& dG, double interval_s) {
+  GnssResidual r = Displacement(at.dt_s, at.delta_R, at.delta_p_m, at.d_R_d_bg, at.d_p_d_bg, at.d_p_d_ba,
+                                at.gyro_bias_lin_radps, at.accel_bias_lin_mps2, lever_arm_b_m);
+  r.SetFix(origin_e_m, fix_e_m, whitening, G_k, dG, interval_s);
+  return r;
+}
+
+GnssResidual GnssResidual::Displacement(double tau_s, const Eigen::Matrix3d& delta_R, const Eigen::Vector3d& delta_p_m,
+                                        const Eigen::Matrix3d& d_R_d_bg, const Eigen::Matrix3d& d_p_d_bg,
+                                        const Eigen::Matrix3d& d_p_d_ba, const Eigen::Vector3d& bg_lin,
+                                        const Eigen::Vector3d& ba_lin, const Eigen::Vector3d& lever_arm_b_m) {
   GnssResidual r;
-  r.at = at;
-  r.lever_arm_b_m = lever_arm_b_m;
-  const double tau = at.dt_s;
+  r.tau_s = tau_s;
+  // Delta R (l + dphi x l) = Delta R l - Delta R [l]x d_R_d_bg db_g.
+  r.B_g = d_p_d_bg - delta_R * Skew(lever_arm_b_m) * d_R_d_bg;
+  r.B_a = d_p_d_ba;
+  r.x_b0 = delta_p_m + delta_R * lever_arm_b_m - r.B_g * bg_lin - r.B_a * ba_lin;
+  return r;
+}
+
+void GnssResidual::SetFix(const Eigen::Vector3d& origin_e_m, const Eigen::Vector3d& fix_e_m,
+                          const Eigen::Matrix3d& whitening, const Eigen::Vector3d& G_k, const Eigen::Vector3d& dG,
+                          double interval_s) {
+  const double tau = tau_s;
   const Eigen::Vector3d w = EarthRate_e();
   const Eigen::Matrix3d W = Skew(w);
-  r.C_e_i = ExpSO3(-tau * w);
+  const Eigen::Matrix3d C_e_i = ExpSO3(-tau * w);
   // int_0^tau int_0^s G_i with G_e linear in time over the interval and G_i = (I + s W) G_e
   // (first order in omega s; the same model as the IMU factor, docs/smoother.md §3.2).
   const double t2 = tau * tau, t3 = t2 * tau;
   const Eigen::Vector3d gg = (0.5 * t2) * G_k + (t3 / 6.0) * (W * G_k) + (t3 / (6.0 * interval_s)) * dG;
   // r_e - origin = (C_e_i - I) origin + C_e_i [p_k + (v_k + w x p_k) tau + C (..) + (w x origin) tau + gg].
-  r.constant_e_m = (r.C_e_i - Eigen::Matrix3d::Identity()) * origin_e_m + r.C_e_i * (w.cross(origin_e_m) * tau + gg);
-  r.measured_rel_e_m = fix_e_m - origin_e_m;
-  const geodesy::Geodetic fix = geodesy::GeodeticFromEcef(fix_e_m);
-  const Eigen::Matrix3d C_n_e = RotationEcefFromEnu(fix.lat_rad, fix.lon_rad).transpose();
-  r.whitening = sigma_enu_m.cwiseInverse().asDiagonal() * C_n_e;
-  return r;
+  const Eigen::Vector3d constant_e_m =
+      (C_e_i - Eigen::Matrix3d::Identity()) * origin_e_m + C_e_i * (w.cross(origin_e_m) * tau + gg);
+  SC = whitening * C_e_i;
+  offset = whitening * (constant_e_m - (fix_e_m - origin_e_m));
 }
 
 ceres::CostFunction* GnssResidual::Create(const GnssResidual& r) { return new GnssFactor(r); }
 
 namespace {
 
+using RowMajor33 = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
+using RowMajor34 = Eigen::Matrix<double, 3, 4, Eigen::RowMajor>;
+
+/// The node's values every fix of it uses (evaluated once per node and evaluation).
+struct NodeValues {
+  Eigen::Matrix3d C;                  // C_e_b,k
+  Eigen::Vector3d p, v_inertial, bg, ba;  // v_inertial = v_k + omega_ie x p_k
+  Eigen::Matrix<double, 4, 3> plus_jacobian;  // of q_e_b,k (so3_manifold.h)
+  explicit NodeValues(double const* const* x) {
+    const Eigen::Map<const Eigen::Quaterniond> q(x[0]);
+    C = q.toRotationMatrix();
+    p = Eigen::Map<const Eigen::Vector3d>(x[2]);
+    v_inertial = Eigen::Map<const Eigen::Vector3d>(x[1]) + EarthRate_e().cross(p);
+    bg = Eigen::Map<const Eigen::Vector3d>(x[3]);
+    ba = Eigen::Map<const Eigen::Vector3d>(x[4]);
+    plus_jacobian = QuaternionPlusJacobian(x[0]);
+  }
+};
+
 // GnssFactor::Evaluate for any GnssResidual (shared with GnssNodeFactor).
-void EvaluateFix(const GnssResidual& r_, double const* const* x, double* residuals, double** jacobians) {
-  const Eigen::Map<const Eigen::Quaterniond> q(x[0]);
-  const Eigen::Map<const Eigen::Vector3d> v(x[1]), p(x[2]), bg(x[3]), ba(x[4]);
-  const PreintegratedImu& at = r_.at;
-  const Eigen::Vector3d dbg = bg - at.gyro_bias_lin_radps;
-  const Eigen::Vector3d dba = ba - at.accel_bias_lin_mps2;
-  const Eigen::Vector3d& l = r_.lever_arm_b_m;
-  const Eigen::Vector3d dphi = at.d_R_d_bg * dbg;
-  const Eigen::Vector3d xb = at.delta_p_m + at.d_p_d_bg * dbg + at.d_p_d_ba * dba + at.delta_R * (l + dphi.cross(l));
-  const Eigen::Vector3d w = EarthRate_e();
-  const double tau = at.dt_s;
-  const Eigen::Matrix3d C = q.toRotationMatrix();
-  const Eigen::Vector3d inner = p + (v + w.cross(p)) * tau + C * xb;
-  Eigen::Map<Eigen::Vector3d> res(residuals);
-  res = r_.whitening * (r_.constant_e_m + r_.C_e_i * inner - r_.measured_rel_e_m);
+void EvaluateFix(const GnssResidual& r_, const NodeValues& n, double* residuals, double** jacobians) {
+  const Eigen::Vector3d x_b = r_.x_b0 + r_.B_g * n.bg + r_.B_a * n.ba;
+  const double tau = r_.tau_s;
+  const Eigen::Vector3d inner = n.p + n.v_inertial * tau + n.C * x_b;
+  Eigen::Map<Eigen::Vector3d>{residuals} = r_.SC * inner + r_.offset;
   if (jacobians == nullptr) return;
-  const Eigen::Matrix3d SC = r_.whitening * r_.C_e_i;
-  using RowMajor33 = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
-  using RowMajor34 = Eigen::Matrix<double, 3, 4, Eigen::RowMajor>;
+  const Eigen::Matrix3d SCC = r_.SC * n.C;
   if (jacobians[0] != nullptr) {
-    const Eigen::Matrix3d J = -SC * C * Skew(xb);
-    Eigen::Map<RowMajor34>{jacobians[0]} = AmbientFromTangentJacobian<3>(J, x[0]);
+    // d(C Exp(d) x_b)/dd = -C [x_b]x (right perturbation, Forster 2017 eq. 9); ambient as in
+    // AmbientFromTangentJacobian, with the node's Plus Jacobian computed once.
+    const Eigen::Matrix3d J = -SCC * Skew(x_b);
+    Eigen::Map<RowMajor34>{jacobians[0]} = 4.0 * J * n.plus_jacobian.transpose();
   }
-  if (jacobians[1] != nullptr) Eigen::Map<RowMajor33>{jacobians[1]} = tau * SC;
-  if (jacobians[2] != nullptr) Eigen::Map<RowMajor33>{jacobians[2]} = SC * (Eigen::Matrix3d::Identity() + tau * Skew(w));
-  if (jacobians[3] != nullptr) {
-    Eigen::Map<RowMajor33>{jacobians[3]} = SC * C * (at.d_p_d_bg - at.delta_R * Skew(l) * at.d_R_d_bg);
+  if (jacobians[1] != nullptr) Eigen::Map<RowMajor33>{jacobians[1]} = tau * r_.SC;
+  if (jacobians[2] != nullptr) {
+    Eigen::Map<RowMajor33>{jacobians[2]} = r_.SC * (Eigen::Matrix3d::Identity() + tau * Skew(EarthRate_e()));
   }
-  if (jacobians[4] != nullptr) Eigen::Map<RowMajor33>{jacobians[4]} = SC * C * at.d_p_d_ba;
+  if (jacobians[3] != nullptr) Eigen::Map<RowMajor33>{jacobians[3]} = SCC * r_.B_g;
+  if (jacobians[4] != nullptr) Eigen::Map<RowMajor33>{jacobians[4]} = SCC * r_.B_a;
 }
 
 }  // namespace
 
 bool GnssFactor::Evaluate(double const* const* x, double* residuals, double** jacobians) const {
-  EvaluateFix(r_, x, residuals, jacobians);
+  EvaluateFix(r_, NodeValues(x), residuals, jacobians);
   return true;
 }
 
-GnssNodeFactor::GnssNodeFactor(const std::vector<GnssResidual>& fixes, const ceres::LossFunction* loss)
-    : fixes_(fixes), loss_(loss) {
-  set_num_residuals(static_cast<int>(3 * fixes.size()));
+GnssNodeFactor::GnssNodeFactor(std::vector<GnssResidual> fixes, const ceres::LossFunction* loss)
+    : fixes_(std::move(fixes)), loss_(loss) {
+  set_num_residuals(static_cast<int>(3 * fixes_.size()));
   *mutable_parameter_block_sizes() = {4, 3, 3, 3, 3};
 }
 
 Eigen::Vector3d GnssNodeFactor::RawResidual(size_t i, double const* const* x) const {
   Eigen::Vector3d r;
-  EvaluateFix(fixes_[i], x, r.data(), nullptr);
+  EvaluateFix(fixes_[i], NodeValues(x), r.data(), nullptr);
   return r;
 }
 
@@ -91,9 +131,10 @@ bool GnssNodeFactor::Evaluate(double const* const* x, double* residuals, double*
   constexpr int kSizes[5] = {4, 3, 3, 3, 3};
   double J_storage[3 * 16];
   double* J[5] = {J_storage, J_storage + 12, J_storage + 21, J_storage + 30, J_storage + 39};
+  const NodeValues node(x);
   for (size_t i = 0; i < fixes_.size(); ++i) {
     Eigen::Map<Eigen::Vector3d> r(residuals + 3 * i);
-    EvaluateFix(fixes_[i], x, r.data(), jacobians != nullptr ? J : nullptr);
+    EvaluateFix(fixes_[i], node, r.data(), jacobians != nullptr ? J : nullptr);
     // Per-fix loss: r' = g(s) r, g = sqrt(rho(s)/s) (rho(0)/0 -> rho'(0) = 1 for Ceres' losses).
     double g = 1.0, two_dg = 0.0;
     if (loss_ != nullptr) {

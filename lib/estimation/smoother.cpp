@@ -17,6 +17,7 @@
 #include "ldvcal/core/error.h"
 #include "ldvcal/core/units.h"
 #include "ldvcal/estimation/bias_factor.h"
+#include "ldvcal/estimation/chain_covariance.h"
 #include "ldvcal/estimation/ecef_earth.h"
 #include "ldvcal/estimation/ecef_state.h"
 #include "ldvcal/estimation/gnss_factor.h"
@@ -124,7 +125,8 @@ ImuIncrement Increment(const std::vector<ImuSample>& imu, size_t i, double nomin
 struct IntervalData {
   PreintegratedImu imu;  // node k -> k+1 (absent for the last node)
   LdvBeamSums beam[2];   // frequency mode: beams 1, 2; speed mode: beam[0]
-  std::vector<std::pair<size_t, PreintegratedImu>> gnss;  // fix index, preintegration to it
+  // Fix index and GnssResidual::Displacement at it (what the preintegration to it gives).
+  std::vector<std::pair<size_t, smoother::GnssResidual>> gnss;
 };
 
 struct SensorTimes {
@@ -155,11 +157,11 @@ void PreintegrateInterval(const Dataset& d, const NodeLayout& layout, const Sens
   *out = IntervalData{};
   if (k + 1 == n_nodes) {  // the last node: only fixes at its own epoch
     auto lo = std::lower_bound(times.gnss_s.begin(), times.gnss_s.end(), t_k - kSameTime_s);
+    const Eigen::Matrix3d I = Eigen::Matrix3d::Identity(), Z = Eigen::Matrix3d::Zero();
     for (; lo != times.gnss_s.end() && *lo <= t_k + kSameTime_s; ++lo) {
-      PreintegratedImu identity;
-      identity.gyro_bias_lin_radps = bg;
-      identity.accel_bias_lin_mps2 = ba;
-      out->gnss.emplace_back(static_cast<size_t>(lo - times.gnss_s.begin()), identity);
+      out->gnss.emplace_back(static_cast<size_t>(lo - times.gnss_s.begin()),
+                             smoother::GnssResidual::Displacement(0.0, I, Eigen::Vector3d::Zero(), Z, Z, Z, bg, ba,
+                                                                  d.config.gnss.lever_arm_b_m));
     }
     return;
   }
@@ -206,7 +208,20 @@ void PreintegrateInterval(const Dataset& d, const NodeLayout& layout, const Sens
     const Eigen::Vector3d omega = inc.dtheta_rad / inc.dt_s;
     for (; jg < jg_end && times.gnss_s[jg] < t1 - kSameTime_s; ++jg) {
       const double alpha = std::max(0.0, (times.gnss_s[jg] - t0) / inc.dt_s);
-      out->gnss.emplace_back(jg, integ.Partial(inc, alpha));
+      // As Partial(inc, alpha), without copying the whole preintegration for each fix.
+      Eigen::Matrix3d dR;
+      Eigen::Vector3d dv, dp;
+      const double tau = integ.dt_s() + (alpha > 0.0 ? alpha * inc.dt_s : 0.0);
+      if (alpha > 0.0) {
+        integ.PartialDeltas(inc, alpha, &dR, &dv, &dp);
+      } else {
+        dR = integ.delta_R();
+        dp = integ.delta_p_m();
+      }
+      out->gnss.emplace_back(jg, smoother::GnssResidual::Displacement(
+                                     tau, dR, dp, integ.d_R_d_bg(), integ.d_p_d_bg(), integ.d_p_d_ba(),
+                                     integ.gyro_bias_lin_radps(), integ.accel_bias_lin_mps2(),
+                                     d.config.gnss.lever_arm_b_m));
     }
     for (; jl < jl_end && times.ldv_s[jl] < t1 - kSameTime_s; ++jl) {
       const double alpha = std::max(0.0, (times.ldv_s[jl] - t0) / inc.dt_s);
@@ -305,6 +320,7 @@ struct Context {
   const NodeLayout& layout;
   Eigen::Vector3d origin;
   std::vector<Eigen::Vector3d> fixes_e;  // DGPS antenna positions, ECEF
+  std::vector<Eigen::Matrix3d> gnss_whitening;  // GnssResidual::Whitening of each fix
   double sigma_f_hz = 1.0;
 };
 
@@ -428,22 +444,56 @@ BuiltProblem BuildProblem(const Context& c, const std::vector<IntervalData>& int
     BuiltProblem::Gnss node{nullptr, nullptr, {x->q[k].data(), x->v[k].data(), x->p[k].data(), x->Bg(k), x->Ba(k)},
                             {}, {}};
     std::vector<smoother::GnssResidual> residuals;
-    for (const auto& [fix, at] : iv.gnss) {
+    residuals.reserve(iv.gnss.size());
+    node.fixes.reserve(iv.gnss.size());
+    node.sigma_enu.reserve(iv.gnss.size());
+    for (const auto& [fix, displacement] : iv.gnss) {
       if (rejected[fix]) continue;
       const GnssSample& g = c.d.gnss[fix];
-      residuals.push_back(smoother::GnssResidual::Make(at, c.d.config.gnss.lever_arm_b_m, c.origin, c.fixes_e[fix],
-                                                       g.sigma_enu_m, G_k, dG, T));
+      residuals.push_back(displacement);
+      residuals.back().SetFix(c.origin, c.fixes_e[fix], c.gnss_whitening[fix], G_k, dG, T);
       node.fixes.push_back(fix);
       node.sigma_enu.push_back(g.sigma_enu_m);
     }
     if (residuals.empty()) continue;
-    auto* factor = new smoother::GnssNodeFactor(residuals, gnss_loss);
+    auto* factor = new smoother::GnssNodeFactor(std::move(residuals), gnss_loss);
     node.factor = factor;
     node.id = P.AddResidualBlock(factor, nullptr, node.blocks.data(), 5);
     b.gnss_fixes += static_cast<int>(node.fixes.size());
     b.gnss.push_back(std::move(node));
   }
   return b;
+}
+
+/// Removes newly rejected DGPS fixes from an assembled problem: each node block that lost a fix
+/// is replaced by one without it (dropped if none is left). The other factors, their
+/// linearisation and the problem's structure stay, so only the outlier pass is redone.
+void DropRejectedFixes(const std::vector<bool>& rejected, ceres::LossFunction* gnss_loss, BuiltProblem* b) {
+  std::vector<BuiltProblem::Gnss> kept;
+  kept.reserve(b->gnss.size());
+  for (BuiltProblem::Gnss& node : b->gnss) {
+    const bool touched = std::any_of(node.fixes.begin(), node.fixes.end(), [&](size_t f) { return rejected[f]; });
+    if (!touched) {
+      kept.push_back(std::move(node));
+      continue;
+    }
+    std::vector<smoother::GnssResidual> residuals;
+    BuiltProblem::Gnss replacement{nullptr, nullptr, node.blocks, {}, {}};
+    for (size_t i = 0; i < node.fixes.size(); ++i) {
+      if (rejected[node.fixes[i]]) continue;
+      residuals.push_back(node.factor->fixes()[i]);
+      replacement.fixes.push_back(node.fixes[i]);
+      replacement.sigma_enu.push_back(node.sigma_enu[i]);
+    }
+    b->gnss_fixes -= static_cast<int>(node.fixes.size() - replacement.fixes.size());
+    b->problem->RemoveResidualBlock(node.id);  // deletes node.factor
+    if (residuals.empty()) continue;
+    auto* factor = new smoother::GnssNodeFactor(std::move(residuals), gnss_loss);
+    replacement.factor = factor;
+    replacement.id = b->problem->AddResidualBlock(factor, nullptr, replacement.blocks.data(), 5);
+    kept.push_back(std::move(replacement));
+  }
+  b->gnss = std::move(kept);
 }
 
 /// A linearised factor: residual R (x [-] x0) over [attitude, v, p, b_g, b_a] of one node, with
@@ -545,7 +595,37 @@ struct SolveOutcome {
   std::string report;
 };
 
-SolveOutcome Solve(ceres::Problem* problem, const SmootherOptions& o) {
+/// A solve that will be followed by another one anyway (a DGPS fix is beyond the outlier
+/// threshold, so the outlier pass rejects it and solves again) need not prove its convergence:
+/// once an iteration lowered the cost by less than kOutlierCheckCostRatio of it, the callback
+/// looks at the fixes and, if one is an outlier, ends the solve there. Ceres would otherwise
+/// spend one more linear solve only to find the next decrease below function_tolerance (1e-10)
+/// and keep the same point; at 1e-8 that next decrease is ~1e-12 on paper-sim (the decreases
+/// fall by 1e-3 to 1e-4 per iteration), so the re-solve starts from the point it started from
+/// before. Without an outlier the callback changes nothing.
+constexpr double kOutlierCheckCostRatio = 1e-8;
+
+class OutlierCheck final : public ceres::IterationCallback {
+ public:
+  OutlierCheck(const std::vector<BuiltProblem::Gnss>& gnss, double threshold) : gnss_(gnss), threshold_(threshold) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
+    if (s.iteration == 0 || !s.step_is_successful || !(std::abs(s.cost_change) < kOutlierCheckCostRatio * s.cost)) {
+      return ceres::SOLVER_CONTINUE;
+    }
+    for (const auto& g : gnss_) {
+      for (size_t i = 0; i < g.fixes.size(); ++i) {
+        if (g.factor->RawResidual(i, g.blocks.data()).norm() > threshold_) return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
+      }
+    }
+    return ceres::SOLVER_CONTINUE;
+  }
+
+ private:
+  const std::vector<BuiltProblem::Gnss>& gnss_;
+  double threshold_;
+};
+
+SolveOutcome Solve(ceres::Problem* problem, const SmootherOptions& o, ceres::IterationCallback* outlier_check) {
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
   so.sparse_linear_algebra_library_type = ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE)
@@ -560,6 +640,10 @@ SolveOutcome Solve(ceres::Problem* problem, const SmootherOptions& o) {
   so.function_tolerance = 1e-10;
   so.gradient_tolerance = 1e-14;
   so.parameter_tolerance = 1e-12;
+  if (outlier_check != nullptr) {
+    so.callbacks.push_back(outlier_check);
+    so.update_state_every_iteration = true;  // the callback reads the parameter blocks
+  }
   ceres::Solver::Summary summary;
   ceres::Solve(so, problem, &summary);
   SolveOutcome out;
@@ -639,8 +723,13 @@ SmootherRun RunSmootherImpl(const Dataset& d, const SmootherOptions& o, const Sm
     times.ldv_nominal_dt_s = dts[dts.size() / 2];
   }
 
-  Context c{d, o, layout, Eigen::Vector3d::Zero(), {}, 1.0};
-  for (const auto& g : d.gnss) c.fixes_e.push_back(geodesy::EcefFromGeodetic({g.lat_rad, g.lon_rad, g.height_m}));
+  Context c{d, o, layout, Eigen::Vector3d::Zero(), {}, {}, 1.0};
+  c.fixes_e.reserve(d.gnss.size());
+  c.gnss_whitening.reserve(d.gnss.size());
+  for (const auto& g : d.gnss) {
+    c.fixes_e.push_back(geodesy::EcefFromGeodetic({g.lat_rad, g.lon_rad, g.height_m}));
+    c.gnss_whitening.push_back(smoother::GnssResidual::Whitening(g.lat_rad, g.lon_rad, g.sigma_enu_m));
+  }
   c.sigma_f_hz = FrequencyNoise_hz(d.config.ldv.velocity_noise_mps, d.config.ldv.wavelength_m,
                                    d.config.ldv.design_tilt_rad);
 
@@ -704,14 +793,23 @@ SmootherRun RunSmootherImpl(const Dataset& d, const SmootherOptions& o, const Sm
   // + at most kMaxRelinearizations bias and as many gravitation re-linearisations.
   constexpr int kMaxRelinearizations = 2;
   const int max_passes = o.max_outlier_passes + 2 * kMaxRelinearizations;
+  bool rebuild = true;
+  // BuildProblem evaluates the gravitation at these positions (GravitationLinearization, and
+  // constant over each interval in the LDV and DGPS factors).
+  std::vector<std::array<double, 3>> p_gravitation;
   for (int pass = 0; pass < max_passes; ++pass) {
-    manifolds.clear();
-    // BuildProblem evaluates the gravitation at these positions (GravitationLinearization, and
-    // constant over each interval in the LDV and DGPS factors).
-    const std::vector<std::array<double, 3>> p_gravitation = x.p;
-    built = BuildProblem(c, intervals, rejected, &x, &so3, loss.get(), &manifolds);
+    if (rebuild) {
+      manifolds.clear();
+      p_gravitation = x.p;
+      built = BuildProblem(c, intervals, rejected, &x, &so3, loss.get(), &manifolds);
+    } else {
+      DropRejectedFixes(rejected, loss.get(), &built);  // only fixes went: the rest stands
+    }
     t0 = Clock::now();
-    const SolveOutcome s = Solve(built.problem.get(), o);
+    // Armed only while a rejection would still be acted on (the outlier pass below).
+    OutlierCheck outlier_check(built.gnss, o.gnss_outlier_threshold);
+    const bool check = pass < o.max_outlier_passes && o.max_iterations > 0;
+    const SolveOutcome s = Solve(built.problem.get(), o, check ? &outlier_check : nullptr);
     run.summary.time_solve_s += SecondsSince(t0);
     if (pass == 0) run.summary.initial_cost = s.initial_cost;
     run.summary.final_cost = s.final_cost;
@@ -768,7 +866,8 @@ SmootherRun RunSmootherImpl(const Dataset& d, const SmootherOptions& o, const Sm
         moved_m > o.relinearize_position_m && run.summary.gravity_relinearizations < kMaxRelinearizations;
     if (regravitate) ++run.summary.gravity_relinearizations;
     run.summary.max_node_move_m = moved_m;
-    if (new_rejections == 0 && !relinearize && !regravitate) break;
+    rebuild = relinearize || regravitate;
+    if (new_rejections == 0 && !rebuild) break;
   }
   run.summary.rejected_gnss_epochs = static_cast<int>(std::count(rejected.begin(), rejected.end(), true));
   run.summary.gnss_epochs_used = built.gnss_fixes;
@@ -779,12 +878,8 @@ SmootherRun RunSmootherImpl(const Dataset& d, const SmootherOptions& o, const Sm
   // ---- Covariance of the static parameters (only the blocks needed). ----
   t0 = Clock::now();
   ceres::Problem& P = *built.problem;
-  std::vector<std::unique_ptr<ceres::CostFunction>> linearized_factors;
-  const std::unique_ptr<ceres::Problem> covariance_problem =
-      CovarianceProblem(built, o.compress_gnss_for_covariance, &linearized_factors);
-  ceres::Problem& CP = *covariance_problem;
   const bool const_bias = n_bias == 1;
-  // Stacked ambient vector: misalignment(3) tilt(2) lever(3) bg(3) ba(3).
+  // Stacked ambient vector: misalignment(3) tilt(2) lever(3) tau(1) bg(3) ba(3).
   std::vector<std::pair<double*, int>> blocks = {{x.misalignment.data(), 3}, {x.tilt.data(), 2}};
   if (o.estimate_lever_arm) blocks.push_back({x.lever.data(), 3});
   if (o.estimate_ldv_time_offset) blocks.push_back({x.time_offset.data(), 1});
@@ -798,7 +893,45 @@ SmootherRun RunSmootherImpl(const Dataset& d, const SmootherOptions& o, const Sm
     offset[i] = dim;
     dim += blocks[i].second;
   }
+  // The chain: node k's attitude, velocity, position (and biases under the random walk).
+  smoother::ChainLayout chain;
+  chain.nodes.resize(n);
+  for (size_t k = 0; k < n; ++k) {
+    chain.nodes[k] = {x.q[k].data(), x.v[k].data(), x.p[k].data()};
+    if (!const_bias) {
+      chain.nodes[k].push_back(x.bg[k].data());
+      chain.nodes[k].push_back(x.ba[k].data());
+    }
+  }
+  for (const auto& b : blocks) chain.statics.push_back(b.first);
+  bool use_chain = o.covariance_algorithm == SmootherCovarianceAlgorithm::kChainElimination;
+  std::vector<std::unique_ptr<ceres::CostFunction>> linearized_factors;
+  std::unique_ptr<ceres::Problem> covariance_problem;  // ceres::Covariance's, built when needed
+  std::string covariance_message = "ceres::Covariance::Compute failed";
+  auto ceres_problem = [&]() -> ceres::Problem& {
+    if (!covariance_problem) {
+      covariance_problem = CovarianceProblem(built, o.compress_gnss_for_covariance, &linearized_factors);
+    }
+    return *covariance_problem;
+  };
   auto compute_covariance = [&](Eigen::MatrixXd* cov) {
+    if (use_chain) {
+      smoother::ChainCovarianceOptions chain_options;
+      chain_options.num_threads = o.num_threads;
+      const smoother::ChainCovarianceResult r = smoother::ComputeChainMarginalCovariance(P, chain, chain_options);
+      if (r.ok) {
+        *cov = r.covariance;
+        return true;
+      }
+      if (r.message.rfind("rank deficient", 0) == 0) {
+        covariance_message = r.message;
+        return false;
+      }
+      // Not a chain (a factor this elimination does not know): the general method.
+      run.result.warnings.push_back("smoother: covariance by ceres::Covariance (" + r.message + ")");
+      use_chain = false;
+    }
+    ceres::Problem& CP = ceres_problem();
     ceres::Covariance::Options co;
     co.num_threads = o.num_threads;
     co.algorithm_type = ceres::SPARSE_QR;
@@ -810,6 +943,7 @@ SmootherRun RunSmootherImpl(const Dataset& d, const SmootherOptions& o, const Sm
     for (size_t i = 0; i < blocks.size(); ++i) {
       for (size_t j = i; j < blocks.size(); ++j) pairs.emplace_back(blocks[i].first, blocks[j].first);
     }
+    covariance_message = "ceres::Covariance::Compute failed";
     if (!covariance.Compute(pairs, &CP)) return false;
     cov->setZero(dim, dim);
     for (size_t i = 0; i < blocks.size(); ++i) {
@@ -829,12 +963,14 @@ SmootherRun RunSmootherImpl(const Dataset& d, const SmootherOptions& o, const Sm
       (o.estimate_pitch_misalignment || o.estimate_beam_tilts || o.estimate_lever_arm || o.estimate_ldv_time_offset)) {
     // Rank deficient with the optional LDV parameters: hold them for the covariance only, so
     // that the always-estimated ones still get a sigma; the optional ones are unobservable.
+    // (The solve is over: P is only evaluated from here on.)
+    ceres::Problem& Q = use_chain ? P : ceres_problem();
     manifolds.push_back(std::make_unique<ceres::SubsetManifold>(3, std::vector<int>{1, 2}));
-    CP.SetManifold(x.misalignment.data(), manifolds.back().get());
+    Q.SetManifold(x.misalignment.data(), manifolds.back().get());
     manifolds.push_back(std::make_unique<ceres::SubsetManifold>(2, std::vector<int>{1}));
-    CP.SetManifold(x.tilt.data(), manifolds.back().get());
-    if (o.estimate_lever_arm) CP.SetParameterBlockConstant(x.lever.data());
-    if (o.estimate_ldv_time_offset) CP.SetParameterBlockConstant(x.time_offset.data());
+    Q.SetManifold(x.tilt.data(), manifolds.back().get());
+    if (o.estimate_lever_arm) Q.SetParameterBlockConstant(x.lever.data());
+    if (o.estimate_ldv_time_offset) Q.SetParameterBlockConstant(x.time_offset.data());
     have_cov = compute_covariance(&cov);
     optional_dropped = true;
     run.result.warnings.push_back(
@@ -911,7 +1047,7 @@ SmootherRun RunSmootherImpl(const Dataset& d, const SmootherOptions& o, const Sm
     }
   } else {
     res.covariance = Eigen::MatrixXd::Constant(m, m, std::numeric_limits<double>::quiet_NaN());
-    res.warnings.push_back("smoother: ceres::Covariance failed; no sigma is reported");
+    res.warnings.push_back("smoother: the covariance is rank deficient (" + covariance_message + "); no sigma is reported");
   }
   // Observability: no covariance, sigma above the threshold, or an LDV pair correlated to ~1.
   // The warning names the parameter, the reason and its sigma, for the CLI to print as it is.
@@ -926,7 +1062,7 @@ SmootherRun RunSmootherImpl(const Dataset& d, const SmootherOptions& o, const Sm
     if (have_cov && optional && optional_dropped) {
       reason = "the covariance is rank deficient with it: no sigma";
     } else if (!have_cov || !std::isfinite(p.sigma)) {
-      reason = "no covariance (ceres::Covariance failed)";
+      reason = "no covariance (rank deficient)";
     } else if (kinds[i] == "angle" && p.sigma > o.max_observable_sigma_deg) {
       std::snprintf(buf, sizeof(buf), "sigma %.3g deg > max_observable_sigma_deg %.3g", p.sigma, o.max_observable_sigma_deg);
       reason = buf;

@@ -1,11 +1,18 @@
-// The dataset directory as a whole: which files, in which order, and whether they fit together.
+// The dataset directory as a whole: which files, in which order (and which of them at the same
+// time), and whether they fit together.
 
 #include "ldvcal/io/dataset.h"
 
 #include <algorithm>
+#include <atomic>
+#include <cstdint>
+#include <exception>
 #include <filesystem>
+#include <functional>
+#include <numeric>
 #include <string>
 #include <system_error>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -79,9 +86,76 @@ void RequireFile(const std::string& path) {
   if (!IsFile(path)) throw InputError::In(path, "missing (every dataset has it, SPEC §3)");
 }
 
+// One file of the dataset to parse. `read` stores its result where no other FileRead writes (its
+// own member of the Dataset, or a local), so that reads may run on different threads.
+struct FileRead {
+  std::string path;              // for the launch order only (largest file first)
+  std::function<void()> read;
+  std::exception_ptr error;      // what `read` threw, if anything
+};
+
+// Runs the reads, at most `num_threads` at a time (the calling thread is one of them), and returns
+// when all are done. No exception leaves a thread: each is stored in its FileRead, for the caller
+// to rethrow in the order of `reads`. A read is skipped once one earlier in `reads` has failed:
+// its outcome cannot change which error is thrown (the earliest), so with one thread this is the
+// sequential reader exactly (reads in order, stopping at the first error).
+void RunReads(std::vector<FileRead>* reads, int num_threads) {
+  const std::size_t n = reads->size();
+  const std::size_t threads = num_threads <= 1 ? 1 : std::min(n, static_cast<std::size_t>(num_threads));
+  std::vector<std::size_t> order(n);
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  if (threads > 1) {
+    // Largest file first (longest-processing-time-first scheduling, Graham 1969): on paper-sim the
+    // two big 10- and 7-column files go to the two threads at once, and ldv.csv and gnss.csv fill
+    // in behind the shorter one, instead of truth.csv (as large as imu.csv, last in `reads`)
+    // running alone at the end. Parse time is close to proportional to file size.
+    std::vector<std::uintmax_t> bytes(n, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+      std::error_code error;
+      const std::uintmax_t size = fs::file_size((*reads)[i].path, error);
+      if (!error) bytes[i] = size;
+    }
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return bytes[a] > bytes[b]; });
+  }
+  std::atomic<std::size_t> next{0};
+  std::atomic<std::size_t> first_failed{n};
+  const auto worker = [&]() noexcept {
+    for (std::size_t k = next.fetch_add(1); k < n; k = next.fetch_add(1)) {
+      const std::size_t i = order[k];
+      if (i > first_failed.load()) continue;
+      FileRead& file = (*reads)[i];
+      try {
+        file.read();
+      } catch (...) {
+        file.error = std::current_exception();
+        std::size_t seen = first_failed.load();
+        while (i < seen && !first_failed.compare_exchange_weak(seen, i)) {
+        }
+      }
+    }
+  };
+  std::vector<std::thread> helpers;
+  helpers.reserve(threads - 1);
+  for (std::size_t t = 1; t < threads; ++t) {
+    try {
+      helpers.emplace_back(worker);
+    } catch (...) {  // no thread to be had (std::system_error): the threads we have do its share
+      break;
+    }
+  }
+  worker();
+  for (std::thread& helper : helpers) helper.join();
+}
+
+void RethrowIfFailed(const FileRead& file) {
+  if (file.error) std::rethrow_exception(file.error);
+}
+
 }  // namespace
 
-Dataset ReadDataset(const std::string& directory) {
+Dataset ReadDataset(const std::string& directory) { return ReadDataset(directory, DatasetReadOptions{}); }
+
+Dataset ReadDataset(const std::string& directory, const DatasetReadOptions& options) {
   std::error_code error;
   if (!fs::is_directory(directory, error)) throw InputError::In(directory, "not a dataset directory");
   Dataset dataset;
@@ -105,18 +179,55 @@ Dataset ReadDataset(const std::string& directory) {
   RequireFile(imu);
   if (!peer_imu) RequireFile(ldv_csv);
   const std::string gnss = GnssPath(directory, &dataset.warnings);
+  if (peer_imu && dataset.config.imu.axes != ImuAxes::kRFU) {
+    dataset.warnings.push_back(yaml + ": imu.axes " + ImuAxesName(dataset.config.imu.axes) +
+                               " applies to imu.csv only; imu.txt is forward-right-down by definition");
+  }
 
+  // The big files, parsed concurrently (RunReads). `reads` is in the order the files were read
+  // one after the other before, and the first failed read in that order is the error thrown, so
+  // which error a directory with several bad files gives never depends on thread timing.
+  std::vector<FileRead> reads;
+  const std::size_t imu_read = reads.size();
+  PeerImu peer;
+  if (peer_imu) {
+    reads.push_back({imu_txt, [&] { peer = ReadPeerImuText(imu_txt); }, nullptr});
+  } else {
+    const ImuAxes axes = dataset.config.imu.axes;
+    reads.push_back({imu_csv, [&dataset, &imu_csv, axes] { dataset.imu = ReadImuCsv(imu_csv, axes); }, nullptr});
+  }
+  const bool have_ldv_csv = !peer_imu || IsFile(ldv_csv);
+  const std::size_t ldv_read = reads.size();
+  if (have_ldv_csv) reads.push_back({ldv_csv, [&] { dataset.ldv = ReadLdvCsv(ldv_csv); }, nullptr});
+  const auto ends_with = [&](const char* suffix) {
+    const std::size_t n = std::char_traits<char>::length(suffix);
+    return gnss.size() >= n && gnss.compare(gnss.size() - n, n, suffix) == 0;
+  };
+  const std::size_t gnss_read = reads.size();
+  if (ends_with(".pos")) {
+    reads.push_back({gnss, [&] { dataset.gnss = ReadRtklibPos(gnss); }, nullptr});
+  } else if (ends_with(".txt")) {
+    reads.push_back({gnss, [&] { dataset.gnss = ReadPeerGnssText(gnss); }, nullptr});
+  } else {
+    const Eigen::Vector3d sigma_enu_m = dataset.config.gnss.sigma_enu_m;
+    reads.push_back({gnss, [&dataset, &gnss, sigma_enu_m] { dataset.gnss = ReadGnssCsv(gnss, sigma_enu_m); }, nullptr});
+  }
+  // truth.csv only if asked for: calibration never uses it (DatasetReadOptions).
+  const std::string truth_csv = Join(directory, "truth.csv");
+  const std::size_t truth_read = reads.size();
+  const bool read_truth = options.read_truth_trajectory && IsFile(truth_csv);
+  if (read_truth) reads.push_back({truth_csv, [&] { dataset.truth = ReadTruthCsv(truth_csv); }, nullptr});
+
+  RunReads(&reads, options.num_threads);
+
+  // The outcomes in reading order: the first error wins, as in the sequential reader.
+  RethrowIfFailed(reads[imu_read]);
   std::string ldv = ldv_csv;
   if (peer_imu) {
-    if (dataset.config.imu.axes != ImuAxes::kRFU) {
-      dataset.warnings.push_back(yaml + ": imu.axes " + ImuAxesName(dataset.config.imu.axes) +
-                                 " applies to imu.csv only; imu.txt is forward-right-down by definition");
-    }
-    PeerImu peer = ReadPeerImuText(imu_txt);
     dataset.imu = std::move(peer.imu);
-    if (IsFile(ldv_csv)) {
+    if (have_ldv_csv) {
+      RethrowIfFailed(reads[ldv_read]);
       if (peer.has_odometer()) dataset.warnings.push_back(imu_txt + ": odometer column ignored, ldv.csv is used");
-      dataset.ldv = ReadLdvCsv(ldv_csv);
     } else if (peer.has_odometer()) {
       dataset.ldv = std::move(peer.odometer);
       ldv = imu_txt;
@@ -124,22 +235,10 @@ Dataset ReadDataset(const std::string& directory) {
       throw InputError::In(ldv_csv, "missing, and imu.txt has no odometer column (8th) to use instead");
     }
   } else {
-    dataset.imu = ReadImuCsv(imu, dataset.config.imu.axes);
-    dataset.ldv = ReadLdvCsv(ldv_csv);
+    RethrowIfFailed(reads[ldv_read]);
   }
-  const auto ends_with = [&](const char* suffix) {
-    const std::size_t n = std::char_traits<char>::length(suffix);
-    return gnss.size() >= n && gnss.compare(gnss.size() - n, n, suffix) == 0;
-  };
-  if (ends_with(".pos")) {
-    dataset.gnss = ReadRtklibPos(gnss);
-  } else if (ends_with(".txt")) {
-    dataset.gnss = ReadPeerGnssText(gnss);
-  } else {
-    dataset.gnss = ReadGnssCsv(gnss, dataset.config.gnss.sigma_enu_m);
-  }
-  const std::string truth_csv = Join(directory, "truth.csv");
-  if (IsFile(truth_csv)) dataset.truth = ReadTruthCsv(truth_csv);
+  RethrowIfFailed(reads[gnss_read]);
+  if (read_truth) RethrowIfFailed(reads[truth_read]);
   const std::string truth_yaml = Join(directory, "truth.yaml");
   if (IsFile(truth_yaml)) dataset.truth_values = ReadTruthYaml(truth_yaml);
 

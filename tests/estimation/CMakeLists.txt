@@ -2,5 +2,6 @@
 # The paper's Kalman filter (methods A, C) and fixed-point calibration (method B).
 ldvcal_add_test(estimation kf_error_model_test.cpp kf_calibrator_test.cpp kf_fixed_point_test.cpp)
 # The batch smoother: factors, preintegration, end-to-end on simulated drives.
-ldvcal_add_test(estimation smoother_factors_test.cpp preintegration_test.cpp smoother_test.cpp)
+ldvcal_add_test(estimation smoother_factors_test.cpp preintegration_test.cpp smoother_test.cpp
+  chain_covariance_test.cpp)
 target_link_libraries(ldvcal_test_estimation PRIVATE ldvcal::sim)

@@ -64,7 +64,8 @@ PreintegratedImu RandomPreintegration(int samples, const Eigen::Vector3d& bg, co
 /// tangent coordinate, step h (rad for attitude, the block's unit otherwise).
 std::vector<Eigen::MatrixXd> TangentNumericJacobians(const ceres::CostFunction& cost,
                                                      const std::vector<const ceres::Manifold*>& manifolds,
-                                                     const std::vector<double*>& parameters) {
+                                                     const std::vector<double*>& parameters,
+                                                     const std::vector<double>& step_scale = {}) {
   const int rows = cost.num_residuals();
   std::vector<Eigen::MatrixXd> jacobians;
   for (size_t b = 0; b < parameters.size(); ++b) {
@@ -73,7 +74,7 @@ std::vector<Eigen::MatrixXd> TangentNumericJacobians(const ceres::CostFunction& 
     const std::vector<double> saved(parameters[b], parameters[b] + ambient);
     // A step of 1e-7 of the block's scale: truncation (h^2) and rounding (eps/h) both < 1e-9.
     const double scale = std::max(1.0, Eigen::Map<const Eigen::VectorXd>(saved.data(), ambient).norm());
-    const double h = 1e-7 * (manifolds[b] != nullptr ? 1.0 : scale);
+    const double h = 1e-7 * (manifolds[b] != nullptr ? 1.0 : scale) * (b < step_scale.size() ? step_scale[b] : 1.0);
     Eigen::MatrixXd J(rows, tangent);
     for (int c = 0; c < tangent; ++c) {
       Eigen::VectorXd r[2] = {Eigen::VectorXd(rows), Eigen::VectorXd(rows)};
@@ -102,13 +103,14 @@ std::vector<Eigen::MatrixXd> TangentNumericJacobians(const ceres::CostFunction& 
 /// the unit sphere, where the matrix-to-quaternion branch of a Log makes the extension of the
 /// residual non-smooth: it disagreed by 1e-5 at points where differences along the manifold
 /// agree with the analytic Jacobian to 1e-9. So the reference here moves along the manifold.)
+/// `step_scale` (per block, default 1) widens the step where the residual is affine in a block.
 void ExpectJacobiansCorrect(const ceres::CostFunction& cost, const std::vector<const ceres::Manifold*>& manifolds,
-                            const std::vector<double*>& parameters) {
+                            const std::vector<double*>& parameters, const std::vector<double>& step_scale = {}) {
   ceres::GradientChecker checker(&cost, &manifolds, ceres::NumericDiffOptions());
   ceres::GradientChecker::ProbeResults results;
   checker.Probe(parameters.data(), 1.0, &results);
   ASSERT_TRUE(results.return_value) << "cost function evaluation failed";
-  const std::vector<Eigen::MatrixXd> numeric = TangentNumericJacobians(cost, manifolds, parameters);
+  const std::vector<Eigen::MatrixXd> numeric = TangentNumericJacobians(cost, manifolds, parameters, step_scale);
   const size_t blocks = numeric.size();
   const Eigen::Index rows = results.residuals.size();
   for (Eigen::Index i = 0; i < rows; ++i) {
@@ -238,6 +240,160 @@ TEST(LdvFactor, SpeedJacobiansMatchNumericDifferences) {
   }
 }
 
+// The analytic LDV factors against the templated model differentiated automatically (Jet), both
+// in the attitude's tangent space: the autodiff ambient Jacobian differentiates Eigen's
+// quaternion-to-matrix map, whose extension off the unit sphere is not the analytic one's
+// pseudo-inverse extension, so both are multiplied by the manifold's PlusJacobian (for the
+// analytic one J_t 4 P^T P = J_t). Both are exact derivatives of the same double formulas, so
+// they agree to rounding: 1e-9 of each block's norm leaves room for the cancellations of the
+// sums and is still 1e4 below any missing chain-rule term of this test's magnitudes.
+constexpr double kAutoDiffRelativePrecision = 1e-9;
+constexpr int kLdvBlockSizes[8] = {4, 3, 3, 3, 3, 2, 3, 1};
+
+/// Evaluates `cost` with the Jacobians of the blocks in `wanted` (nullptr for the others) and
+/// returns the residuals and the Jacobians (the attitude's in the tangent space).
+struct LdvEvaluation {
+  Eigen::VectorXd residuals;
+  std::vector<Eigen::MatrixXd> jacobians;  // empty matrix where not wanted
+};
+LdvEvaluation EvaluateLdv(const ceres::CostFunction& cost, const std::vector<double*>& params,
+                          const std::vector<bool>& wanted) {
+  const int rows = cost.num_residuals();
+  std::vector<std::vector<double>> storage(8);
+  std::vector<double*> J(8, nullptr);
+  for (int b = 0; b < 8; ++b) {
+    // NaN-filled: a wanted entry the factor does not write shows up as a mismatch.
+    storage[b].assign(rows * kLdvBlockSizes[b], std::nan(""));
+    if (wanted[b]) J[b] = storage[b].data();
+  }
+  LdvEvaluation out;
+  out.residuals.resize(rows);
+  EXPECT_TRUE(cost.Evaluate(params.data(), out.residuals.data(), J.data()));
+  for (int b = 0; b < 8; ++b) {
+    if (!wanted[b]) {
+      out.jacobians.emplace_back();
+      continue;
+    }
+    Eigen::MatrixXd Jb = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+        storage[b].data(), rows, kLdvBlockSizes[b]);
+    if (b == 0) Jb = Jb * QuaternionPlusJacobian(params[0]);
+    out.jacobians.push_back(Jb);
+  }
+  return out;
+}
+
+/// Analytic against autodiff at one point: residuals to 1e-12 relative, every block's Jacobian
+/// to kAutoDiffRelativePrecision of its norm; then with the Jacobians of `constant` blocks
+/// nullptr (as Ceres passes for constant blocks) and residual-only: the same residuals and the
+/// same Jacobians of the other blocks.
+void ExpectLdvMatchesAutoDiff(const ceres::CostFunction& analytic, const ceres::CostFunction& reference,
+                              const std::vector<double*>& params, const std::vector<bool>& constant,
+                              bool use_time_offset) {
+  const std::vector<bool> all(8, true);
+  const LdvEvaluation a = EvaluateLdv(analytic, params, all), r = EvaluateLdv(reference, params, all);
+  EXPECT_GT(r.residuals.norm(), 1e-3);  // not a trivial point
+  EXPECT_LE((a.residuals - r.residuals).cwiseAbs().maxCoeff(), 1e-12 * r.residuals.cwiseAbs().maxCoeff())
+      << "analytic " << a.residuals.transpose() << "\nautodiff " << r.residuals.transpose();
+  for (int b = 0; b < 8; ++b) {
+    const double scale = r.jacobians[b].norm();
+    EXPECT_LE((a.jacobians[b] - r.jacobians[b]).norm(), kAutoDiffRelativePrecision * scale)
+        << "block " << b << "\nanalytic\n" << a.jacobians[b] << "\nautodiff\n" << r.jacobians[b];
+  }
+  // Without the offset term the time offset does not enter: an exactly zero column. With it,
+  // and for every other block here, the Jacobian is non-zero, so the comparison above is a test.
+  if (use_time_offset) {
+    EXPECT_GT(r.jacobians[7].norm(), 0.0);
+  } else {
+    EXPECT_EQ(a.jacobians[7].norm(), 0.0);
+  }
+  for (int b = 0; b < 7; ++b) EXPECT_GT(r.jacobians[b].norm(), 0.0) << "block " << b;
+
+  std::vector<bool> wanted(8);
+  for (int b = 0; b < 8; ++b) wanted[b] = !constant[b];
+  const LdvEvaluation partial = EvaluateLdv(analytic, params, wanted);
+  EXPECT_EQ(partial.residuals, a.residuals);
+  for (int b = 0; b < 8; ++b) {
+    if (wanted[b]) {
+      EXPECT_EQ(partial.jacobians[b], a.jacobians[b]) << "block " << b;
+    }
+  }
+  Eigen::VectorXd only(analytic.num_residuals());
+  ASSERT_TRUE(analytic.Evaluate(params.data(), only.data(), nullptr));
+  EXPECT_EQ(only, a.residuals);
+}
+
+/// A random linearisation point: misalignment up to 3 deg, tilt errors up to 1.7 deg, biases
+/// of a tactical IMU, a lever arm up to 1 m per axis, |tau_L| < 50 ms.
+struct LdvPoint {
+  Eigen::Quaterniond q = RandomQuaternion();
+  Eigen::Vector3d v = RandomVector(20.0), bg = RandomVector(1e-5), ba = RandomVector(1e-2);
+  Eigen::Vector3d mis = RandomVector(0.05);
+  Eigen::Vector2d tilt{Uniform(-0.03, 0.03), Uniform(-0.01, 0.01)};
+  Eigen::Vector3d lever = RandomVector(1.0);
+  double offset = Uniform(-0.05, 0.05);
+  std::vector<double*> Params() {
+    return {q.coeffs().data(), v.data(), bg.data(), ba.data(), mis.data(), tilt.data(), lever.data(), &offset};
+  }
+};
+
+// The other suites' random points follow from the shared generator's stream: these tests draw
+// from it and put it back, so that adding them changed no other test's linearisation points.
+struct RestoreRngOnExit {
+  std::mt19937 saved = rng;
+  ~RestoreRngOnExit() { rng = saved; }
+};
+
+TEST(LdvFactor, FrequencyAnalyticJacobiansMatchAutoDiff) {
+  const RestoreRngOnExit restore;
+  for (int trial = 0; trial < 6; ++trial) {
+    SCOPED_TRACE(trial);
+    LdvFrequencyResidual r;
+    r.beam[0] = RandomSums(trial == 4 ? 0 : 100);  // trial 4: beam 1 (and the lateral row) without signal
+    r.beam[1] = RandomSums(trial == 3 ? 0 : 97);   // trial 3: beam 2 without signal
+    r.context = RandomContext();
+    r.sigma_f_hz = 1.6e5;
+    r.use_time_offset = trial % 2 == 0;
+    std::unique_ptr<ceres::CostFunction> analytic(LdvFrequencyResidual::Create(r));
+    std::unique_ptr<ceres::CostFunction> reference(LdvFrequencyResidual::CreateAutoDiff(r));
+    LdvPoint x;
+    // Constant blocks as in the smoother (lever arm, time offset), and others in some trials.
+    std::vector<bool> constant = {false, false, false, false, false, false, true, true};
+    if (trial == 1) constant = {true, false, true, false, true, false, false, false};
+    if (trial == 5) constant = {false, true, false, true, false, true, false, false};
+    std::vector<double*> params = x.Params();
+    // A beam without signal has zero rows; the blocks' norms over the other rows stay non-zero.
+    ExpectLdvMatchesAutoDiff(*analytic, *reference, params, constant, r.use_time_offset);
+    Eigen::Vector3d res;
+    analytic->Evaluate(params.data(), res.data(), nullptr);
+    if (trial == 3) {
+      EXPECT_EQ(res[1], 0.0);  // beam 2 without signal
+    }
+    if (trial == 4) {
+      EXPECT_EQ(res[0], 0.0);  // beam 1 without signal, and the lateral row taken over its epochs
+      EXPECT_EQ(res[2], 0.0);
+    }
+  }
+}
+
+TEST(LdvFactor, SpeedAnalyticJacobiansMatchAutoDiff) {
+  const RestoreRngOnExit restore;
+  for (int trial = 0; trial < 5; ++trial) {
+    SCOPED_TRACE(trial);
+    LdvSpeedResidual r;
+    r.sums = RandomSums(100);
+    r.sums.sum_measured = 100 * 19.5;
+    r.context = RandomContext();
+    r.use_time_offset = trial % 2 == 0;
+    std::unique_ptr<ceres::CostFunction> analytic(LdvSpeedResidual::Create(r));
+    std::unique_ptr<ceres::CostFunction> reference(LdvSpeedResidual::CreateAutoDiff(r));
+    LdvPoint x;
+    std::vector<bool> constant = {false, false, false, false, false, false, true, true};
+    if (trial == 1) constant = {true, true, false, false, false, true, false, true};
+    std::vector<double*> params = x.Params();
+    ExpectLdvMatchesAutoDiff(*analytic, *reference, params, constant, r.use_time_offset);
+  }
+}
+
 // The LDV time offset (docs/smoother.md §4.4): the first-order shifted mean from the `rate`
 // sums against the mean of the exact model evaluated at the shifted epochs, on a drive with a
 // forward acceleration, a turn and 2-Hz jolts in specific force and pitch rate. A sample stamped
@@ -329,7 +485,10 @@ TEST(GnssFactor, JacobiansMatchNumericDifferencesAtAndBetweenNodes) {
     Eigen::Vector3d v = RandomVector(20.0), p = fix - kOrigin + RandomVector(3.0);
     Eigen::Vector3d bg = RandomVector(1e-6), ba = RandomVector(1e-3);
     std::vector<double*> params = {q.coeffs().data(), v.data(), p.data(), bg.data(), ba.data()};
-    ExpectJacobiansCorrect(*cost, {&so3, nullptr, nullptr, nullptr, nullptr}, params);
+    // The residual is affine in the biases (GnssResidual: x_b = x_b0 + B_g b_g + B_a b_a), so a
+    // 1000x wider step there has no truncation error and lifts the difference above the rounding
+    // of the ~2000-sigma terms that cancel in the residual (2e-16 * 2000 / 2e-7 = 2e-6 at h = 1e-7).
+    ExpectJacobiansCorrect(*cost, {&so3, nullptr, nullptr, nullptr, nullptr}, params, {1.0, 1.0, 1.0, 1e3, 1e3});
     // The analytic factor evaluates the same residual as the templated model.
     Eigen::Vector3d r_analytic, r_reference;
     cost->Evaluate(params.data(), r_analytic.data(), nullptr);

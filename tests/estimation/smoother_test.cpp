@@ -256,6 +256,7 @@ namespace {
 TEST(SmootherCovariance, CompressedDgpsGivesTheSameSigmas) {
   const Dataset d = sim::Simulate(ShortPaperSim(120.0, 100.0), 5);
   SmootherOptions o;
+  o.covariance_algorithm = SmootherCovarianceAlgorithm::kCeresSparseQr;  // the option is its
   const SmootherRun compressed = RunSmoother(d, o);
   o.compress_gnss_for_covariance = false;
   const SmootherRun full = RunSmoother(d, o);

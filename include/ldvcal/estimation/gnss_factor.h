@@ -22,13 +22,22 @@
 
 namespace ldvcal::smoother {
 
+/// One fix's residual in the form the factors evaluate: with the antenna's displacement from
+/// node k in b_k, affine in the biases to first order (Forster 2017 eq. 44 for Delta p, and
+/// Delta R(b_g) l = Delta R (l + (d_R_d_bg db_g) x l)),
+///   x_b = Delta p + Delta R l_b + B_g (b_g - b_g,lin) + B_a (b_a - b_a,lin) = x_b0 + B_g b_g + B_a b_a,
+///   B_g = d_p_d_bg - Delta R [l_b]x d_R_d_bg,  B_a = d_p_d_ba,
+/// the whitened residual is  SC (p_k + (v_k + omega_ie x p_k) tau + C_e_b,k x_b) + offset  with
+/// SC = diag(1/sigma_enu) C_n_e C_e_i(tau) and `offset` every constant term (origin, gravity,
+/// the fix). 34 numbers per fix instead of the whole preintegration: the 48 700 fixes of
+/// paper-sim are evaluated ~10 times per solve.
 struct GnssResidual {
-  PreintegratedImu at;            ///< preintegration from node k to the epoch (no covariance needed)
-  Eigen::Vector3d lever_arm_b_m = Eigen::Vector3d::Zero();
-  Eigen::Matrix3d C_e_i = Eigen::Matrix3d::Identity();  ///< Exp(-tau [omega_ie])
-  Eigen::Vector3d constant_e_m = Eigen::Vector3d::Zero();  ///< origin and gravity terms (see Make)
-  Eigen::Vector3d measured_rel_e_m = Eigen::Vector3d::Zero();  ///< fix minus origin, ECEF
-  Eigen::Matrix3d whitening = Eigen::Matrix3d::Identity();  ///< diag(1/sigma_enu) C_n_e
+  double tau_s = 0.0;                                   ///< t - t_k, s
+  Eigen::Matrix3d SC = Eigen::Matrix3d::Identity();     ///< diag(1/sigma_enu) C_n_e C_e_i(tau), 1/m
+  Eigen::Vector3d offset = Eigen::Vector3d::Zero();     ///< whitened constant terms (see Make), -
+  Eigen::Vector3d x_b0 = Eigen::Vector3d::Zero();       ///< x_b at zero biases, m
+  Eigen::Matrix3d B_g = Eigen::Matrix3d::Zero();        ///< d x_b / d b_g, m per rad/s
+  Eigen::Matrix3d B_a = Eigen::Matrix3d::Zero();        ///< d x_b / d b_a, m per m/s^2
 
   /// Builds the residual for a fix at ECEF `fix_e_m` with ENU 1-sigma `sigma_enu_m`, tau after
   /// node k, with gravitation G_k (at node k, linearisation) and its change dG over the
@@ -37,22 +46,36 @@ struct GnssResidual {
                            const Eigen::Vector3d& origin_e_m, const Eigen::Vector3d& fix_e_m,
                            const Eigen::Vector3d& sigma_enu_m, const Eigen::Vector3d& gravitation_k_e,
                            const Eigen::Vector3d& gravitation_change_e, double interval_s);
+  /// The same with the whitening diag(1/sigma_enu) C_n_e given (Whitening): it does not depend
+  /// on the state, so the smoother computes it once per fix instead of once per build.
+  static GnssResidual MakeWhitened(const PreintegratedImu& at, const Eigen::Vector3d& lever_arm_b_m,
+                           const Eigen::Vector3d& origin_e_m, const Eigen::Vector3d& fix_e_m,
+                           const Eigen::Matrix3d& whitening, const Eigen::Vector3d& gravitation_k_e,
+                           const Eigen::Vector3d& gravitation_change_e, double interval_s);
+  /// diag(1/sigma_enu) C_n_e at the fix's latitude and longitude (rad): ECEF to whitened ENU.
+  static Eigen::Matrix3d Whitening(double lat_rad, double lon_rad, const Eigen::Vector3d& sigma_enu_m);
+
+  /// MakeWhitened in two steps. The displacement part (tau, x_b0, B_g, B_a) depends only on the
+  /// preintegration to the epoch and the lever arm, so the smoother computes it while it
+  /// preintegrates and keeps these 28 numbers, not the preintegration; SetFix adds what depends
+  /// on the fix and on the build (origin, gravitation at the node). Arguments as PreintegratedImu.
+  static GnssResidual Displacement(double tau_s, const Eigen::Matrix3d& delta_R, const Eigen::Vector3d& delta_p_m,
+                                   const Eigen::Matrix3d& d_R_d_bg, const Eigen::Matrix3d& d_p_d_bg,
+                                   const Eigen::Matrix3d& d_p_d_ba, const Eigen::Vector3d& gyro_bias_lin_radps,
+                                   const Eigen::Vector3d& accel_bias_lin_mps2, const Eigen::Vector3d& lever_arm_b_m);
+  /// Sets SC and offset (the rest of MakeWhitened) on a Displacement.
+  void SetFix(const Eigen::Vector3d& origin_e_m, const Eigen::Vector3d& fix_e_m, const Eigen::Matrix3d& whitening,
+              const Eigen::Vector3d& gravitation_k_e, const Eigen::Vector3d& gravitation_change_e, double interval_s);
 
   template <typename T>
   bool operator()(const T* q, const T* v, const T* p, const T* bg, const T* ba, T* residual) const {
     const Eigen::Map<const Eigen::Quaternion<T>> q_e_b(q);
     const Eigen::Map<const Eigen::Matrix<T, 3, 1>> v_k(v), p_k(p), b_g(bg), b_a(ba);
-    const Eigen::Matrix<T, 3, 1> dbg = b_g - at.gyro_bias_lin_radps.cast<T>();
-    const Eigen::Matrix<T, 3, 1> dba = b_a - at.accel_bias_lin_mps2.cast<T>();
-    const Eigen::Matrix<T, 3, 1> dp = at.delta_p_m.cast<T>() + at.d_p_d_bg.cast<T>() * dbg + at.d_p_d_ba.cast<T>() * dba;
-    const Eigen::Matrix<T, 3, 1> dphi = at.d_R_d_bg.cast<T>() * dbg;
-    const Eigen::Matrix<T, 3, 1> l = lever_arm_b_m.cast<T>();
-    const Eigen::Matrix<T, 3, 1> dR_l = at.delta_R.cast<T>() * (l + dphi.cross(l));
+    const Eigen::Matrix<T, 3, 1> x_b = x_b0.cast<T>() + B_g.cast<T>() * b_g + B_a.cast<T>() * b_a;
     const Eigen::Matrix<T, 3, 1> w(T(0), T(0), T(geodesy::kEarthRate_radps));
-    const T tau = T(at.dt_s);
-    const Eigen::Matrix<T, 3, 1> inner = p_k + (v_k + w.cross(p_k)) * tau + q_e_b.toRotationMatrix() * (dp + dR_l);
-    const Eigen::Matrix<T, 3, 1> predicted = constant_e_m.cast<T>() + C_e_i.cast<T>() * inner;
-    Eigen::Map<Eigen::Matrix<T, 3, 1>>{residual} = whitening.cast<T>() * (predicted - measured_rel_e_m.cast<T>());
+    const T tau = T(tau_s);
+    const Eigen::Matrix<T, 3, 1> inner = p_k + (v_k + w.cross(p_k)) * tau + q_e_b.toRotationMatrix() * x_b;
+    Eigen::Map<Eigen::Matrix<T, 3, 1>>{residual} = SC.cast<T>() * inner + offset.cast<T>();
     return true;
   }
 
@@ -89,11 +112,12 @@ class GnssFactor final : public ceres::SizedCostFunction<3, 4, 3, 3, 3, 3> {
 class GnssNodeFactor final : public ceres::CostFunction {
  public:
   /// `loss` (nullptr: none) is applied per fix and must outlive the factor (not owned).
-  GnssNodeFactor(const std::vector<GnssResidual>& fixes, const ceres::LossFunction* loss);
+  GnssNodeFactor(std::vector<GnssResidual> fixes, const ceres::LossFunction* loss);
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
   /// The whitened residual of fix i without the loss (outlier test, statistics).
   Eigen::Vector3d RawResidual(size_t i, double const* const* parameters) const;
   size_t num_fixes() const { return fixes_.size(); }
+  const std::vector<GnssResidual>& fixes() const { return fixes_; }
 
  private:
   std::vector<GnssResidual> fixes_;

@@ -24,6 +24,24 @@
 /// Neglected: the gyro-bias dependence of Delta R^T acting on v_bk, |v| |d_R_d_bg db_g| < 1e-6 m/s.
 /// Optionally an LDV time offset tau_L (the sample stamped t measures the velocity at t - tau_L):
 /// applied to first order through LdvBeamSums::rate, error bound in docs/smoother.md §4.4.
+///
+/// Jacobians (LdvFrequencyFactor, LdvSpeedFactor; docs/smoother.md §4.5). Every residual row is
+/// r = const + h_m . v_m (beam i: h_m = -(2/lambda)(0, cos th_i, -+sin th_i) / sigma; speed:
+/// -(0, cos th1 + cos th2, sin th2 - sin th1) / (2 cos th_d sigma)), or the lateral row
+/// r = -C_b_m.col(0) . v_imu / sigma. With V = (S(mean) - tau_L S(rate)) / N the chain rule is
+///   d r = V^T dC_b_m h_m (misalignment: dRz/dpsi = [e_z]x Rz, likewise Rx, Ry)
+///       + v_m . dh_m/dth (tilt, th_1,2 = th_d + tilt[0] +- tilt[1])
+///       + h_b^T dS,  h_b = C_b_m h_m / N,  S linear in the sums (mean weight 1, rate weight -tau_L),
+/// and d r / d tau_L = -h_b . S(rate) (zero without use_time_offset).
+/// S = A v_bk - B (w_b x v_bk) + B g_b + B2 dG_b / 2T + D_g db_g + D_a db_a + P w_b + c
+///     + (omega_ib - W b_g - A w_b) x l_b
+/// (A, B, B2, P, D_g, D_a, W the sums of LdvAffineSums) is linear in the body vectors v_bk, w_b,
+/// g_b, dG_b, in the biases and in l_b (d/dl = [omega_eb]x), and w_b x v_bk is bilinear. The
+/// attitude enters only through these body vectors x_b = C_k^T x_e: with the right perturbation
+/// C_e_b -> C_e_b Exp(delta), C_k^T x -> Exp(-delta) C_k^T x, so d x_b / d delta = [x_b]x
+/// (Forster et al. 2017, eq. 9 and its first-order expansion), and a gradient row p on x_b adds
+/// (p x x_b)^T to the tangent-space attitude row; v_k's row is p^T C_k^T for p on v_bk. The
+/// tangent rows go to Ceres' 4 ambient coordinates through AmbientFromTangentJacobian.
 
 #include <ceres/ceres.h>
 
@@ -245,8 +263,11 @@ struct LdvFrequencyResidual {
     return true;
   }
 
-  /// Ceres cost function (automatic differentiation; Jacobians tested against numeric ones).
-  static ceres::CostFunction* Create(const LdvFrequencyResidual& r) {
+  /// Ceres cost function with analytic Jacobians (LdvFrequencyFactor; the templated operator()
+  /// above is the reference it is tested against).
+  static ceres::CostFunction* Create(const LdvFrequencyResidual& r);
+  /// The same residual with automatic differentiation (tests, benchmark).
+  static ceres::CostFunction* CreateAutoDiff(const LdvFrequencyResidual& r) {
     return new ceres::AutoDiffCostFunction<LdvFrequencyResidual, 3, 4, 3, 3, 3, 3, 2, 3, 1>(
         new LdvFrequencyResidual(r));
   }
@@ -284,9 +305,36 @@ struct LdvSpeedResidual {
     return true;
   }
 
-  static ceres::CostFunction* Create(const LdvSpeedResidual& r) {
+  /// Ceres cost function with analytic Jacobians (LdvSpeedFactor).
+  static ceres::CostFunction* Create(const LdvSpeedResidual& r);
+  /// The same residual with automatic differentiation (tests, benchmark).
+  static ceres::CostFunction* CreateAutoDiff(const LdvSpeedResidual& r) {
     return new ceres::AutoDiffCostFunction<LdvSpeedResidual, 2, 4, 3, 3, 3, 3, 2, 3, 1>(new LdvSpeedResidual(r));
   }
+};
+
+/// LdvFrequencyResidual with analytic Jacobians (the derivation is in the file comment; right
+/// perturbation of the attitude, So3RightManifold). Residual values are those of the templated
+/// operator() in double (the same formulas in the same order). A nullptr jacobians[i] (a
+/// constant block: usually the lever arm and the time offset) is skipped; without
+/// use_time_offset the time-offset Jacobian is zero.
+class LdvFrequencyFactor final : public ceres::SizedCostFunction<3, 4, 3, 3, 3, 3, 2, 3, 1> {
+ public:
+  explicit LdvFrequencyFactor(const LdvFrequencyResidual& r) : r_(r) {}
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  LdvFrequencyResidual r_;
+};
+
+/// LdvSpeedResidual with analytic Jacobians, as LdvFrequencyFactor.
+class LdvSpeedFactor final : public ceres::SizedCostFunction<2, 4, 3, 3, 3, 3, 2, 3, 1> {
+ public:
+  explicit LdvSpeedFactor(const LdvSpeedResidual& r) : r_(r) {}
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  LdvSpeedResidual r_;
 };
 
 }  // namespace ldvcal::smoother

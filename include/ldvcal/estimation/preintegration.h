@@ -89,6 +89,10 @@ class ImuPreintegrator {
   const Eigen::Matrix3d& d_R_d_bg() const { return r_.d_R_d_bg; }
   const Eigen::Matrix3d& d_v_d_bg() const { return r_.d_v_d_bg; }
   const Eigen::Matrix3d& d_v_d_ba() const { return r_.d_v_d_ba; }
+  const Eigen::Matrix3d& d_p_d_bg() const { return r_.d_p_d_bg; }
+  const Eigen::Matrix3d& d_p_d_ba() const { return r_.d_p_d_ba; }
+  const Eigen::Vector3d& gyro_bias_lin_radps() const { return r_.gyro_bias_lin_radps; }
+  const Eigen::Vector3d& accel_bias_lin_mps2() const { return r_.accel_bias_lin_mps2; }
 
  private:
   PreintegratedImu r_;  // covariance field unused until Result()

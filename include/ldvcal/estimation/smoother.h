@@ -28,6 +28,15 @@ enum class SmootherBiasModel {
 /// Robust loss on the DGPS residuals (normalised by their sigma).
 enum class RobustLoss { kNone, kHuber, kCauchy };
 
+/// How the covariance of the static parameters is computed from the solution's Jacobian.
+enum class SmootherCovarianceAlgorithm {
+  /// Eliminate the nodes in time order (chain_covariance.h): linear in the drive's length.
+  kChainElimination,
+  /// ceres::Covariance with SPARSE_QR on the needed blocks: the reference the first is tested
+  /// against; a problem that is not a chain falls back to it.
+  kCeresSparseQr,
+};
+
 /// Where the initial trajectory, biases and calibration come from.
 enum class SmootherInitialization {
   kKalmanFilter,       ///< the paper's filter (method A, RunKalmanCalibration)
@@ -111,7 +120,10 @@ struct SmootherOptions {
   int max_iterations = 50;  ///< per solve; 0 evaluates at the initial values only
   int num_threads = 2;      ///< Ceres evaluation, linear solver, covariance, preintegration
 
-  /// For the covariance, replace each node's DGPS factors by one linearised factor with the same
+  /// kChainElimination: the same covariance as ceres::Covariance (tests: within 1.4e-10 of each
+  /// sigma) in 0.057 s instead of 0.421 s on paper-sim (docs/smoother.md §8, docs/results.md).
+  SmootherCovarianceAlgorithm covariance_algorithm = SmootherCovarianceAlgorithm::kChainElimination;
+  /// kCeresSparseQr only: replace each node's DGPS factors by one linearised factor with the same
   /// information (ceres::Covariance uses only the Jacobian at the solution); 4x fewer rows for
   /// its sparse QR at 10 Hz DGPS, 3x faster; the sigmas agree with the uncompressed ones to 3e-4
   /// of themselves (the two QRs' rounding).

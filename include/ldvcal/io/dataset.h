@@ -28,6 +28,21 @@ struct Dataset {
   std::vector<std::string> warnings;           ///< e.g. unknown dataset.yaml keys
 };
 
+/// How ReadDataset reads a directory: which optional files, and how many files at the same time.
+/// The result never depends on num_threads (bit for bit, warnings and errors included).
+struct DatasetReadOptions {
+  /// Read truth.csv, the simulator's true trajectory (Dataset::truth). Default true, as the
+  /// one-argument ReadDataset. false: truth.csv is neither opened nor checked (a corrupt or
+  /// non-overlapping truth.csv is no error) and Dataset::truth stays empty. Calibration does not
+  /// need it, and it is the largest file of a simulated drive (about half the reading time of
+  /// paper-sim, issue #5). truth.yaml (Dataset::truth_values) is read either way: it is tiny.
+  bool read_truth_trajectory = true;
+  /// Most files parsed at the same time, the calling thread included (imu.csv, ldv.csv, the GNSS
+  /// file and truth.csv are each parsed by one thread). Default 2: the 2-core target machine of
+  /// issue #5. 1 (or less): one file after the other on the calling thread, no thread started.
+  int num_threads = 2;
+};
+
 /// Reads a whole dataset directory. gnss.csv is used if present, otherwise the single `*.pos`
 /// file in the directory. truth.csv/truth.yaml are optional. dataset.yaml is optional too (SPEC
 /// defaults, with a warning). Each of ldv.csv, gnss.csv/.pos and truth.csv must overlap the time
@@ -35,7 +50,13 @@ struct Dataset {
 /// Peer formats (peer_formats.h): without imu.csv a KF-GINS-style imu.txt is read instead (and,
 /// without ldv.csv, its odometer column is the LDV series, combined-speed form); without
 /// gnss.csv a gnss.txt is read before any *.pos.
+/// Every file, truth.csv included, with DatasetReadOptions' default thread count.
 Dataset ReadDataset(const std::string& directory);
+/// As above, with `options`. Files are parsed concurrently when options.num_threads > 1, yet
+/// if several files are bad the InputError thrown is always the one of the first bad file in the
+/// order dataset.yaml, the IMU file, the LDV file, the GNSS file, truth.csv, truth.yaml (the
+/// order of the one-thread read), and warnings come in the same order as with one thread.
+Dataset ReadDataset(const std::string& directory, const DatasetReadOptions& options);
 /// Writes the whole directory, creating it if needed (files written atomically: temporary file,
 /// then rename). imu.csv is written in the axes of dataset.config.imu.axes, so that reading the
 /// directory back gives the same RFU samples; truth files only if non-empty.
