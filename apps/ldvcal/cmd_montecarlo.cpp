@@ -1,6 +1,8 @@
 // ldvcal montecarlo: simulates N seeds of a scenario, runs the requested calibration methods on
 // each and writes the error statistics (docs/evaluation.md): runs.csv, summary.csv,
-// summary.json and summary.md in --out, with the Cramér-Rao bound unless --no-crlb.
+// summary.json and summary.md in --out, with the Cramér-Rao bound unless --no-crlb. --config
+// FILE.yaml runs the methods with the options `ldvcal calibrate --config FILE.yaml` would use
+// (docs/configuration.md), its sensor overrides applied to each simulated dataset.
 
 #include <cstdio>
 #include <filesystem>
@@ -8,6 +10,7 @@
 #include <string>
 
 #include "commands.h"
+#include "ldvcal/config/calibrate_config.h"
 #include "ldvcal/core/error.h"
 #include "ldvcal/evaluation/crlb.h"
 #include "ldvcal/evaluation/monte_carlo.h"
@@ -26,6 +29,7 @@ struct MonteCarloCliOptions {
   std::string methods = "smoother,kf";
   int threads = 1;
   std::string out;
+  std::string config;  // empty: the library's default options
   bool no_crlb = false;
   bool quiet = false;
 };
@@ -34,7 +38,7 @@ struct MonteCarloCliOptions {
 std::string CommandLine(const MonteCarloCliOptions& o) {
   return "ldvcal montecarlo --scenario " + o.scenario + " --runs " + std::to_string(o.runs) + " --first-seed " +
          std::to_string(o.first_seed) + " --methods " + o.methods + " --threads " + std::to_string(o.threads) +
-         (o.no_crlb ? " --no-crlb" : "") + " --out " + o.out;
+         (o.config.empty() ? "" : " --config " + o.config) + (o.no_crlb ? " --no-crlb" : "") + " --out " + o.out;
 }
 
 int RunMonteCarloCommand(const MonteCarloCliOptions& o) {
@@ -43,6 +47,17 @@ int RunMonteCarloCommand(const MonteCarloCliOptions& o) {
   options.first_seed = o.first_seed;
   options.methods = evaluation::ParseMethodList(o.methods);
   options.threads = o.threads;
+  if (!o.config.empty()) {
+    // What calibrate would run: its smoother and filter options (the smoother then starts from
+    // the filter unless the file says smoother.initialization: dgps) and its sensor overrides.
+    const CalibrateConfig config = ReadCalibrateConfig(o.config);
+    options.smoother = config.smoother;
+    options.kalman = config.kalman;
+    const SensorOverrides overrides = config.overrides;
+    options.modify_dataset = [overrides](std::uint64_t, Dataset* d) {
+      d->config = ApplySensorOverrides(overrides, d->config);
+    };
+  }
   std::string why;
   if (!options.IsValid(&why)) throw InputError("montecarlo: " + why);
   const sim::Scenario scenario = sim::LoadScenario(o.scenario);
@@ -109,6 +124,9 @@ void AddMonteCarloCommand(CLI::App& app, int* exit_code) {
   sub->add_option("--threads", options->threads,
                   "runs in parallel (default 1); results do not depend on it");
   sub->add_option("--out", options->out, "output directory (created if missing)")->required();
+  sub->add_option("--config", options->config,
+                  "YAML file with the options of `calibrate --config` (what to estimate, smoother and filter "
+                  "options, noise and lever-arm overrides; docs/configuration.md)");
   sub->add_flag("--no-crlb", options->no_crlb, "skip the Cramér-Rao bound (one noise-free smoother evaluation)");
   sub->add_flag("--quiet", options->quiet, "no progress bar and no table on stdout");
   sub->callback([options, exit_code] { *exit_code = RunMonteCarloCommand(*options); });

@@ -279,11 +279,17 @@ ChainCovarianceResult ComputeChainMarginalCovariance(const ceres::Problem& probl
     if (dk > 0) {
       const Eigen::LLT<Eigen::MatrixXd> llt(A);
       if (!pivots_ok(llt, "node " + std::to_string(k))) return out;
-      const Eigen::MatrixXd AiB = llt.solve(B);
-      const Eigen::MatrixXd AiC = llt.solve(C);
-      next_nn.noalias() -= B.transpose() * AiB;
-      next_ns.noalias() -= B.transpose() * AiC;
-      S.noalias() -= C.transpose() * AiC;
+      // (Empty blocks skipped: the last node has no successor, and Eigen's triangular solve
+      // binds a reference to the null data of a matrix without columns.)
+      if (dk1 > 0) {
+        const Eigen::MatrixXd AiB = llt.solve(B);
+        next_nn.noalias() -= B.transpose() * AiB;
+      }
+      if (ds > 0) {
+        const Eigen::MatrixXd AiC = llt.solve(C);
+        if (dk1 > 0) next_ns.noalias() -= B.transpose() * AiC;
+        S.noalias() -= C.transpose() * AiC;
+      }
     }
     carry_nn = std::move(next_nn);
     carry_ns = std::move(next_ns);

@@ -38,8 +38,30 @@ if(NOT method STREQUAL "fixed-point")
   message(FATAL_ERROR "summary.json methods[3] is ${method}")
 endif()
 
+# --config: calibrate's options. Estimating the LDV time offset adds its row to runs.csv; the
+# smoother starts from the filter (calibrate's default) unless the file says otherwise.
+file(REMOVE_RECURSE "${OUT}-config")
+file(WRITE "${OUT}-config.yaml" "estimate:\n  ldv_time_offset: true\nsmoother:\n  initialization: dgps\n")
+execute_process(COMMAND "${LDVCAL}" montecarlo --scenario "${SCENARIO}" --runs 1 --methods smoother --no-crlb
+                        --config "${OUT}-config.yaml" --out "${OUT}-config" --quiet
+                RESULT_VARIABLE rc ERROR_VARIABLE err OUTPUT_QUIET)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "montecarlo --config failed (${rc}): ${err}")
+endif()
+file(STRINGS "${OUT}-config/runs.csv" rows REGEX "ldv_time_offset_s")
+list(LENGTH rows n)
+if(NOT n EQUAL 1)
+  message(FATAL_ERROR "runs.csv has ${n} ldv_time_offset_s rows with --config, expected 1")
+endif()
+file(READ "${OUT}-config/summary.md" md)
+if(NOT md MATCHES "--config")
+  message(FATAL_ERROR "summary.md does not give the --config of its command line")
+endif()
+file(WRITE "${OUT}-badconfig.yaml" "estimate:\n  ldv_time_ofset: true\n")
+
 # Bad options: one line on stderr, non-zero exit, nothing written.
-foreach(bad "--methods;smoother,ekf" "--runs;0" "--threads;0" "--scenario;no-such-scenario")
+foreach(bad "--methods;smoother,ekf" "--runs;0" "--threads;0" "--scenario;no-such-scenario"
+            "--config;${OUT}-badconfig.yaml" "--config;${OUT}-no-such-file.yaml")
   set(args --scenario "${SCENARIO}" --out "${OUT}-bad" ${bad})
   execute_process(COMMAND "${LDVCAL}" montecarlo ${args} RESULT_VARIABLE rc ERROR_VARIABLE err OUTPUT_QUIET)
   string(STRIP "${err}" err)
