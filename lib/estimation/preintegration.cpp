@@ -107,15 +107,6 @@ void ImuPreintegrator::PartialDeltas(const ImuIncrement& cur, double alpha, Eige
   *delta_R = r_.delta_R * ExpSO3(theta);
 }
 
-PreintegratedImu ImuPreintegrator::Partial(const ImuIncrement& cur, double alpha) const {
-  PreintegratedImu p = r_;
-  p.covariance.setZero();
-  if (alpha <= 0.0) return p;
-  PartialDeltas(cur, alpha, &p.delta_R, &p.delta_v_mps, &p.delta_p_m);
-  p.dt_s += alpha * cur.dt_s;
-  return p;
-}
-
 PreintegratedImu ImuPreintegrator::Result() const {
   PreintegratedImu p = r_;
   p.covariance.block<3, 3>(0, 0) = s_RR_;

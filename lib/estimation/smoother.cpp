@@ -208,7 +208,7 @@ void PreintegrateInterval(const Dataset& d, const NodeLayout& layout, const Sens
     const Eigen::Vector3d omega = inc.dtheta_rad / inc.dt_s;
     for (; jg < jg_end && times.gnss_s[jg] < t1 - kSameTime_s; ++jg) {
       const double alpha = std::max(0.0, (times.gnss_s[jg] - t0) / inc.dt_s);
-      // As Partial(inc, alpha), without copying the whole preintegration for each fix.
+      // The preintegration a fraction alpha into this IMU interval, and its bias Jacobians.
       Eigen::Matrix3d dR;
       Eigen::Vector3d dv, dp;
       const double tau = integ.dt_s() + (alpha > 0.0 ? alpha * inc.dt_s : 0.0);

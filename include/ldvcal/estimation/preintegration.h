@@ -71,12 +71,10 @@ class ImuPreintegrator {
   /// two-sample coning and sculling terms exactly as the strapdown mechanization uses it.
   void Integrate(const ImuIncrement& current, const ImuIncrement* previous);
 
-  /// The quantities as they are a fraction alpha in [0, 1] into `current` (constant rates within
-  /// one IMU interval; without the two-sample terms, which are ~1e-5 m/s and ~1e-10 rad here).
-  /// Bias Jacobians are those at the start of `current`; no covariance.
-  PreintegratedImu Partial(const ImuIncrement& current, double alpha) const;
-
-  /// Delta R, Delta v, Delta p alone a fraction alpha into `current` (as Partial, no copies).
+  /// Delta R, Delta v, Delta p as they are a fraction alpha in [0, 1] into `current` (constant
+  /// rates within one IMU interval; without the two-sample terms, which are ~1e-5 m/s and
+  /// ~1e-10 rad here). The bias Jacobians there are those at the start of `current` (the
+  /// accessors below).
   void PartialDeltas(const ImuIncrement& current, double alpha, Eigen::Matrix3d* delta_R,
                      Eigen::Vector3d* delta_v_mps, Eigen::Vector3d* delta_p_m) const;
 
