@@ -51,6 +51,10 @@ install(FILES scenarios/paper-sim.yaml scenarios/paper-drive.yaml
   scenarios/stress-large-misalignment.yaml scenarios/stress-gnss-outliers.yaml
   scenarios/stress-gnss-outage.yaml scenarios/stress-ldv-dropouts.yaml
   scenarios/stress-ldv-time-offset.yaml scenarios/stress-lever-arms.yaml
+  scenarios/realistic.yaml scenarios/realistic-declared.yaml
+  scenarios/stress-gnss-markov-short.yaml scenarios/stress-gnss-markov-long.yaml
+  scenarios/stress-gnss-rtk.yaml scenarios/stress-bias-instability.yaml
+  scenarios/stress-ldv-scale-wander.yaml
   DESTINATION "${CMAKE_INSTALL_DATADIR}/ldvcal/scenarios")
 
 if(LDVCAL_BUILD_TESTS)

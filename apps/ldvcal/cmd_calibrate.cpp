@@ -142,6 +142,7 @@ int RunCalibrate(const CalibrateOptions& options) {
   const std::string echo = FormatConfigEcho(config, DescribeCalibrateConfig(config, dataset.config));
   if (!options.quiet) std::fprintf(stderr, "%s", echo.c_str());
   dataset.config = ApplySensorOverrides(config.overrides, dataset.config);
+  ApplyDataOverrides(config.overrides, &dataset.gnss);
 
   CalibrationResult result;
   std::string history_csv;

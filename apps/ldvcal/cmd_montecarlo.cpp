@@ -56,6 +56,7 @@ int RunMonteCarloCommand(const MonteCarloCliOptions& o) {
     const SensorOverrides overrides = config.overrides;
     options.modify_dataset = [overrides](std::uint64_t, Dataset* d) {
       d->config = ApplySensorOverrides(overrides, d->config);
+      ApplyDataOverrides(overrides, &d->gnss);
     };
   }
   std::string why;

@@ -60,15 +60,16 @@ void AddSimulateCommand(CLI::App& app, int* exit_code) {
       "simulate", "Simulate a drive and write a dataset directory (imu.csv, ldv.csv, gnss.csv, "
                   "truth.csv, dataset.yaml, truth.yaml, scenario.yaml)");
   sub->add_option("--scenario", options->scenario,
-                  "built-in scenario (paper-sim, paper-drive) or a scenario YAML file")
+                  "built-in scenario (paper-sim, paper-drive, realistic, realistic-declared) or a "
+                  "scenario YAML file")
       ->required();
   sub->add_option("--seed", options->seed, "seed of the sensor errors and noise (the drive "
                                            "itself depends on the scenario only)")
       ->required();
   sub->add_option("--out", options->out, "output directory (created if missing)")->required();
   sub->add_flag("--perfect-sensors", options->perfect_sensors,
-                "no IMU, LDV or DGPS errors or noise, no misalignment or tilt error: the data are "
-                "exactly consistent with truth.csv");
+                "no IMU, LDV or DGPS errors, noise or error processes, no misalignment or tilt "
+                "error: the data are exactly consistent with truth.csv");
   sub->add_flag("--quiet", options->quiet, "no progress bar and no summary line");
   sub->callback([options, exit_code] {
     RunSimulate(*options);

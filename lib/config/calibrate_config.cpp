@@ -46,6 +46,10 @@ namespace {
 // Upper limit of smoother.node_interval_s (SmootherOptions::IsValid: the preintegration's
 // first-order bias Jacobians are accurate over at most 10 s, docs/smoother.md).
 constexpr double kMaxNodeIntervalS = 10.0;
+// parts per million -> fraction (noise.*_scale_factor_ppm, as dataset.yaml's keys).
+constexpr double kPpmToFraction = 1e-6;
+// The echo of an optional error process that neither the dataset nor the file gives.
+constexpr const char* kUnknown = "unknown";
 
 std::string FormatNumber(double value) {
   char buffer[32];
@@ -103,6 +107,10 @@ class Reader {
     return Ranged(value, key, 0.0, /*low_open=*/true);
   }
 
+  double NonNegative(const YAML::Node& value, const std::string& key) const {
+    return Ranged(value, key, 0.0, /*low_open=*/false);
+  }
+
   int Integer(const YAML::Node& value, const std::string& key, int low) const {
     const double number = Number(value, key);
     if (number != std::floor(number) || number < low || number > 1e9) {
@@ -130,14 +138,17 @@ class Reader {
     throw Error(value, key + " must be one of " + list + ", found " + Quoted(value));
   }
 
-  Eigen::Vector3d Vector3(const YAML::Node& value, const std::string& key, bool positive) const {
+  Eigen::Vector3d Vector3(const YAML::Node& value, const std::string& key, bool positive,
+                          bool non_negative = false) const {
     if (!value.IsSequence() || value.size() != 3) {
       throw Error(value, key + " must be a list of 3 numbers, e.g. [0, 0.8, -0.3]");
     }
     Eigen::Vector3d v;
     for (int i = 0; i < 3; ++i) {
       const std::string element = key + "[" + std::to_string(i) + "]";
-      v[i] = positive ? Positive(value[i], element) : Number(value[i], element);
+      v[i] = positive       ? Positive(value[i], element)
+             : non_negative ? NonNegative(value[i], element)
+                            : Number(value[i], element);
     }
     return v;
   }
@@ -165,6 +176,7 @@ struct KeySpec {
 const std::vector<std::string> kInitializationNames = {"kf", "dgps"};
 const std::vector<std::string> kBiasModelNames = {"constant", "random_walk"};
 const std::vector<std::string> kLossNames = {"none", "huber", "cauchy"};
+const std::vector<std::string> kGnssModelNames = {"white", "gauss-markov", "auto"};
 
 // The table. The order is docs/configuration.md's.
 const std::vector<KeySpec>& Specs() {
@@ -243,6 +255,18 @@ const std::vector<KeySpec>& Specs() {
                  },
                  nullptr});
     smoother_number("smoother.robust_loss_scale", "sigma", &SmootherOptions::gnss_loss_scale, 1.0, HUGE_VAL);
+    s.push_back({"smoother.gnss_error_model", "-",
+                 [](const Reader& r, const YAML::Node& v, const std::string& k, CalibrateConfig* c) {
+                   const SmootherGnssModel models[] = {SmootherGnssModel::kWhite, SmootherGnssModel::kGaussMarkov,
+                                                       SmootherGnssModel::kAuto};
+                   c->smoother.gnss_model = models[r.Choice(v, k, kGnssModelNames)];
+                 },
+                 [](const CalibrateConfig& c, const SensorConfig&) {
+                   return kGnssModelNames[c.smoother.gnss_model == SmootherGnssModel::kWhite         ? 0
+                                          : c.smoother.gnss_model == SmootherGnssModel::kGaussMarkov ? 1
+                                                                                                     : 2];
+                 },
+                 nullptr});
     smoother_number("smoother.outlier_threshold", "sigma", &SmootherOptions::gnss_outlier_threshold, 1.0, HUGE_VAL);
     smoother_integer("smoother.max_outlier_passes", &SmootherOptions::max_outlier_passes, 1);
     smoother_number("smoother.zero_velocity_sigma_mps", "m/s", &SmootherOptions::zero_velocity_sigma_mps, 1.0,
@@ -324,6 +348,55 @@ const std::vector<KeySpec>& Specs() {
     };
     vector("noise.gnss_sigma_enu_m", &SensorOverrides::gnss_sigma_enu_m, true,
            [](const SensorConfig& d) { return d.gnss.sigma_enu_m; });
+    s.push_back({"noise.gnss_sigma_scale", "-",
+                 [](const Reader& r, const YAML::Node& v, const std::string& k, CalibrateConfig* c) {
+                   c->overrides.gnss_sigma_scale = r.Positive(v, k);
+                 },
+                 [](const CalibrateConfig& c, const SensorConfig&) {
+                   return FormatNumber(c.overrides.gnss_sigma_scale.value_or(1.0));
+                 },
+                 [](const CalibrateConfig& c) { return c.overrides.gnss_sigma_scale.has_value(); }});
+    // The optional error processes (SPEC §3): the dataset's value may be unknown, echoed so.
+    // `positive`: a correlation time (> 0); otherwise a sigma or scale factor (>= 0).
+    auto optional_noise = [&s](const char* key, const char* unit, std::optional<double> SensorOverrides::*field,
+                               double scale, bool positive,
+                               std::function<std::optional<double>(const SensorConfig&)> dataset_value) {
+      s.push_back({key, unit,
+                   [field, scale, positive](const Reader& r, const YAML::Node& v, const std::string& k,
+                                            CalibrateConfig* c) {
+                     c->overrides.*field = (positive ? r.Positive(v, k) : r.NonNegative(v, k)) * scale;
+                   },
+                   [field, scale, dataset_value](const CalibrateConfig& c, const SensorConfig& d) {
+                     const std::optional<double> value = c.overrides.*field ? c.overrides.*field : dataset_value(d);
+                     return value ? FormatNumber(*value / scale) : std::string(kUnknown);
+                   },
+                   [field](const CalibrateConfig& c) { return (c.overrides.*field).has_value(); }});
+    };
+    s.push_back({"noise.gnss_markov_sigma_enu_m", "m",
+                 [](const Reader& r, const YAML::Node& v, const std::string& k, CalibrateConfig* c) {
+                   c->overrides.gnss_markov_sigma_enu_m = r.Vector3(v, k, /*positive=*/false, /*non_negative=*/true);
+                 },
+                 [](const CalibrateConfig& c, const SensorConfig& d) {
+                   const std::optional<Eigen::Vector3d>& override_value = c.overrides.gnss_markov_sigma_enu_m;
+                   const std::optional<Eigen::Vector3d>& value =
+                       override_value ? override_value : d.gnss.markov_sigma_enu_m;
+                   return value ? FormatVector(*value) : std::string(kUnknown);
+                 },
+                 [](const CalibrateConfig& c) { return c.overrides.gnss_markov_sigma_enu_m.has_value(); }});
+    optional_noise("noise.gnss_markov_tau_s", "s", &SensorOverrides::gnss_markov_tau_s, 1.0, true,
+                   [](const SensorConfig& d) { return d.gnss.markov_tau_s; });
+    optional_noise("noise.gyro_bias_instability_dph", "deg/h", &SensorOverrides::gyro_bias_instability_radps,
+                   kDphToRadps, false, [](const SensorConfig& d) { return d.imu.gyro_bias_instability_radps; });
+    optional_noise("noise.accel_bias_instability_ug", "micro-g", &SensorOverrides::accel_bias_instability_mps2,
+                   kMicroGToMps2, false, [](const SensorConfig& d) { return d.imu.accel_bias_instability_mps2; });
+    optional_noise("noise.bias_correlation_s", "s", &SensorOverrides::bias_correlation_s, 1.0, true,
+                   [](const SensorConfig& d) { return d.imu.bias_correlation_s; });
+    optional_noise("noise.gyro_scale_factor_ppm", "ppm", &SensorOverrides::gyro_scale_factor, kPpmToFraction, false,
+                   [](const SensorConfig& d) { return d.imu.gyro_scale_factor; });
+    optional_noise("noise.accel_scale_factor_ppm", "ppm", &SensorOverrides::accel_scale_factor, kPpmToFraction, false,
+                   [](const SensorConfig& d) { return d.imu.accel_scale_factor; });
+    optional_noise("noise.ldv_velocity_noise_rel", "-", &SensorOverrides::ldv_velocity_noise_rel, 1.0, false,
+                   [](const SensorConfig& d) { return d.ldv.velocity_noise_rel; });
     // lever_arms: in the IMU body frame b (X right, Y forward, Z up, SPEC §2).
     vector("lever_arms.ldv_b_m", &SensorOverrides::ldv_lever_arm_b_m, false,
            [](const SensorConfig& d) { return d.ldv.lever_arm_b_m; });
@@ -393,6 +466,7 @@ CalibrateConfig ParseCalibrateConfig(std::string_view text, const std::string& s
   if (!root.IsMap()) throw reader.Error(root, "expected the sections " + SectionList());
 
   std::set<std::string> seen;
+  YAML::Node markov_sigma_node;  // for the line of the check against the total sigma
   for (const auto& section_entry : root) {
     const YAML::Node& section_key = section_entry.first;
     if (!section_key.IsScalar()) throw reader.Error(section_key, "keys must be plain names");
@@ -412,12 +486,34 @@ CalibrateConfig ParseCalibrateConfig(std::string_view text, const std::string& s
       if (!seen.insert(key).second) throw reader.Error(entry.first, "duplicate key '" + key + "'");
       spec->parse(reader, entry.second, key, &config);
       config.keys_from_file.push_back(key);
+      if (key == "noise.gnss_markov_sigma_enu_m") markov_sigma_node = entry.second;
+    }
+  }
+  // The Gauss-Markov part of the DGPS error cannot exceed the total (SPEC §3) where the file
+  // gives both. An override of one against the dataset's other is not checked here: the totals
+  // that count are gnss.csv's sigma columns, row by row, which this file never sees.
+  const SensorOverrides& o = config.overrides;
+  if (o.gnss_markov_sigma_enu_m && o.gnss_sigma_enu_m) {
+    for (int axis = 0; axis < 3; ++axis) {
+      if ((*o.gnss_markov_sigma_enu_m)[axis] > (*o.gnss_sigma_enu_m)[axis]) {
+        const std::string index = "[" + std::to_string(axis) + "]";
+        throw reader.Error(markov_sigma_node[axis],
+                           "noise.gnss_markov_sigma_enu_m" + index + " " +
+                               FormatNumber((*o.gnss_markov_sigma_enu_m)[axis]) + " exceeds noise.gnss_sigma_enu_m" +
+                               index + " " + FormatNumber((*o.gnss_sigma_enu_m)[axis]) +
+                               " (the total 1-sigma, white and correlated together)");
+      }
     }
   }
   // Every range is checked per key above; this catches what needs two keys together.
   std::string why;
   if (!config.IsValid(&why)) throw InputError::In(source, why);
   return config;
+}
+
+void ApplyDataOverrides(const SensorOverrides& o, std::vector<GnssSample>* gnss) {
+  if (!o.gnss_sigma_scale) return;
+  for (GnssSample& g : *gnss) g.sigma_enu_m *= *o.gnss_sigma_scale;
 }
 
 SensorConfig ApplySensorOverrides(const SensorOverrides& o, SensorConfig sensors) {
@@ -427,6 +523,14 @@ SensorConfig ApplySensorOverrides(const SensorOverrides& o, SensorConfig sensors
   if (o.accel_vrw_mpspsqrts) sensors.imu.accel_vrw_mpspsqrts = *o.accel_vrw_mpspsqrts;
   if (o.ldv_velocity_noise_mps) sensors.ldv.velocity_noise_mps = *o.ldv_velocity_noise_mps;
   if (o.gnss_sigma_enu_m) sensors.gnss.sigma_enu_m = *o.gnss_sigma_enu_m;
+  if (o.gnss_markov_sigma_enu_m) sensors.gnss.markov_sigma_enu_m = *o.gnss_markov_sigma_enu_m;
+  if (o.gnss_markov_tau_s) sensors.gnss.markov_tau_s = *o.gnss_markov_tau_s;
+  if (o.gyro_bias_instability_radps) sensors.imu.gyro_bias_instability_radps = *o.gyro_bias_instability_radps;
+  if (o.accel_bias_instability_mps2) sensors.imu.accel_bias_instability_mps2 = *o.accel_bias_instability_mps2;
+  if (o.bias_correlation_s) sensors.imu.bias_correlation_s = *o.bias_correlation_s;
+  if (o.gyro_scale_factor) sensors.imu.gyro_scale_factor = *o.gyro_scale_factor;
+  if (o.accel_scale_factor) sensors.imu.accel_scale_factor = *o.accel_scale_factor;
+  if (o.ldv_velocity_noise_rel) sensors.ldv.velocity_noise_rel = *o.ldv_velocity_noise_rel;
   if (o.ldv_lever_arm_b_m) sensors.ldv.lever_arm_b_m = *o.ldv_lever_arm_b_m;
   if (o.gnss_lever_arm_b_m) sensors.gnss.lever_arm_b_m = *o.gnss_lever_arm_b_m;
   return sensors;

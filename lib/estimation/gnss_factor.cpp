@@ -18,17 +18,9 @@ GnssResidual GnssResidual::Make(const PreintegratedImu& at, const Eigen::Vector3
                                 const Eigen::Vector3d& sigma_enu_m, const Eigen::Vector3d& G_k,
                                 const Eigen::Vector3d& dG, double interval_s) {
   const geodesy::Geodetic fix = geodesy::GeodeticFromEcef(fix_e_m);
-  return MakeWhitened(at, lever_arm_b_m, origin_e_m, fix_e_m, Whitening(fix.lat_rad, fix.lon_rad, sigma_enu_m), G_k,
-                      dG, interval_s);
-}
-
-GnssResidual GnssResidual::MakeWhitened(const PreintegratedImu& at, const Eigen::Vector3d& lever_arm_b_m,
-                                        const Eigen::Vector3d& origin_e_m, const Eigen::Vector3d& fix_e_m,
-                                        const Eigen::Matrix3d& whitening, const Eigen::Vector3d& G_k,
-                                        const Eigen::Vector3d& dG, double interval_s) {
   GnssResidual r = Displacement(at.dt_s, at.delta_R, at.delta_p_m, at.d_R_d_bg, at.d_p_d_bg, at.d_p_d_ba,
                                 at.gyro_bias_lin_radps, at.accel_bias_lin_mps2, lever_arm_b_m);
-  r.SetFix(origin_e_m, fix_e_m, whitening, G_k, dG, interval_s);
+  r.SetFix(origin_e_m, fix_e_m, Whitening(fix.lat_rad, fix.lon_rad, sigma_enu_m), G_k, dG, interval_s);
   return r;
 }
 
@@ -115,26 +107,51 @@ bool GnssFactor::Evaluate(double const* const* x, double* residuals, double** ja
   return true;
 }
 
-GnssNodeFactor::GnssNodeFactor(std::vector<GnssResidual> fixes, const ceres::LossFunction* loss)
-    : fixes_(std::move(fixes)), loss_(loss) {
+GnssNodeFactor::GnssNodeFactor(std::vector<GnssResidual> fixes, const ceres::LossFunction* loss, int num_error_blocks)
+    : fixes_(std::move(fixes)), loss_(loss), num_error_blocks_(num_error_blocks) {
   set_num_residuals(static_cast<int>(3 * fixes_.size()));
   *mutable_parameter_block_sizes() = {4, 3, 3, 3, 3};
+  for (int b = 0; b < num_error_blocks_; ++b) mutable_parameter_block_sizes()->push_back(3);
 }
+
+namespace {
+
+/// Adds the correlated error term of fix r to its whitened residual (blocks 5, 6: e_k, e_k+1).
+void AddErrorTerm(const GnssResidual& r, double const* const* x, int num_error_blocks, double* residual) {
+  Eigen::Map<Eigen::Vector3d> res(residual);
+  if (num_error_blocks >= 1) res += r.error_weight_k * r.error_inv_sigma_enu.cwiseProduct(Eigen::Map<const Eigen::Vector3d>(x[5]));
+  if (num_error_blocks >= 2) res += r.error_weight_k1 * r.error_inv_sigma_enu.cwiseProduct(Eigen::Map<const Eigen::Vector3d>(x[6]));
+}
+
+}  // namespace
 
 Eigen::Vector3d GnssNodeFactor::RawResidual(size_t i, double const* const* x) const {
   Eigen::Vector3d r;
   EvaluateFix(fixes_[i], NodeValues(x), r.data(), nullptr);
+  AddErrorTerm(fixes_[i], x, num_error_blocks_, r.data());
   return r;
 }
 
 bool GnssNodeFactor::Evaluate(double const* const* x, double* residuals, double** jacobians) const {
-  constexpr int kSizes[5] = {4, 3, 3, 3, 3};
-  double J_storage[3 * 16];
-  double* J[5] = {J_storage, J_storage + 12, J_storage + 21, J_storage + 30, J_storage + 39};
+  constexpr int kSizes[7] = {4, 3, 3, 3, 3, 3, 3};
+  double J_storage[3 * 22];
+  double* J[7] = {J_storage, J_storage + 12, J_storage + 21, J_storage + 30, J_storage + 39, J_storage + 48,
+                  J_storage + 57};
+  const int num_blocks = 5 + num_error_blocks_;
   const NodeValues node(x);
   for (size_t i = 0; i < fixes_.size(); ++i) {
     Eigen::Map<Eigen::Vector3d> r(residuals + 3 * i);
-    EvaluateFix(fixes_[i], node, r.data(), jacobians != nullptr ? J : nullptr);
+    const GnssResidual& fix = fixes_[i];
+    EvaluateFix(fix, node, r.data(), jacobians != nullptr ? J : nullptr);
+    AddErrorTerm(fix, x, num_error_blocks_, r.data());
+    if (jacobians != nullptr && num_error_blocks_ >= 1) {
+      Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>{J[5]} =
+          (fix.error_weight_k * fix.error_inv_sigma_enu).asDiagonal();
+    }
+    if (jacobians != nullptr && num_error_blocks_ >= 2) {
+      Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>{J[6]} =
+          (fix.error_weight_k1 * fix.error_inv_sigma_enu).asDiagonal();
+    }
     // Per-fix loss: r' = g(s) r, g = sqrt(rho(s)/s) (rho(0)/0 -> rho'(0) = 1 for Ceres' losses).
     double g = 1.0, two_dg = 0.0;
     if (loss_ != nullptr) {
@@ -149,7 +166,7 @@ bool GnssNodeFactor::Evaluate(double const* const* x, double* residuals, double*
     const Eigen::Vector3d r_raw = r;
     r = g * r_raw;
     if (jacobians == nullptr) continue;
-    for (int b = 0; b < 5; ++b) {
+    for (int b = 0; b < num_blocks; ++b) {
       if (jacobians[b] == nullptr) continue;
       const Eigen::Map<const Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::RowMajor>> Ji(J[b], 3, kSizes[b]);
       Eigen::Map<Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::RowMajor>> out(jacobians[b] + 3 * i * kSizes[b], 3,

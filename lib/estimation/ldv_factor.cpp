@@ -250,7 +250,7 @@ bool LdvFrequencyFactor::Evaluate(double const* const* x, double* residual, doub
     // Paper eqs. 8-9 with the templated operator()'s operations.
     const double pred = i == 0 ? k * (v_m.y() * c - v_m.z() * sn) : k * (v_m.y() * c + v_m.z() * sn);
     const double sqrt_n = std::sqrt(static_cast<double>(s.count));
-    const double sigma = r_.sigma_f_hz / sqrt_n;
+    const double sigma = r_.sigma_f_hz[i] / sqrt_n;
     residual[i] = (s.sum_measured / s.count - pred) / sigma;
     if (i == 0) residual[2] = -(f.b.C_b_m.col(0).dot(bv.imu_b)) / (r_.side_slip_sigma_mps / sqrt_n);
     if (jacobians == nullptr) continue;

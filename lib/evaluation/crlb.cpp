@@ -33,7 +33,15 @@ CrlbResult ComputeCrlb(const sim::Scenario& scenario, const SmootherOptions& opt
     if (!progress) return {};
     return [&progress, offset](double f) { progress(offset + 0.5 * f); };
   };
-  const Dataset data = sim::Simulate(noise_free, 1, sub(0.0));
+  Dataset data = sim::Simulate(noise_free, 1, sub(0.0));
+  // The bound of the model that includes the scenario's error processes, at their true values
+  // (as if dataset.yaml declared them): the correlated DGPS error and the proportional LDV
+  // noise. (The perfect-sensor data keep the total DGPS sigma in gnss.csv.)
+  if (scenario.gnss.markov_sigma_enu_m.maxCoeff() > 0.0) {
+    data.config.gnss.markov_sigma_enu_m = scenario.gnss.markov_sigma_enu_m;
+    data.config.gnss.markov_tau_s = scenario.gnss.markov_tau_s;
+  }
+  if (scenario.ldv.velocity_noise_rel > 0.0) data.config.ldv.velocity_noise_rel = scenario.ldv.velocity_noise_rel;
 
   SmootherInitialGuess guess;
   guess.trajectory.reserve(data.truth.size());
@@ -56,6 +64,7 @@ CrlbResult ComputeCrlb(const sim::Scenario& scenario, const SmootherOptions& opt
 
   SmootherOptions o = options;
   o.max_iterations = 0;  // evaluate the information at the truth, do not move
+  o.gnss_model = SmootherGnssModel::kAuto;  // the true model above, whatever the method assumed
   if (guess.trajectory.empty()) throw InputError("crlb: the simulation produced no truth trajectory");
   const SmootherRun run = RunSmoother(data, o, guess, sub(0.5));
 

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -156,6 +157,19 @@ std::string CalibrationToJson(const CalibrationResult& result) {
       throw std::invalid_argument("CalibrationToJson: duplicate parameter '" + parameter.name + "'");
     }
   }
+  std::set<std::string> noise_names;
+  for (const NoiseModelValue& value : result.noise_model) {
+    if (!noise_names.insert(value.name).second) {
+      throw std::invalid_argument("CalibrationToJson: duplicate noise_model '" + value.name + "'");
+    }
+  }
+  for (const ResidualWhiteness& whiteness : result.whiteness) {
+    if (whiteness.lags_s.size() != whiteness.autocorrelation.size()) {
+      throw std::invalid_argument("CalibrationToJson: residual_whiteness '" + whiteness.series + "' has " +
+                                  std::to_string(whiteness.lags_s.size()) + " lags and " +
+                                  std::to_string(whiteness.autocorrelation.size()) + " autocorrelations");
+    }
+  }
   const auto n = static_cast<Eigen::Index>(result.covariance_names.size());
   if (result.covariance.rows() != n || result.covariance.cols() != n) {
     throw std::invalid_argument("CalibrationToJson: covariance is " + std::to_string(result.covariance.rows()) + "x" +
@@ -197,7 +211,38 @@ std::string CalibrationToJson(const CalibrationResult& result) {
   for (std::size_t i = 0; i < result.warnings.size(); ++i) {
     text += (i == 0 ? "\n    " : ",\n    ") + JsonString(result.warnings[i]);
   }
-  text += result.warnings.empty() ? "]\n}\n" : "\n  ]\n}\n";
+  text += result.warnings.empty() ? "]" : "\n  ]";
+
+  // The noise model and the residual whiteness (smoother), only where there are any.
+  if (!result.noise_model.empty()) {
+    text += ",\n  \"noise_model\": {";
+    for (std::size_t i = 0; i < result.noise_model.size(); ++i) {
+      const NoiseModelValue& value = result.noise_model[i];
+      text += (i == 0 ? "\n    " : ",\n    ") + JsonString(value.name) + ": {\"value\": " + JsonNumber(value.value) +
+              ", \"sigma\": " + JsonNumber(value.sigma) + ", \"source\": " + JsonString(value.source) + "}";
+    }
+    text += "\n  }";
+  }
+  if (!result.whiteness.empty()) {
+    const auto list = [](const std::vector<double>& values) {
+      std::string out = "[";
+      for (std::size_t i = 0; i < values.size(); ++i) out += (i == 0 ? "" : ", ") + JsonNumber(values[i]);
+      return out + "]";
+    };
+    text += ",\n  \"residual_whiteness\": [";
+    for (std::size_t i = 0; i < result.whiteness.size(); ++i) {
+      const ResidualWhiteness& w = result.whiteness[i];
+      text += (i == 0 ? "\n    " : ",\n    ") + std::string("{\"series\": ") + JsonString(w.series) +
+              ", \"count\": " + std::to_string(w.count) +
+              ", \"sample_interval_s\": " + JsonNumber(w.sample_interval_s) +
+              ", \"lags_s\": " + list(w.lags_s) + ", \"autocorrelation\": " + list(w.autocorrelation) +
+              ", \"effective_sample_size\": " + JsonNumber(w.effective_sample_size) +
+              ", \"sigma_optimism_factor\": " + JsonNumber(w.sigma_optimism_factor) +
+              ", \"white\": " + (w.white ? "true" : "false") + "}";
+    }
+    text += "\n  ]";
+  }
+  text += "\n}\n";
   return text;
 }
 
@@ -287,6 +332,64 @@ CalibrationResult CalibrationFromJson(std::string_view text, const std::string& 
     const Json& list = reader.Array(*warnings, "warnings");
     for (std::size_t i = 0; i < list.size(); ++i) {
       result.warnings.push_back(reader.String(list[i], "warnings[" + std::to_string(i) + "]"));
+    }
+  }
+
+  const auto noise_model = root.find("noise_model");
+  if (noise_model != root.end()) {
+    for (const auto& [name, entry] : reader.Object(*noise_model, "noise_model").items()) {
+      const std::string where = "noise_model." + name;
+      reader.Object(entry, where);
+      NoiseModelValue value;
+      value.name = name;
+      value.value = reader.NumberOrNull(reader.Member(entry, "value", where + ".value"), where + ".value");
+      const auto sigma = entry.find("sigma");
+      value.sigma = sigma == entry.end() ? kNaN : reader.NumberOrNull(*sigma, where + ".sigma");
+      const auto source_key = entry.find("source");
+      if (source_key != entry.end()) value.source = reader.String(*source_key, where + ".source");
+      result.noise_model.push_back(value);
+    }
+  }
+  const auto whiteness = root.find("residual_whiteness");
+  if (whiteness != root.end()) {
+    const Json& list = reader.Array(*whiteness, "residual_whiteness");
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      const std::string where = "residual_whiteness[" + std::to_string(i) + "]";
+      const Json& entry = reader.Object(list[i], where);
+      ResidualWhiteness w;
+      w.series = reader.String(reader.Member(entry, "series", where + ".series"), where + ".series");
+      const Json& count = reader.Member(entry, "count", where + ".count");
+      if (!count.is_number_integer() || count.get<std::int64_t>() < 0 ||
+          count.get<std::int64_t>() > std::numeric_limits<int>::max()) {
+        throw reader.Error(where + ".count", "must be a whole number >= 0");
+      }
+      w.count = static_cast<int>(count.get<std::int64_t>());
+      const auto numbers = [&](const char* key) {
+        std::vector<double> values;
+        const std::string at = where + "." + key;
+        const Json& array = reader.Array(reader.Member(entry, key, at), at);
+        for (std::size_t k = 0; k < array.size(); ++k) {
+          values.push_back(reader.NumberOrNull(array[k], at + "[" + std::to_string(k) + "]"));
+        }
+        return values;
+      };
+      w.lags_s = numbers("lags_s");
+      w.autocorrelation = numbers("autocorrelation");
+      if (w.lags_s.size() != w.autocorrelation.size()) {
+        throw reader.Error(where + ".autocorrelation", "has " + std::to_string(w.autocorrelation.size()) +
+                                                           " values for " + std::to_string(w.lags_s.size()) + " lags");
+      }
+      const auto number = [&](const char* key) {
+        const std::string at = where + "." + key;
+        return reader.NumberOrNull(reader.Member(entry, key, at), at);
+      };
+      w.sample_interval_s = number("sample_interval_s");
+      w.effective_sample_size = number("effective_sample_size");
+      w.sigma_optimism_factor = number("sigma_optimism_factor");
+      const Json& white = reader.Member(entry, "white", where + ".white");
+      if (!white.is_boolean()) throw reader.Error(where + ".white", "must be true or false");
+      w.white = white.get<bool>();
+      result.whiteness.push_back(w);
     }
   }
 

@@ -28,6 +28,8 @@ using io_internal::FormatInFileUnit;
 // The beam tilt from Y_m must lie strictly between 0 and 90 deg for a Janus pair that sees both
 // the forward and the vertical velocity (SPEC §2: f1, f2 use cos and sin of theta).
 constexpr double kMaxDesignTiltDeg = 90.0;
+// parts per million -> fraction (the scale-factor keys *_ppm).
+constexpr double kPpmToFraction = 1e-6;
 
 long LineOf(const YAML::Node& node) {
   const YAML::Mark mark = node.Mark();
@@ -81,14 +83,29 @@ class YamlValues {
     return number;
   }
 
+  // The optional error-process figures (SPEC §3): 0 is allowed (known to be absent).
+  double NonNegative(const YAML::Node& value, const std::string& key) const {
+    const double number = Number(value, key);
+    if (!(number >= 0.0)) throw Error(value, key + " must be >= 0, found " + FormatDouble(number));
+    return number;
+  }
+
+  enum class Sign { kAny, kPositive, kNonNegative };
+
   Eigen::Vector3d Vector3(const YAML::Node& value, const std::string& key, bool positive) const {
+    return Vector3(value, key, positive ? Sign::kPositive : Sign::kAny);
+  }
+
+  Eigen::Vector3d Vector3(const YAML::Node& value, const std::string& key, Sign sign) const {
     if (!value.IsSequence() || value.size() != 3) {
       throw Error(value, key + " must be a list of 3 numbers, e.g. [0.5, 0.5, 0.5]");
     }
     Eigen::Vector3d vector;
     for (int i = 0; i < 3; ++i) {
       const std::string element = key + "[" + std::to_string(i) + "]";
-      vector[i] = positive ? Positive(value[i], element) : Number(value[i], element);
+      vector[i] = sign == Sign::kPositive      ? Positive(value[i], element)
+                  : sign == Sign::kNonNegative ? NonNegative(value[i], element)
+                                               : Number(value[i], element);
     }
     return vector;
   }
@@ -127,6 +144,44 @@ std::string ConfigProblem(const SensorConfig& config) {
   for (const Check& check : positive) {
     if (!(check.value > 0.0) || !std::isfinite(check.value)) {
       return std::string(check.key) + " must be finite and > 0";
+    }
+  }
+  // The optional error processes (SPEC §3), where set.
+  struct OptionalCheck {
+    const char* key;
+    const std::optional<double>& value;
+    bool positive;  // a correlation time; otherwise >= 0
+  };
+  const Eigen::Vector3d no_markov = Eigen::Vector3d::Zero();
+  const Eigen::Vector3d& markov = config.gnss.markov_sigma_enu_m ? *config.gnss.markov_sigma_enu_m : no_markov;
+  const std::optional<double> markov_axes[] = {
+      config.gnss.markov_sigma_enu_m ? std::optional<double>(markov.x()) : std::nullopt,
+      config.gnss.markov_sigma_enu_m ? std::optional<double>(markov.y()) : std::nullopt,
+      config.gnss.markov_sigma_enu_m ? std::optional<double>(markov.z()) : std::nullopt,
+  };
+  const OptionalCheck optional[] = {
+      {"imu.gyro_bias_instability_dph", config.imu.gyro_bias_instability_radps, false},
+      {"imu.accel_bias_instability_ug", config.imu.accel_bias_instability_mps2, false},
+      {"imu.bias_correlation_s", config.imu.bias_correlation_s, true},
+      {"imu.gyro_scale_factor_ppm", config.imu.gyro_scale_factor, false},
+      {"imu.accel_scale_factor_ppm", config.imu.accel_scale_factor, false},
+      {"ldv.velocity_noise_rel", config.ldv.velocity_noise_rel, false},
+      {"gnss.markov_sigma_enu_m[0]", markov_axes[0], false},
+      {"gnss.markov_sigma_enu_m[1]", markov_axes[1], false},
+      {"gnss.markov_sigma_enu_m[2]", markov_axes[2], false},
+      {"gnss.markov_tau_s", config.gnss.markov_tau_s, true},
+  };
+  for (const OptionalCheck& check : optional) {
+    if (!check.value) continue;
+    const double value = *check.value;
+    if (!std::isfinite(value) || (check.positive ? !(value > 0.0) : !(value >= 0.0))) {
+      return std::string(check.key) + (check.positive ? " must be finite and > 0" : " must be finite and >= 0");
+    }
+  }
+  for (int axis = 0; axis < 3; ++axis) {
+    if (config.gnss.markov_sigma_enu_m && markov[axis] > config.gnss.sigma_enu_m[axis]) {
+      return "gnss.markov_sigma_enu_m[" + std::to_string(axis) + "] exceeds gnss.sigma_enu_m[" +
+             std::to_string(axis) + "] (the total 1-sigma)";
     }
   }
   const double tilt_deg = config.ldv.design_tilt_rad * kRadToDeg;
@@ -181,6 +236,7 @@ SensorConfig ParseDatasetYaml(std::string_view text, const std::string& path, st
 
   std::optional<double> sigma_m;
   std::optional<Eigen::Vector3d> sigma_enu_m;
+  YAML::Node markov_sigma_node;  // for the line of the check against the total sigma
   long static_end_line = 0;
   for (const auto& section_entry : root) {
     const std::string section = values.Key(section_entry.first);
@@ -207,6 +263,16 @@ SensorConfig ParseDatasetYaml(std::string_view text, const std::string& path, st
         config.imu.accel_bias_mps2 = values.Positive(value, key) * kMicroGToMps2;
       } else if (key == "imu.accel_vrw_ugpsHz") {
         config.imu.accel_vrw_mpspsqrts = values.Positive(value, key) * kUgpsHzToMpsps;
+      } else if (key == "imu.gyro_bias_instability_dph") {
+        config.imu.gyro_bias_instability_radps = values.NonNegative(value, key) * kDphToRadps;
+      } else if (key == "imu.accel_bias_instability_ug") {
+        config.imu.accel_bias_instability_mps2 = values.NonNegative(value, key) * kMicroGToMps2;
+      } else if (key == "imu.bias_correlation_s") {
+        config.imu.bias_correlation_s = values.Positive(value, key);
+      } else if (key == "imu.gyro_scale_factor_ppm") {
+        config.imu.gyro_scale_factor = values.NonNegative(value, key) * kPpmToFraction;
+      } else if (key == "imu.accel_scale_factor_ppm") {
+        config.imu.accel_scale_factor = values.NonNegative(value, key) * kPpmToFraction;
       } else if (key == "ldv.wavelength_m") {
         config.ldv.wavelength_m = values.Positive(value, key);
       } else if (key == "ldv.design_tilt_deg") {
@@ -217,6 +283,8 @@ SensorConfig ParseDatasetYaml(std::string_view text, const std::string& path, st
         config.ldv.design_tilt_rad = tilt_deg * kDegToRad;
       } else if (key == "ldv.velocity_noise_mps") {
         config.ldv.velocity_noise_mps = values.Positive(value, key);
+      } else if (key == "ldv.velocity_noise_rel") {
+        config.ldv.velocity_noise_rel = values.NonNegative(value, key);
       } else if (key == "ldv.lever_arm_b_m") {
         config.ldv.lever_arm_b_m = values.Vector3(value, key, /*positive=*/false);
       } else if (key == "gnss.lever_arm_b_m") {
@@ -225,6 +293,11 @@ SensorConfig ParseDatasetYaml(std::string_view text, const std::string& path, st
         sigma_m = values.Positive(value, key);
       } else if (key == "gnss.sigma_enu_m") {
         sigma_enu_m = values.Vector3(value, key, /*positive=*/true);
+      } else if (key == "gnss.markov_sigma_enu_m") {
+        config.gnss.markov_sigma_enu_m = values.Vector3(value, key, YamlValues::Sign::kNonNegative);
+        markov_sigma_node = value;
+      } else if (key == "gnss.markov_tau_s") {
+        config.gnss.markov_tau_s = values.Positive(value, key);
       } else if (key == "alignment.static_start_s") {
         config.alignment.static_start_s = values.Number(value, key);
       } else if (key == "alignment.static_end_s") {
@@ -240,6 +313,22 @@ SensorConfig ParseDatasetYaml(std::string_view text, const std::string& path, st
     config.gnss.sigma_enu_m = *sigma_enu_m;
   } else if (sigma_m) {
     config.gnss.sigma_enu_m = Eigen::Vector3d::Constant(*sigma_m);
+  }
+  // The Gauss-Markov part cannot exceed the total it is part of (SPEC §3), where the file gives
+  // both; against the defaults it is not checked (gnss.csv's own sigma columns are the totals).
+  if (config.gnss.markov_sigma_enu_m && (sigma_enu_m || sigma_m)) {
+    const char* total_key = sigma_enu_m ? "gnss.sigma_enu_m" : "gnss.sigma_m";
+    for (int axis = 0; axis < 3; ++axis) {
+      const double markov = (*config.gnss.markov_sigma_enu_m)[axis];
+      const double total = config.gnss.sigma_enu_m[axis];
+      if (markov > total) {
+        const std::string index = "[" + std::to_string(axis) + "]";
+        throw values.Error(markov_sigma_node[axis],
+                           "gnss.markov_sigma_enu_m" + index + " " + FormatDouble(markov) + " exceeds " + total_key +
+                               (sigma_enu_m ? index : std::string()) + " " + FormatDouble(total) +
+                               " (the total 1-sigma, white and correlated together)");
+      }
+    }
   }
   if (!(config.alignment.static_end_s >= config.alignment.static_start_s)) {
     throw InputError::At(path, static_end_line > 0 ? static_end_line : 1,
@@ -264,18 +353,39 @@ void WriteDatasetYaml(const std::string& path, const SensorConfig& config) {
               "1-sigma turn-on bias, micro-g");
   AppendEntry(&text, "accel_vrw_ugpsHz", FormatInFileUnit(config.imu.accel_vrw_mpspsqrts, kUgpsHzToMpsps),
               "velocity random walk, micro-g/sqrt(Hz)");
+  // The optional error processes only where known (absent means unknown, SPEC §3).
+  const auto optional_entry = [&text](const char* key, const std::optional<double>& si, double unit_to_si,
+                                      const char* comment) {
+    if (si) AppendEntry(&text, key, FormatInFileUnit(*si, unit_to_si), comment);
+  };
+  optional_entry("gyro_bias_instability_dph", config.imu.gyro_bias_instability_radps, kDphToRadps,
+                 "1-sigma Gauss-Markov bias wander, deg/h");
+  optional_entry("accel_bias_instability_ug", config.imu.accel_bias_instability_mps2, kMicroGToMps2,
+                 "1-sigma Gauss-Markov bias wander, micro-g");
+  optional_entry("bias_correlation_s", config.imu.bias_correlation_s, 1.0, "its correlation time, s");
+  optional_entry("gyro_scale_factor_ppm", config.imu.gyro_scale_factor, kPpmToFraction,
+                 "1-sigma scale factor error, ppm");
+  optional_entry("accel_scale_factor_ppm", config.imu.accel_scale_factor, kPpmToFraction,
+                 "1-sigma scale factor error, ppm");
   text += "ldv:\n";
   AppendEntry(&text, "wavelength_m", FormatDouble(config.ldv.wavelength_m), nullptr);
   AppendEntry(&text, "design_tilt_deg", FormatInFileUnit(config.ldv.design_tilt_rad, kDegToRad),
               "beam angle from Y_m, both beams");
   AppendEntry(&text, "velocity_noise_mps", FormatDouble(config.ldv.velocity_noise_mps),
               "1-sigma, per combined-speed sample");
+  optional_entry("velocity_noise_rel", config.ldv.velocity_noise_rel, 1.0,
+                 "per-beam noise proportional to the frequency");
   AppendEntry(&text, "lever_arm_b_m", FlowVector(config.ldv.lever_arm_b_m), "LDV origin in the IMU body frame");
   text += "gnss:\n";
   AppendEntry(&text, "lever_arm_b_m", FlowVector(config.gnss.lever_arm_b_m), "antenna in the IMU body frame");
   AppendEntry(&text, "sigma_m", FormatDouble(config.gnss.sigma_enu_m.x()), "used only without sigma_enu_m");
   AppendEntry(&text, "sigma_enu_m", FlowVector(config.gnss.sigma_enu_m),
               "1-sigma E, N, U where gnss.csv has no sigma columns");
+  if (config.gnss.markov_sigma_enu_m) {
+    AppendEntry(&text, "markov_sigma_enu_m", FlowVector(*config.gnss.markov_sigma_enu_m),
+                "Gauss-Markov part of the total, E, N, U");
+  }
+  optional_entry("markov_tau_s", config.gnss.markov_tau_s, 1.0, "its correlation time, s");
   text += "alignment:\n";
   AppendEntry(&text, "static_start_s", FormatDouble(config.alignment.static_start_s),
               "the vehicle stands still from here ...");

@@ -1,6 +1,7 @@
 #include "ldvcal/sim/gnss_simulation.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "ldvcal/core/units.h"
@@ -48,14 +49,30 @@ bool InGnssOutage(const std::vector<GnssOutage>& outages, double time_s) {
 
 std::vector<GnssSample> SimulateGnss(const Trajectory& trajectory, const GnssScenario& gnss,
                                      const Eigen::Vector3d& noise_sigma_enu_m, std::uint64_t seed,
-                                     bool apply_faults, std::vector<std::size_t>* outlier_indices) {
+                                     bool apply_faults, std::vector<std::size_t>* outlier_indices,
+                                     bool add_markov) {
   RandomSource noise(seed, RandomStream::kGnssNoise);
   RandomSource faults(seed, RandomStream::kGnssOutliers);
+  RandomSource markov_noise(seed, RandomStream::kGnssMarkov);
+  std::array<GaussMarkov, 3> markov{{{gnss.markov_sigma_enu_m[0], gnss.markov_tau_s},
+                                     {gnss.markov_sigma_enu_m[1], gnss.markov_tau_s},
+                                     {gnss.markov_sigma_enu_m[2], gnss.markov_tau_s}}};
+  const bool markov_on = add_markov && gnss.markov_sigma_enu_m.maxCoeff() > 0.0;
+  const Eigen::Vector3d declared_sigma_enu_m = gnss.TotalSigma_enu_m();
   if (outlier_indices) outlier_indices->clear();
   std::vector<GnssSample> samples;
+  double previous_t = 0.0;
+  bool first = true;
   for (const double t : GnssEpochs(trajectory, gnss.rate_hz)) {
     Eigen::Vector3d offset;
     for (int i = 0; i < 3; ++i) offset[i] = noise_sigma_enu_m[i] * noise.Normal();
+    if (markov_on) {  // exact steps at the fix epochs (random.h), E, N, U
+      for (int i = 0; i < 3; ++i) {
+        offset[i] += first ? markov[i].Start(markov_noise) : markov[i].Step(t - previous_t, markov_noise);
+      }
+    }
+    first = false;
+    previous_t = t;
     double u[4];
     for (double& ui : u) ui = faults.Uniform();
     if (apply_faults && InGnssOutage(gnss.outages, t)) continue;
@@ -68,7 +85,7 @@ std::vector<GnssSample> SimulateGnss(const Trajectory& trajectory, const GnssSce
     sample.lat_rad = p.lat_rad;
     sample.lon_rad = p.lon_rad;
     sample.height_m = p.height_m;
-    sample.sigma_enu_m = gnss.sigma_enu_m;
+    sample.sigma_enu_m = declared_sigma_enu_m;
     samples.push_back(sample);
   }
   return samples;

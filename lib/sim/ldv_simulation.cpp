@@ -34,15 +34,39 @@ Eigen::Vector2d IdealLdvFrequencies_hz(const KinematicState& state, const LdvSce
 LdvSimulator::LdvSimulator(const LdvScenario& ldv, std::uint64_t seed)
     : ldv_(ldv),
       sigma_hz_(FrequencyNoise_hz(ldv.velocity_noise_mps, ldv.wavelength_m, ldv.design_tilt_rad)),
-      noise_(seed, RandomStream::kLdvNoise) {}
+      noise_(seed, RandomStream::kLdvNoise),
+      relative_noise_(seed, RandomStream::kLdvRelativeNoise),
+      scale_noise_(seed, RandomStream::kLdvScaleWander),
+      scale_(ldv.scale_wander_sigma, ldv.scale_wander_tau_s) {}
 
-LdvSample LdvSimulator::FromIdeal(double time_s, const Eigen::Vector2d& f) {
+LdvSample LdvSimulator::FromIdeal(double time_s, const Eigen::Vector2d& ideal_hz) {
   const double n1 = noise_.Normal(), n2 = noise_.Normal();
+  // Each process is drawn only where it is, so that without it the output is bit for bit the
+  // white-noise-only one.
+  Eigen::Vector2d f = ideal_hz;
+  if (ldv_.scale_wander_sigma > 0.0) {
+    const double s = scale_started_ ? scale_.Step(time_s - previous_time_s_, scale_noise_) : scale_.Start(scale_noise_);
+    scale_started_ = true;
+    previous_time_s_ = time_s;
+    f *= 1.0 + s;
+  }
+  double m1 = 0.0, m2 = 0.0;
+  const bool relative = ldv_.velocity_noise_rel > 0.0;
+  if (relative) {
+    m1 = relative_noise_.Normal();
+    m2 = relative_noise_.Normal();
+  }
   LdvSample sample;
   sample.time_s = time_s;
-  if (f[0] != 0.0 || f[1] != 0.0) {
-    sample.f1_hz = std::abs(f[0] + sigma_hz_ * n1);
-    sample.f2_hz = std::abs(f[1] + sigma_hz_ * n2);
+  if (ideal_hz[0] != 0.0 || ideal_hz[1] != 0.0) {
+    double f1 = f[0] + sigma_hz_ * n1;
+    double f2 = f[1] + sigma_hz_ * n2;
+    if (relative) {
+      f1 += ldv_.velocity_noise_rel * f[0] * m1;
+      f2 += ldv_.velocity_noise_rel * f[1] * m2;
+    }
+    sample.f1_hz = std::abs(f1);
+    sample.f2_hz = std::abs(f2);
   }
   return sample;
 }

@@ -36,4 +36,19 @@ double RandomSource::Normal() {
   return radius * std::cos(angle);
 }
 
+double GaussMarkov::Start(RandomSource& random) {
+  value_ = sigma_ * random.Normal();
+  return value_;
+}
+
+double GaussMarkov::Step(double dt_s, RandomSource& random) {
+  if (dt_s != last_dt_s_) {
+    last_dt_s_ = dt_s;
+    phi_ = std::exp(-dt_s / tau_s_);
+    gain_ = sigma_ * std::sqrt(-std::expm1(-2.0 * dt_s / tau_s_));  // 1 - phi^2 without cancellation
+  }
+  value_ = phi_ * value_ + gain_ * random.Normal();
+  return value_;
+}
+
 }  // namespace ldvcal::sim

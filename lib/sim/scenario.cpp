@@ -152,7 +152,22 @@ bool Fail(std::string* why, const std::string& text) {
 
 bool NonNegativeFinite(double x) { return x >= 0.0 && std::isfinite(x); }
 
+// One part per million.
+constexpr double kPpm = 1e-6;
+// Largest scale-factor error or scale wander accepted: 10 % (a sensor that far off is broken).
+constexpr double kMaxScaleError = 0.1;
+
+bool SmallScale(const std::optional<Eigen::Vector3d>& s) {
+  return !s || (s->allFinite() && s->cwiseAbs().maxCoeff() <= kMaxScaleError);
+}
+
 }  // namespace
+
+Eigen::Vector3d GnssScenario::TotalSigma_enu_m() const {
+  // Without a Gauss-Markov part the white figure itself, bit for bit.
+  if (!(markov_sigma_enu_m.maxCoeff() > 0.0)) return sigma_enu_m;
+  return (sigma_enu_m.cwiseAbs2() + markov_sigma_enu_m.cwiseAbs2()).cwiseSqrt();
+}
 
 Scenario::Scenario() {
   drive.start.lat_rad = kNudtLatitude_deg * kDegToRad;
@@ -177,6 +192,19 @@ bool Scenario::IsValid(std::string* why) const {
       (imu.accel_bias_mps2 && !imu.accel_bias_mps2->allFinite())) {
     return Fail(why, "imu true biases must be finite");
   }
+  if (!NonNegativeFinite(imu.gyro_bias_instability_radps) || !NonNegativeFinite(imu.accel_bias_instability_mps2) ||
+      !NonNegativeFinite(imu.bias_correlation_s)) {
+    return Fail(why, "imu bias instabilities and bias_correlation_s must be finite and >= 0");
+  }
+  if ((imu.gyro_bias_instability_radps > 0.0 || imu.accel_bias_instability_mps2 > 0.0) &&
+      !(imu.bias_correlation_s > 0.0)) {
+    return Fail(why, "imu.bias_correlation_s must be positive where a bias instability is");
+  }
+  if (!(NonNegativeFinite(imu.gyro_scale_factor_sigma) && imu.gyro_scale_factor_sigma <= kMaxScaleError &&
+        NonNegativeFinite(imu.accel_scale_factor_sigma) && imu.accel_scale_factor_sigma <= kMaxScaleError &&
+        SmallScale(imu.gyro_scale_factor) && SmallScale(imu.accel_scale_factor))) {
+    return Fail(why, "imu scale factors must be finite and within 100000 ppm");
+  }
   if (!(ldv.wavelength_m > 0.0 && ldv.wavelength_m < 1e-4)) return Fail(why, "ldv.wavelength_m must be in (0, 1e-4)");
   if (!(ldv.design_tilt_rad > 0.0 && ldv.design_tilt_rad < 0.5 * kPi)) {
     return Fail(why, "ldv.design_tilt must be between 0 and 90 deg");
@@ -186,6 +214,23 @@ bool Scenario::IsValid(std::string* why) const {
   }
   if (!NonNegativeFinite(ldv.velocity_noise_mps) || !NonNegativeFinite(ldv.min_trackable_speed_mps)) {
     return Fail(why, "ldv.velocity_noise_mps and min_trackable_speed_mps must be finite and >= 0");
+  }
+  if (!(NonNegativeFinite(ldv.velocity_noise_rel) && ldv.velocity_noise_rel < 1.0)) {
+    return Fail(why, "ldv.velocity_noise_rel must be in [0, 1)");
+  }
+  if (!(NonNegativeFinite(ldv.scale_wander_sigma) && ldv.scale_wander_sigma <= kMaxScaleError &&
+        NonNegativeFinite(ldv.scale_wander_tau_s))) {
+    return Fail(why, "ldv.scale_wander must be within 100000 ppm and its tau finite and >= 0");
+  }
+  if (ldv.scale_wander_sigma > 0.0 && !(ldv.scale_wander_tau_s > 0.0)) {
+    return Fail(why, "ldv.scale_wander_tau_s must be positive where a scale wander is");
+  }
+  if (!(gnss.markov_sigma_enu_m.allFinite() && gnss.markov_sigma_enu_m.minCoeff() >= 0.0 &&
+        NonNegativeFinite(gnss.markov_tau_s))) {
+    return Fail(why, "gnss.markov_sigma_enu_m and markov_tau_s must be finite and >= 0");
+  }
+  if (gnss.markov_sigma_enu_m.maxCoeff() > 0.0 && !(gnss.markov_tau_s > 0.0)) {
+    return Fail(why, "gnss.markov_tau_s must be positive where a Gauss-Markov error is");
   }
   if (!ldv.lever_arm_b_m.allFinite() || !gnss.lever_arm_b_m.allFinite()) {
     return Fail(why, "lever arms must be finite");
@@ -240,9 +285,21 @@ SensorConfig Scenario::DeclaredSensors() const {
   config.ldv.velocity_noise_mps = ldv.velocity_noise_mps;
   config.ldv.lever_arm_b_m = ldv.lever_arm_b_m;
   config.gnss.lever_arm_b_m = gnss.lever_arm_b_m;
-  config.gnss.sigma_enu_m = gnss.sigma_enu_m;
+  config.gnss.sigma_enu_m = gnss.TotalSigma_enu_m();  // the total, as a receiver reports it
   config.alignment.static_start_s = 0.0;
   config.alignment.static_end_s = drive.StaticDuration_s();
+  if (declare_error_processes) {
+    // Every 1-sigma figure (0: known to be absent); a correlation time only where it is
+    // positive, since a zero one describes no process. The LDV scale wander has no key.
+    config.imu.gyro_bias_instability_radps = imu.gyro_bias_instability_radps;
+    config.imu.accel_bias_instability_mps2 = imu.accel_bias_instability_mps2;
+    if (imu.bias_correlation_s > 0.0) config.imu.bias_correlation_s = imu.bias_correlation_s;
+    config.imu.gyro_scale_factor = imu.gyro_scale_factor_sigma;
+    config.imu.accel_scale_factor = imu.accel_scale_factor_sigma;
+    config.ldv.velocity_noise_rel = ldv.velocity_noise_rel;
+    config.gnss.markov_sigma_enu_m = gnss.markov_sigma_enu_m;
+    if (gnss.markov_tau_s > 0.0) config.gnss.markov_tau_s = gnss.markov_tau_s;
+  }
   return config;
 }
 
@@ -336,7 +393,40 @@ Scenario PaperDriveScenario() {
   return s;
 }
 
-std::vector<std::string> BuiltInScenarioNames() { return {"paper-sim", "paper-drive"}; }
+Scenario RealisticScenario() {
+  Scenario s = PaperSimScenario();  // the drive, mount, tilts, lever arms and IMU class
+  s.name = "realistic";
+  s.description =
+      "paper-sim's drive, mount and IMU with realistic error processes, not declared in dataset.yaml: "
+      "DGPS white 0.3/0.3/0.5 m plus Gauss-Markov 0.3/0.3/0.5 m (tau 60 s); bias instability "
+      "0.002 deg/h and 10 micro-g (tau 3600 s); scale factors 7 ppm (gyro), 45 ppm (accel); "
+      "LDV noise 0.05 % of the frequency.";
+  s.gnss.sigma_enu_m = Eigen::Vector3d(0.3, 0.3, 0.5);
+  s.gnss.markov_sigma_enu_m = Eigen::Vector3d(0.3, 0.3, 0.5);
+  s.gnss.markov_tau_s = 60.0;
+  s.imu.gyro_bias_instability_radps = 0.002 * kDphToRadps;
+  s.imu.accel_bias_instability_mps2 = 10.0 * kMicroGToMps2;
+  s.imu.bias_correlation_s = 3600.0;
+  s.imu.gyro_scale_factor_sigma = 7.0 * kPpm;
+  s.imu.accel_scale_factor_sigma = 45.0 * kPpm;
+  s.ldv.velocity_noise_rel = 0.0005;
+  s.declare_error_processes = false;
+  return s;
+}
+
+Scenario RealisticDeclaredScenario() {
+  Scenario s = RealisticScenario();
+  s.name = "realistic-declared";
+  s.description =
+      "realistic, with its error processes declared in dataset.yaml (bias instability, scale-factor "
+      "sigmas, LDV relative noise, DGPS Gauss-Markov sigma and tau).";
+  s.declare_error_processes = true;
+  return s;
+}
+
+std::vector<std::string> BuiltInScenarioNames() {
+  return {"paper-sim", "paper-drive", "realistic", "realistic-declared"};
+}
 
 Scenario WithPerfectSensors(Scenario scenario) {
   scenario.perfect_sensors = true;

@@ -21,6 +21,7 @@ constexpr double kDpshFactor = kDpshToRadpss;
 constexpr double kUgFactor = kMicroGToMps2;
 constexpr double kUgpsHzFactor = kUgpsHzToMpsps;
 constexpr double kDegPerG = kDegToRad / kStandardGravity_mps2;
+constexpr double kPpmFactor = 1e-6;
 
 enum class Range { kAny, kPositive, kNonNegative };
 
@@ -194,6 +195,7 @@ Scenario Parse(const YAML::Node& root, const std::string& source) {
   sc.name = top.Text("name", "");
   sc.description = top.Text("description", "");
   sc.perfect_sensors = top.Flag("perfect_sensors", false);
+  sc.declare_error_processes = top.Flag("declare_error_processes", false);
 
   RoadDrive& d = sc.drive;
   if (const YAML::Node node = top.Get("start")) {
@@ -289,6 +291,20 @@ Scenario Parse(const YAML::Node& root, const std::string& source) {
     m.accel_bias_sigma_mps2 = s.Number("accel_bias_ug", m.accel_bias_sigma_mps2, kUgFactor, Range::kNonNegative);
     m.accel_bias_mps2 = s.OptionalVector("accel_bias_true_ug", kUgFactor);
     m.accel_vrw_mpspsqrts = s.Number("accel_vrw_ugpsHz", m.accel_vrw_mpspsqrts, kUgpsHzFactor, Range::kNonNegative);
+    m.gyro_bias_instability_radps =
+        s.Number("gyro_bias_instability_dph", m.gyro_bias_instability_radps, kDphFactor, Range::kNonNegative);
+    m.accel_bias_instability_mps2 =
+        s.Number("accel_bias_instability_ug", m.accel_bias_instability_mps2, kUgFactor, Range::kNonNegative);
+    m.bias_correlation_s = s.Number("bias_correlation_s", m.bias_correlation_s, 1.0, Range::kNonNegative);
+    if ((m.gyro_bias_instability_radps > 0.0 || m.accel_bias_instability_mps2 > 0.0) && !(m.bias_correlation_s > 0.0)) {
+      throw s.Error(s.Has("bias_correlation_s") ? node["bias_correlation_s"] : node,
+                    "imu.bias_correlation_s: must be positive where a bias instability is given");
+    }
+    m.gyro_scale_factor_sigma = s.Number("gyro_scale_factor_ppm", m.gyro_scale_factor_sigma, kPpmFactor, Range::kNonNegative);
+    m.gyro_scale_factor = s.OptionalVector("gyro_scale_factor_true_ppm", kPpmFactor);
+    m.accel_scale_factor_sigma =
+        s.Number("accel_scale_factor_ppm", m.accel_scale_factor_sigma, kPpmFactor, Range::kNonNegative);
+    m.accel_scale_factor = s.OptionalVector("accel_scale_factor_true_ppm", kPpmFactor);
     s.Finish();
   }
 
@@ -304,6 +320,14 @@ Scenario Parse(const YAML::Node& root, const std::string& source) {
     l.min_trackable_speed_mps =
         s.Number("min_trackable_speed_mps", l.min_trackable_speed_mps, 1.0, Range::kNonNegative);
     l.time_offset_s = s.Number("time_offset_s", l.time_offset_s, 1.0);
+    l.velocity_noise_rel = s.Number("velocity_noise_rel", l.velocity_noise_rel, 1.0, Range::kNonNegative);
+    if (!(l.velocity_noise_rel < 1.0)) throw s.Error(node["velocity_noise_rel"], "ldv.velocity_noise_rel: must be below 1");
+    l.scale_wander_sigma = s.Number("scale_wander_ppm", l.scale_wander_sigma, kPpmFactor, Range::kNonNegative);
+    l.scale_wander_tau_s = s.Number("scale_wander_tau_s", l.scale_wander_tau_s, 1.0, Range::kNonNegative);
+    if (l.scale_wander_sigma > 0.0 && !(l.scale_wander_tau_s > 0.0)) {
+      throw s.Error(s.Has("scale_wander_tau_s") ? node["scale_wander_tau_s"] : node,
+                    "ldv.scale_wander_tau_s: must be positive where scale_wander_ppm is given");
+    }
     if (const YAML::Node faults = s.Get("dropouts")) {
       Section f(faults, source, "ldv.dropouts");
       LdvDropouts& dr = l.dropouts;
@@ -328,6 +352,15 @@ Scenario Parse(const YAML::Node& root, const std::string& source) {
     g.rate_hz = s.Number("rate_hz", g.rate_hz, 1.0, Range::kPositive);
     g.sigma_enu_m = s.Vector("sigma_enu_m", g.sigma_enu_m, 1.0);
     g.lever_arm_b_m = s.Vector("lever_arm_b_m", g.lever_arm_b_m, 1.0);
+    g.markov_sigma_enu_m = s.Vector("markov_sigma_enu_m", g.markov_sigma_enu_m, 1.0);
+    if (!(g.markov_sigma_enu_m.minCoeff() >= 0.0)) {
+      throw s.Error(node["markov_sigma_enu_m"], "gnss.markov_sigma_enu_m: must be >= 0");
+    }
+    g.markov_tau_s = s.Number("markov_tau_s", g.markov_tau_s, 1.0, Range::kNonNegative);
+    if (g.markov_sigma_enu_m.maxCoeff() > 0.0 && !(g.markov_tau_s > 0.0)) {
+      throw s.Error(s.Has("markov_tau_s") ? node["markov_tau_s"] : node,
+                    "gnss.markov_tau_s: must be positive where markov_sigma_enu_m is given");
+    }
     if (const YAML::Node faults = s.Get("outliers")) {
       Section f(faults, source, "gnss.outliers");
       GnssOutliers& o = g.outliers;
@@ -438,10 +471,12 @@ Scenario ParseScenarioYaml(const std::string& text, const std::string& source) {
 Scenario LoadScenario(const std::string& name_or_path) {
   if (name_or_path == "paper-sim") return PaperSimScenario();
   if (name_or_path == "paper-drive") return PaperDriveScenario();
+  if (name_or_path == "realistic") return RealisticScenario();
+  if (name_or_path == "realistic-declared") return RealisticDeclaredScenario();
   std::ifstream file(name_or_path);
   if (!file) {
     throw InputError("unknown scenario '" + name_or_path +
-                     "': not a built-in name (paper-sim, paper-drive) and no such file");
+                     "': not a built-in name (paper-sim, paper-drive, realistic, realistic-declared) and no such file");
   }
   std::stringstream text;
   text << file.rdbuf();
@@ -454,6 +489,7 @@ std::string ScenarioToYaml(const Scenario& sc) {
   out << "name: " << Quoted(sc.name) << "\n";
   out << "description: " << Quoted(sc.description) << "\n";
   out << "perfect_sensors: " << (sc.perfect_sensors ? "true" : "false") << "\n";
+  out << "declare_error_processes: " << (sc.declare_error_processes ? "true" : "false") << "\n";
   out << "start:\n"
       << "  lat_deg: " << Num(d.start.lat_rad / kDegToRad) << "\n"
       << "  lon_deg: " << Num(d.start.lon_rad / kDegToRad) << "\n"
@@ -497,7 +533,14 @@ std::string ScenarioToYaml(const Scenario& sc) {
   out << "  gyro_arw_dpsh: " << Num(m.gyro_arw_radpsqrts / kDpshFactor) << "\n"
       << "  accel_bias_ug: " << Num(m.accel_bias_sigma_mps2 / kUgFactor) << "\n";
   if (m.accel_bias_mps2) out << "  accel_bias_true_ug: " << Vec(*m.accel_bias_mps2, kUgFactor) << "\n";
-  out << "  accel_vrw_ugpsHz: " << Num(m.accel_vrw_mpspsqrts / kUgpsHzFactor) << "\n";
+  out << "  accel_vrw_ugpsHz: " << Num(m.accel_vrw_mpspsqrts / kUgpsHzFactor) << "\n"
+      << "  gyro_bias_instability_dph: " << Num(m.gyro_bias_instability_radps / kDphFactor) << "\n"
+      << "  accel_bias_instability_ug: " << Num(m.accel_bias_instability_mps2 / kUgFactor) << "\n"
+      << "  bias_correlation_s: " << Num(m.bias_correlation_s) << "\n"
+      << "  gyro_scale_factor_ppm: " << Num(m.gyro_scale_factor_sigma / kPpmFactor) << "\n";
+  if (m.gyro_scale_factor) out << "  gyro_scale_factor_true_ppm: " << Vec(*m.gyro_scale_factor, kPpmFactor) << "\n";
+  out << "  accel_scale_factor_ppm: " << Num(m.accel_scale_factor_sigma / kPpmFactor) << "\n";
+  if (m.accel_scale_factor) out << "  accel_scale_factor_true_ppm: " << Vec(*m.accel_scale_factor, kPpmFactor) << "\n";
   const LdvScenario& l = sc.ldv;
   out << "ldv:\n"
       << "  wavelength_m: " << Num(l.wavelength_m) << "\n"
@@ -508,12 +551,17 @@ std::string ScenarioToYaml(const Scenario& sc) {
       << "  lever_arm_b_m: " << Vec(l.lever_arm_b_m, 1.0) << "\n"
       << "  min_trackable_speed_mps: " << Num(l.min_trackable_speed_mps) << "\n"
       << "  time_offset_s: " << Num(l.time_offset_s) << "\n"
+      << "  velocity_noise_rel: " << Num(l.velocity_noise_rel) << "\n"
+      << "  scale_wander_ppm: " << Num(l.scale_wander_sigma / kPpmFactor) << "\n"
+      << "  scale_wander_tau_s: " << Num(l.scale_wander_tau_s) << "\n"
       << "  dropouts: {fraction: " << Num(l.dropouts.fraction) << ", mean_burst_s: " << Num(l.dropouts.mean_burst_s)
       << ", mode: " << (l.dropouts.mode == LdvDropoutMode::kZero ? "zero" : "missing") << "}\n";
   out << "gnss:\n"
       << "  rate_hz: " << Num(sc.gnss.rate_hz) << "\n"
       << "  sigma_enu_m: " << Vec(sc.gnss.sigma_enu_m, 1.0) << "\n"
-      << "  lever_arm_b_m: " << Vec(sc.gnss.lever_arm_b_m, 1.0) << "\n";
+      << "  lever_arm_b_m: " << Vec(sc.gnss.lever_arm_b_m, 1.0) << "\n"
+      << "  markov_sigma_enu_m: " << Vec(sc.gnss.markov_sigma_enu_m, 1.0) << "\n"
+      << "  markov_tau_s: " << Num(sc.gnss.markov_tau_s) << "\n";
   const GnssOutliers& o = sc.gnss.outliers;
   out << "  outliers: {fraction: " << Num(o.fraction) << ", min_m: " << Num(o.min_m) << ", max_m: " << Num(o.max_m)
       << "}\n";

@@ -17,6 +17,9 @@
 namespace ldvcal::sim {
 namespace {
 
+// One part per million.
+constexpr double kPpm = 1e-6;
+
 // Shares of the run's time, for progress: building the trajectory (position grid), the ideal
 // IMU (the bulk: 6 trajectory evaluations per sample), then truth, LDV and DGPS.
 constexpr double kTrajectoryShare = 0.10;
@@ -30,6 +33,31 @@ constexpr double kEndTolerancePeriods = 1e-9;
 ProgressCallback Scaled(const ProgressCallback& progress, double from, double to) {
   if (!progress) return {};
   return [progress, from, to](double fraction) { progress(from + (to - from) * fraction); };
+}
+
+// The error processes actually put in (all zero with perfect sensors), under truth.yaml's flat
+// names; only those that are non-zero, and a correlation time only with its process.
+void AddErrorProcessTruth(const ImuErrors& imu, const LdvScenario& ldv, const Eigen::Vector3d& gnss_markov_enu_m,
+                          double gnss_markov_tau_s, std::map<std::string, double>* v) {
+  const auto put = [v](const std::string& name, double value) {
+    if (value != 0.0) (*v)[name] = value;
+  };
+  const char* axes[3] = {"x", "y", "z"};
+  for (int i = 0; i < 3; ++i) {
+    put(std::string("gyro_scale_factor_") + axes[i] + "_ppm", imu.gyro_scale_factor[i] / kPpm);
+    put(std::string("accel_scale_factor_") + axes[i] + "_ppm", imu.accel_scale_factor[i] / kPpm);
+  }
+  put("gyro_bias_instability_dph", imu.gyro_bias_instability_radps / kDphToRadps);
+  put("accel_bias_instability_ug", imu.accel_bias_instability_mps2 / kMicroGToMps2);
+  if (imu.gyro_bias_instability_radps > 0.0 || imu.accel_bias_instability_mps2 > 0.0) {
+    put("bias_correlation_s", imu.bias_correlation_s);
+  }
+  const char* enu[3] = {"e", "n", "u"};
+  for (int i = 0; i < 3; ++i) put(std::string("gnss_markov_sigma_") + enu[i] + "_m", gnss_markov_enu_m[i]);
+  if (gnss_markov_enu_m.maxCoeff() > 0.0) put("gnss_markov_tau_s", gnss_markov_tau_s);
+  put("ldv_velocity_noise_rel", ldv.velocity_noise_rel);
+  put("ldv_scale_wander_ppm", ldv.scale_wander_sigma / kPpm);
+  if (ldv.scale_wander_sigma > 0.0) put("ldv_scale_wander_tau_s", ldv.scale_wander_tau_s);
 }
 
 std::map<std::string, double> TruthValues(const Scenario& s, const ImuErrors& imu) {
@@ -91,7 +119,11 @@ Dataset Simulate(const Scenario& scenario, std::uint64_t seed, const ProgressCal
   Dataset data;
   data.config = scenario.DeclaredSensors();
   LdvScenario ldv = scenario.ldv;
-  if (scenario.perfect_sensors) ldv.velocity_noise_mps = 0.0;
+  if (scenario.perfect_sensors) {
+    ldv.velocity_noise_mps = 0.0;
+    ldv.velocity_noise_rel = 0.0;
+    ldv.scale_wander_sigma = 0.0;
+  }
 
   // The trajectory evaluations, in parallel chunks of IMU epochs: ideal increments, truth and
   // noise-free LDV frequencies. Everything random is added afterwards, in time order.
@@ -158,11 +190,14 @@ Dataset Simulate(const Scenario& scenario, std::uint64_t seed, const ProgressCal
   const Eigen::Vector3d gnss_noise =
       scenario.perfect_sensors ? Eigen::Vector3d::Zero() : scenario.gnss.sigma_enu_m;
   std::vector<std::size_t> outliers;
-  data.gnss = SimulateGnss(trajectory, scenario.gnss, gnss_noise, seed, faults, &outliers);
+  data.gnss = SimulateGnss(trajectory, scenario.gnss, gnss_noise, seed, faults, &outliers, !scenario.perfect_sensors);
   const std::size_t gnss_epochs = GnssEpochs(trajectory, scenario.gnss.rate_hz).size();
   const std::size_t outage_epochs = gnss_epochs - data.gnss.size();
 
   data.truth_values = TruthValues(scenario, imu_errors);
+  AddErrorProcessTruth(imu_errors, ldv,
+                       scenario.perfect_sensors ? Eigen::Vector3d::Zero() : scenario.gnss.markov_sigma_enu_m,
+                       scenario.gnss.markov_tau_s, &data.truth_values);
   // What the faults put in, for whoever judges how an estimator coped with them.
   if (scenario.gnss.outliers.fraction > 0.0) data.truth_values["gnss_outlier_epochs"] = static_cast<double>(outliers.size());
   if (!scenario.gnss.outages.empty()) data.truth_values["gnss_outage_epochs"] = static_cast<double>(outage_epochs);

@@ -30,6 +30,13 @@ std::string ErrorOf(const std::string& text) {
   return "";
 }
 
+// The entries as a map key -> entry.
+std::map<std::string, ConfigEntry> ByKey(const std::vector<ConfigEntry>& entries) {
+  std::map<std::string, ConfigEntry> map;
+  for (const ConfigEntry& e : entries) map[e.key] = e;
+  return map;
+}
+
 // Every key set to a value that differs from its default, in the file's units.
 const char* kEveryKey = R"(estimate:
   pitch_misalignment: false
@@ -55,6 +62,7 @@ smoother:
   max_observable_sigma_deg: 0.05
   max_observable_sigma_m: 0.25
   max_abs_correlation: 0.99
+  gnss_error_model: gauss-markov
 kf:
   update_interval_s: 0.2
   dgps_window_samples: 5
@@ -71,6 +79,15 @@ noise:
   accel_vrw_ugpsHz: 10
   ldv_velocity_noise_mps: 0.05
   gnss_sigma_enu_m: [0.1, 0.2, 0.3]
+  gnss_sigma_scale: 2.5
+  gnss_markov_sigma_enu_m: [0.05, 0.1, 0.2]
+  gnss_markov_tau_s: 120
+  gyro_bias_instability_dph: 0.004
+  accel_bias_instability_ug: 20
+  bias_correlation_s: 1800
+  gyro_scale_factor_ppm: 30
+  accel_scale_factor_ppm: 100
+  ldv_velocity_noise_rel: 0.001
 lever_arms:
   ldv_b_m: [0, 0.8, -0.3]
   gnss_b_m: [0.1, 0.5, 1.2]
@@ -108,6 +125,13 @@ TEST(CalibrateConfig, EveryKeyIsParsedIntoSiUnits) {
   EXPECT_EQ(set.size(), CalibrateConfigKeys().size());
 
   EXPECT_FALSE(c.smoother.estimate_pitch_misalignment);
+  EXPECT_EQ(c.smoother.gnss_model, SmootherGnssModel::kGaussMarkov);
+  ASSERT_TRUE(c.overrides.gnss_sigma_scale.has_value());
+  EXPECT_EQ(*c.overrides.gnss_sigma_scale, 2.5);
+  std::vector<GnssSample> fixes(2);
+  fixes[1].sigma_enu_m = Eigen::Vector3d(0.1, 0.2, 0.4);
+  ApplyDataOverrides(c.overrides, &fixes);
+  EXPECT_EQ(fixes[1].sigma_enu_m, Eigen::Vector3d(0.25, 0.5, 1.0));
   EXPECT_TRUE(c.smoother.estimate_beam_tilts);
   EXPECT_TRUE(c.smoother.estimate_lever_arm);
   EXPECT_TRUE(c.smoother.estimate_ldv_time_offset);
@@ -147,6 +171,100 @@ TEST(CalibrateConfig, EveryKeyIsParsedIntoSiUnits) {
   EXPECT_EQ(*c.overrides.gnss_sigma_enu_m, Eigen::Vector3d(0.1, 0.2, 0.3));
   EXPECT_EQ(*c.overrides.ldv_lever_arm_b_m, Eigen::Vector3d(0, 0.8, -0.3));
   EXPECT_EQ(*c.overrides.gnss_lever_arm_b_m, Eigen::Vector3d(0.1, 0.5, 1.2));
+  // The optional error processes (SPEC §3), same units as dataset.yaml: ppm to a fraction.
+  EXPECT_EQ(*c.overrides.gnss_markov_sigma_enu_m, Eigen::Vector3d(0.05, 0.1, 0.2));
+  EXPECT_EQ(*c.overrides.gnss_markov_tau_s, 120.0);
+  EXPECT_DOUBLE_EQ(*c.overrides.gyro_bias_instability_radps, 0.004 * kDegToRad / 3600.0);
+  EXPECT_DOUBLE_EQ(*c.overrides.accel_bias_instability_mps2, 20e-6 * kStandardGravity_mps2);
+  EXPECT_EQ(*c.overrides.bias_correlation_s, 1800.0);
+  EXPECT_DOUBLE_EQ(*c.overrides.gyro_scale_factor, 30e-6);
+  EXPECT_DOUBLE_EQ(*c.overrides.accel_scale_factor, 100e-6);
+  EXPECT_EQ(*c.overrides.ldv_velocity_noise_rel, 0.001);
+}
+
+TEST(CalibrateConfig, ErrorProcessOverridesAreAppliedAndUnsetOnesKeepTheDataset) {
+  SensorConfig dataset;
+  dataset.gnss.markov_tau_s = 60.0;
+  dataset.imu.bias_correlation_s = 3600.0;
+  const CalibrateConfig every = ParseCalibrateConfig(kEveryKey, "every.yaml");
+  const SensorConfig applied = ApplySensorOverrides(every.overrides, dataset);
+  EXPECT_EQ(applied.gnss.markov_sigma_enu_m.value(), Eigen::Vector3d(0.05, 0.1, 0.2));
+  EXPECT_EQ(applied.gnss.markov_tau_s.value(), 120.0);
+  EXPECT_EQ(applied.imu.gyro_bias_instability_radps.value(), *every.overrides.gyro_bias_instability_radps);
+  EXPECT_EQ(applied.imu.accel_bias_instability_mps2.value(), *every.overrides.accel_bias_instability_mps2);
+  EXPECT_EQ(applied.imu.bias_correlation_s.value(), 1800.0);
+  EXPECT_EQ(applied.imu.gyro_scale_factor.value(), *every.overrides.gyro_scale_factor);
+  EXPECT_EQ(applied.imu.accel_scale_factor.value(), *every.overrides.accel_scale_factor);
+  EXPECT_EQ(applied.ldv.velocity_noise_rel.value(), 0.001);
+
+  // One override: the rest keep the dataset's, known or unknown (not zero).
+  const CalibrateConfig one = ParseCalibrateConfig("noise:\n  gnss_markov_sigma_enu_m: [0.2, 0.2, 0.3]\n", "one.yaml");
+  const SensorConfig partly = ApplySensorOverrides(one.overrides, dataset);
+  EXPECT_EQ(partly.gnss.markov_sigma_enu_m.value(), Eigen::Vector3d(0.2, 0.2, 0.3));
+  EXPECT_EQ(partly.gnss.markov_tau_s.value(), 60.0);
+  EXPECT_EQ(partly.imu.bias_correlation_s.value(), 3600.0);
+  EXPECT_FALSE(partly.imu.gyro_bias_instability_radps.has_value());
+  EXPECT_FALSE(partly.ldv.velocity_noise_rel.has_value());
+  // Zero is a value (no such process), allowed for the sigmas and scale factors.
+  EXPECT_EQ(ErrorOf("noise:\n  gyro_scale_factor_ppm: 0\n  gnss_markov_sigma_enu_m: [0, 0, 0]\n"), "");
+}
+
+TEST(CalibrateConfig, BadErrorProcessValuesAreErrorsWithTheirLine) {
+  EXPECT_EQ(ErrorOf("noise:\n  gnss_markov_tau_s: 0\n"), "cfg.yaml:2: noise.gnss_markov_tau_s must be in (0, inf), found 0");
+  EXPECT_EQ(ErrorOf("noise:\n  bias_correlation_s: -3600\n"),
+            "cfg.yaml:2: noise.bias_correlation_s must be in (0, inf), found -3600");
+  EXPECT_EQ(ErrorOf("noise:\n  gyro_bias_instability_dph: -0.002\n"),
+            "cfg.yaml:2: noise.gyro_bias_instability_dph must be in [0, inf), found -0.002");
+  EXPECT_EQ(ErrorOf("noise:\n  accel_bias_instability_ug: nan\n"),
+            "cfg.yaml:2: noise.accel_bias_instability_ug must be finite, found 'nan'");
+  EXPECT_EQ(ErrorOf("noise:\n  gyro_scale_factor_ppm: -1\n"),
+            "cfg.yaml:2: noise.gyro_scale_factor_ppm must be in [0, inf), found -1");
+  EXPECT_EQ(ErrorOf("noise:\n  accel_scale_factor_ppm: lots\n"),
+            "cfg.yaml:2: noise.accel_scale_factor_ppm must be a number, found 'lots'");
+  EXPECT_EQ(ErrorOf("noise:\n  ldv_velocity_noise_rel: -0.001\n"),
+            "cfg.yaml:2: noise.ldv_velocity_noise_rel must be in [0, inf), found -0.001");
+  EXPECT_EQ(ErrorOf("noise:\n  gnss_markov_sigma_enu_m: [0.3, 0.3, -0.5]\n"),
+            "cfg.yaml:2: noise.gnss_markov_sigma_enu_m[2] must be in [0, inf), found -0.5");
+  EXPECT_THAT(ErrorOf("noise:\n  gnss_markov_sigma_enu_m: 0.3\n"),
+              StartsWith("cfg.yaml:2: noise.gnss_markov_sigma_enu_m must be a list of 3 numbers"));
+  // The Gauss-Markov part above the total, both in the file: at the offending element's line.
+  EXPECT_EQ(ErrorOf("noise:\n  gnss_markov_sigma_enu_m:\n    - 0.3\n    - 0.6\n    - 0.3\n  gnss_sigma_enu_m: [0.5, 0.5, 0.5]\n"),
+            "cfg.yaml:4: noise.gnss_markov_sigma_enu_m[1] 0.6 exceeds noise.gnss_sigma_enu_m[1] 0.5 (the total "
+            "1-sigma, white and correlated together)");
+  EXPECT_EQ(ErrorOf("noise:\n  gnss_sigma_enu_m: [0.5, 0.5, 0.5]\n  gnss_markov_sigma_enu_m: [0.5, 0.5, 0.5]\n"), "");
+}
+
+TEST(CalibrateConfig, EchoOfTheErrorProcessesSaysWhatIsKnownAndWhere) {
+  SensorConfig dataset;
+  dataset.gnss.markov_sigma_enu_m = Eigen::Vector3d(0.3, 0.3, 0.5);
+  dataset.gnss.markov_tau_s = 60.0;
+  dataset.imu.gyro_scale_factor = 10e-6;
+  const CalibrateConfig c = ParseCalibrateConfig("noise:\n  gnss_markov_tau_s: 90\n  bias_correlation_s: 1800\n", "mine.yaml");
+  const auto map = ByKey(DescribeCalibrateConfig(c, dataset));
+  // From the file.
+  EXPECT_EQ(map.at("noise.gnss_markov_tau_s").value, "90");
+  EXPECT_EQ(map.at("noise.gnss_markov_tau_s").unit, "s");
+  EXPECT_EQ(map.at("noise.gnss_markov_tau_s").origin, "config");
+  EXPECT_EQ(map.at("noise.bias_correlation_s").value, "1800");
+  EXPECT_EQ(map.at("noise.bias_correlation_s").origin, "config");
+  // From the dataset, in the file's unit.
+  EXPECT_EQ(map.at("noise.gnss_markov_sigma_enu_m").value, "[0.3, 0.3, 0.5]");
+  EXPECT_EQ(map.at("noise.gnss_markov_sigma_enu_m").unit, "m");
+  EXPECT_EQ(map.at("noise.gnss_markov_sigma_enu_m").origin, "dataset.yaml");
+  EXPECT_EQ(map.at("noise.gyro_scale_factor_ppm").value, "10");
+  EXPECT_EQ(map.at("noise.gyro_scale_factor_ppm").unit, "ppm");
+  EXPECT_EQ(map.at("noise.gyro_scale_factor_ppm").origin, "dataset.yaml");
+  // Neither: unknown (not zero).
+  for (const char* key : {"noise.gyro_bias_instability_dph", "noise.accel_bias_instability_ug",
+                          "noise.accel_scale_factor_ppm", "noise.ldv_velocity_noise_rel"}) {
+    EXPECT_EQ(map.at(key).value, "unknown") << key;
+    EXPECT_EQ(map.at(key).origin, "dataset.yaml") << key;
+  }
+  EXPECT_EQ(map.at("noise.gyro_bias_instability_dph").unit, "deg/h");
+  EXPECT_EQ(map.at("noise.accel_bias_instability_ug").unit, "micro-g");
+  EXPECT_EQ(map.at("noise.ldv_velocity_noise_rel").unit, "-");
+  EXPECT_THAT(FormatConfigEcho(c, DescribeCalibrateConfig(c, dataset)),
+              HasSubstr("  noise.gyro_bias_instability_dph = unknown"));
 }
 
 TEST(CalibrateConfig, OverridesReplaceOnlyWhatTheyName) {
@@ -210,13 +328,6 @@ TEST(CalibrateConfig, MissingFileIsAnInputError) {
   } catch (const InputError& e) {
     EXPECT_STREQ(e.what(), "/nonexistent/calibrate.yaml: cannot open");
   }
-}
-
-// The entries as a map key -> entry.
-std::map<std::string, ConfigEntry> ByKey(const std::vector<ConfigEntry>& entries) {
-  std::map<std::string, ConfigEntry> map;
-  for (const ConfigEntry& e : entries) map[e.key] = e;
-  return map;
 }
 
 TEST(CalibrateConfig, EchoListsEveryOptionWithItsUnitAndOrigin) {

@@ -3,5 +3,6 @@
 ldvcal_add_test(estimation kf_error_model_test.cpp kf_calibrator_test.cpp kf_fixed_point_test.cpp)
 # The batch smoother: factors, preintegration, end-to-end on simulated drives.
 ldvcal_add_test(estimation smoother_factors_test.cpp preintegration_test.cpp smoother_test.cpp
-  chain_covariance_test.cpp)
+  chain_covariance_test.cpp gauss_markov_test.cpp)
 target_link_libraries(ldvcal_test_estimation PRIVATE ldvcal::sim)
+ldvcal_add_test(estimation residual_whiteness_test.cpp)

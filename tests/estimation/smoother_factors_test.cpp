@@ -16,6 +16,7 @@
 #include "ldvcal/core/units.h"
 #include "ldvcal/estimation/bias_factor.h"
 #include "ldvcal/estimation/ecef_earth.h"
+#include "ldvcal/estimation/gauss_markov.h"
 #include "ldvcal/estimation/gnss_factor.h"
 #include "ldvcal/estimation/imu_factor.h"
 #include "ldvcal/estimation/ldv_factor.h"
@@ -204,7 +205,8 @@ TEST(LdvFactor, FrequencyJacobiansMatchNumericDifferences) {
     r.beam[0] = RandomSums(100);
     r.beam[1] = RandomSums(trial == 3 ? 0 : 97);  // one trial with a beam without signal
     r.context = RandomContext();
-    r.sigma_f_hz = 1.6e5;
+    r.sigma_f_hz[0] = 1.6e5;
+    r.sigma_f_hz[1] = 1.9e5;  // beams of different noise (the proportional part)
     r.use_time_offset = trial != 2;  // one trial without the offset term
     std::unique_ptr<ceres::CostFunction> cost(LdvFrequencyResidual::Create(r));
     Eigen::Quaterniond q = RandomQuaternion();
@@ -351,7 +353,8 @@ TEST(LdvFactor, FrequencyAnalyticJacobiansMatchAutoDiff) {
     r.beam[0] = RandomSums(trial == 4 ? 0 : 100);  // trial 4: beam 1 (and the lateral row) without signal
     r.beam[1] = RandomSums(trial == 3 ? 0 : 97);   // trial 3: beam 2 without signal
     r.context = RandomContext();
-    r.sigma_f_hz = 1.6e5;
+    r.sigma_f_hz[0] = 1.6e5;
+    r.sigma_f_hz[1] = 1.9e5;  // beams of different noise (the proportional part)
     r.use_time_offset = trial % 2 == 0;
     std::unique_ptr<ceres::CostFunction> analytic(LdvFrequencyResidual::Create(r));
     std::unique_ptr<ceres::CostFunction> reference(LdvFrequencyResidual::CreateAutoDiff(r));
@@ -495,6 +498,62 @@ TEST(GnssFactor, JacobiansMatchNumericDifferencesAtAndBetweenNodes) {
     reference->Evaluate(params.data(), r_reference.data(), nullptr);
     EXPECT_LT((r_analytic - r_reference).norm(), 1e-9 * r_reference.norm());
   }
+}
+
+// The node block with the correlated DGPS error states (e_k, e_k+1) and the per-fix Huber loss,
+// some fixes beyond its corner: every block's Jacobian through the manifold.
+TEST(GnssNodeFactor, JacobiansMatchNumericDifferencesWithErrorStatesAndLoss) {
+  So3RightManifold so3;
+  ceres::HuberLoss huber(3.0);
+  for (int error_blocks = 0; error_blocks <= 2; ++error_blocks) {
+    std::vector<GnssResidual> fixes;
+    const Eigen::Vector3d base = RandomVector(100.0);  // small offsets: little cancellation in the residual
+    for (int i = 0; i < 3; ++i) {
+      const PreintegratedImu at = RandomPreintegration(10 * i, RandomVector(1e-7), RandomVector(1e-4));
+      // Residuals of a few sigma to tens of sigma: inside and beyond the loss's corner.
+      const Eigen::Vector3d fix = kOrigin + base + RandomVector(5.0 * (i + 1));
+      GnssResidual r = GnssResidual::Make(at, Eigen::Vector3d(0.1, 0.5, 1.2), kOrigin, fix,
+                                          Eigen::Vector3d(0.5, 0.4, 0.9), GravitationEcef(kOrigin), RandomVector(1e-4),
+                                          1.0);
+      r.error_inv_sigma_enu = Eigen::Vector3d(2.0, 2.5, 1.1);
+      const GaussMarkovBridge bridge = GaussMarkovBridge::At(0.1 * i + 0.05, 2.0, 30.0);
+      r.error_weight_k = bridge.w0;
+      r.error_weight_k1 = bridge.w1;
+      fixes.push_back(r);
+    }
+    const GnssNodeFactor factor(fixes, &huber, error_blocks);
+    Eigen::Quaterniond q = RandomQuaternion();
+    Eigen::Vector3d v = RandomVector(20.0), p = base + RandomVector(3.0);
+    Eigen::Vector3d bg = RandomVector(1e-6), ba = RandomVector(1e-3), e0 = RandomVector(0.5), e1 = RandomVector(0.5);
+    std::vector<double*> params = {q.coeffs().data(), v.data(), p.data(), bg.data(), ba.data()};
+    std::vector<const ceres::Manifold*> manifolds = {&so3, nullptr, nullptr, nullptr, nullptr};
+    std::vector<double> steps = {1.0, 1.0, 1.0, 1e3, 1e3};
+    if (error_blocks >= 1) params.push_back(e0.data());
+    if (error_blocks >= 2) params.push_back(e1.data());
+    for (int b = 0; b < error_blocks; ++b) {
+      manifolds.push_back(nullptr);
+      steps.push_back(1e3);  // affine in the error states
+    }
+    ExpectJacobiansCorrect(factor, manifolds, params, steps);
+    // The error term enters as + diag(1/sigma) (w_k e_k + w_k1 e_k1), whatever the loss.
+    if (error_blocks == 2) {
+      const GnssNodeFactor without(fixes, nullptr, 0), with(fixes, nullptr, 2);
+      for (size_t i = 0; i < fixes.size(); ++i) {
+        const Eigen::Vector3d expected =
+            without.RawResidual(i, params.data()) +
+            fixes[i].error_inv_sigma_enu.cwiseProduct(fixes[i].error_weight_k * e0 + fixes[i].error_weight_k1 * e1);
+        EXPECT_LT((with.RawResidual(i, params.data()) - expected).norm(), 1e-9);
+      }
+    }
+  }
+}
+
+TEST(GaussMarkovFactors, JacobiansMatchNumericDifferences) {
+  const GaussMarkovPriorFactor prior(Eigen::Vector3d(0.3, 0.4, 0.5));
+  const GaussMarkovStepFactor step(Eigen::Vector3d(0.3, 0.4, 0.5), 60.0, 2.0);
+  Eigen::Vector3d e0 = RandomVector(0.5), e1 = RandomVector(0.5);
+  ExpectJacobiansCorrect(prior, {nullptr}, {e0.data()});
+  ExpectJacobiansCorrect(step, {nullptr, nullptr}, {e0.data(), e1.data()});
 }
 
 TEST(StaticFactors, JacobiansMatchNumericDifferences) {

@@ -199,6 +199,176 @@ TEST(CalibrationJson, EmptyCollectionsAreValidJson) {
   EXPECT_TRUE(json["summary"].empty());
   EXPECT_TRUE(json["warnings"].empty());
   EXPECT_THAT(CalibrationFromJson(text, "mem").covariance_names, ElementsAre());
+  // The noise model and the whiteness tests only where there are any.
+  EXPECT_FALSE(json.contains("noise_model"));
+  EXPECT_FALSE(json.contains("residual_whiteness"));
+}
+
+// ------------------------------------------------------------------ noise_model, residual_whiteness
+
+CalibrationResult WithNoiseModelAndWhiteness() {
+  CalibrationResult result = SmootherResult();
+  result.noise_model = {
+      {"gnss_markov_sigma_e_m", 0.31, 0.02, "estimated"},
+      {"gnss_markov_tau_s", 60.0, kNaN, "dataset.yaml"},
+      {"gyro_bias_instability_dph", 0.002, kNaN, "config"},
+  };
+  ResidualWhiteness east;
+  east.series = "gnss_east";
+  east.count = 5201;
+  east.sample_interval_s = 1.0;
+  east.lags_s = {1.0, 10.0, 30.0, 60.0};
+  east.autocorrelation = {0.91, 0.42, 0.08, kNaN};  // no pair at 60 s
+  east.effective_sample_size = 412.5;
+  east.sigma_optimism_factor = 3.551;
+  east.white = false;
+  ResidualWhiteness beam;
+  beam.series = "ldv_beam1";
+  beam.count = 3;  // too short to test: white by definition
+  beam.sample_interval_s = 0.2;
+  beam.lags_s = {};
+  beam.autocorrelation = {};
+  beam.effective_sample_size = 3.0;
+  result.whiteness = {east, beam};
+  return result;
+}
+
+TEST(CalibrationJson, WritesTheNoiseModelAndTheResidualWhiteness) {
+  const std::string text = CalibrationToJson(WithNoiseModelAndWhiteness());
+  const nlohmann::json json = nlohmann::json::parse(text);
+  // SPEC §5 keys keep their meaning.
+  EXPECT_EQ(json["method"], "smoother");
+  EXPECT_EQ(json["parameters"]["tilt_error_deg"]["value"], 0.9997);
+  EXPECT_EQ(json["runtime_s"], 1.23);
+  const nlohmann::json& noise = json["noise_model"];
+  ASSERT_EQ(noise.size(), 3u);
+  EXPECT_EQ(noise["gnss_markov_sigma_e_m"]["value"], 0.31);
+  EXPECT_EQ(noise["gnss_markov_sigma_e_m"]["sigma"], 0.02);
+  EXPECT_EQ(noise["gnss_markov_sigma_e_m"]["source"], "estimated");
+  EXPECT_TRUE(noise["gnss_markov_tau_s"]["sigma"].is_null()) << "NaN sigma is null";
+  EXPECT_EQ(noise["gnss_markov_tau_s"]["source"], "dataset.yaml");
+  const nlohmann::json& whiteness = json["residual_whiteness"];
+  ASSERT_TRUE(whiteness.is_array());
+  ASSERT_EQ(whiteness.size(), 2u);
+  EXPECT_EQ(whiteness[0]["series"], "gnss_east");
+  EXPECT_EQ(whiteness[0]["count"], 5201);
+  EXPECT_EQ(whiteness[0]["sample_interval_s"], 1.0);
+  EXPECT_EQ(whiteness[0]["lags_s"], nlohmann::json({1.0, 10.0, 30.0, 60.0}));
+  EXPECT_EQ(whiteness[0]["autocorrelation"][0], 0.91);
+  EXPECT_TRUE(whiteness[0]["autocorrelation"][3].is_null()) << "NaN is null";
+  EXPECT_EQ(whiteness[0]["effective_sample_size"], 412.5);
+  EXPECT_EQ(whiteness[0]["sigma_optimism_factor"], 3.551);
+  EXPECT_EQ(whiteness[0]["white"], false);
+  EXPECT_EQ(whiteness[1]["white"], true);
+  EXPECT_TRUE(whiteness[1]["lags_s"].empty());
+  // One noise-model value and one series per line.
+  EXPECT_THAT(text, ::testing::HasSubstr(
+                        "\n    \"gnss_markov_tau_s\": {\"value\": 60.0, \"sigma\": null, \"source\": \"dataset.yaml\"},\n"));
+  EXPECT_THAT(text, ::testing::HasSubstr("\n    {\"series\": \"gnss_east\", \"count\": 5201, "));
+}
+
+TEST(CalibrationJson, NoiseModelAndWhitenessRoundTripBitExactly) {
+  ScratchDir dir;
+  std::mt19937_64 engine(32);
+  for (int trial = 0; trial < 20; ++trial) {
+    CalibrationResult result = WithNoiseModelAndWhiteness();
+    const auto random_double = [&engine] {
+      const std::uint64_t bits = engine() >> 2;  // positive, finite
+      double value;
+      std::memcpy(&value, &bits, sizeof value);
+      return value;
+    };
+    for (NoiseModelValue& value : result.noise_model) {
+      value.value = random_double();
+      if (!std::isnan(value.sigma)) value.sigma = random_double();
+    }
+    for (ResidualWhiteness& w : result.whiteness) {
+      w.count = static_cast<int>(engine() % 100000);
+      w.sample_interval_s = random_double();
+      for (double& lag : w.lags_s) lag = random_double();
+      for (double& rho : w.autocorrelation) rho = std::isnan(rho) ? rho : std::ldexp(static_cast<double>(engine() >> 11), -53);
+      w.effective_sample_size = random_double();
+      w.sigma_optimism_factor = random_double();
+    }
+    WriteCalibrationJson(dir.File("calibration.json"), result);
+    const CalibrationResult read = ReadCalibrationJson(dir.File("calibration.json"));
+    ASSERT_EQ(read.noise_model.size(), result.noise_model.size());
+    for (std::size_t i = 0; i < result.noise_model.size(); ++i) {
+      ASSERT_EQ(read.noise_model[i].name, result.noise_model[i].name) << "order must be kept";
+      ASSERT_EQ(Bits(read.noise_model[i].value), Bits(result.noise_model[i].value));
+      ASSERT_EQ(std::isnan(read.noise_model[i].sigma), std::isnan(result.noise_model[i].sigma));
+      if (!std::isnan(result.noise_model[i].sigma)) {
+        ASSERT_EQ(Bits(read.noise_model[i].sigma), Bits(result.noise_model[i].sigma));
+      }
+      ASSERT_EQ(read.noise_model[i].source, result.noise_model[i].source);
+    }
+    ASSERT_EQ(read.whiteness.size(), result.whiteness.size());
+    for (std::size_t i = 0; i < result.whiteness.size(); ++i) {
+      const ResidualWhiteness& a = read.whiteness[i];
+      const ResidualWhiteness& b = result.whiteness[i];
+      ASSERT_EQ(a.series, b.series);
+      ASSERT_EQ(a.count, b.count);
+      ASSERT_EQ(Bits(a.sample_interval_s), Bits(b.sample_interval_s));
+      ASSERT_EQ(a.lags_s.size(), b.lags_s.size());
+      for (std::size_t k = 0; k < b.lags_s.size(); ++k) ASSERT_EQ(Bits(a.lags_s[k]), Bits(b.lags_s[k]));
+      ASSERT_EQ(a.autocorrelation.size(), b.autocorrelation.size());
+      for (std::size_t k = 0; k < b.autocorrelation.size(); ++k) {
+        ASSERT_EQ(std::isnan(a.autocorrelation[k]), std::isnan(b.autocorrelation[k]));
+        if (!std::isnan(b.autocorrelation[k])) {
+          ASSERT_EQ(Bits(a.autocorrelation[k]), Bits(b.autocorrelation[k]));
+        }
+      }
+      ASSERT_EQ(Bits(a.effective_sample_size), Bits(b.effective_sample_size));
+      ASSERT_EQ(Bits(a.sigma_optimism_factor), Bits(b.sigma_optimism_factor));
+      ASSERT_EQ(a.white, b.white);
+    }
+    // The rest of the file as before.
+    ASSERT_EQ(read.parameters.size(), result.parameters.size());
+    ASSERT_EQ(read.warnings, result.warnings);
+  }
+}
+
+TEST(CalibrationJson, RejectsMistypedNoiseModelAndWhiteness) {
+  const std::string head = R"({"method": "smoother", "parameters": {"heading_misalignment_deg": {"value": 1},
+      "tilt_error_deg": {"value": 1}}, )";
+  ExpectInputError([&] { CalibrationFromJson(head + R"("noise_model": [1]})", "c.json"); },
+                   {"c.json: noise_model must be an object"});
+  ExpectInputError([&] { CalibrationFromJson(head + R"("noise_model": {"tau_s": {"sigma": 1}}})", "c.json"); },
+                   {"c.json: missing noise_model.tau_s.value"});
+  ExpectInputError([&] { CalibrationFromJson(head + R"("noise_model": {"tau_s": {"value": 1, "source": 2}}})", "c.json"); },
+                   {"c.json: noise_model.tau_s.source must be a string"});
+  const std::string entry = R"({"series": "gnss_up", "count": 10, "sample_interval_s": 1, "lags_s": [1, 10],
+      "autocorrelation": [0.1, null], "effective_sample_size": 9.5, "sigma_optimism_factor": 1.02, "white": true})";
+  // A complete entry reads.
+  EXPECT_EQ(CalibrationFromJson(head + R"("residual_whiteness": [)" + entry + "]}", "c.json").whiteness.at(0).count, 10);
+  const auto with = [&](const std::string& from, const std::string& to) {
+    std::string text = entry;
+    text.replace(text.find(from), from.size(), to);
+    return head + R"("residual_whiteness": [)" + text + "]}";
+  };
+  ExpectInputError([&] { CalibrationFromJson(head + R"("residual_whiteness": {}})", "c.json"); },
+                   {"c.json: residual_whiteness must be an array"});
+  ExpectInputError([&] { CalibrationFromJson(with(R"("count": 10)", R"("count": 10.5)"), "c.json"); },
+                   {"c.json: residual_whiteness[0].count must be a whole number >= 0"});
+  ExpectInputError([&] { CalibrationFromJson(with(R"("count": 10)", R"("count": -1)"), "c.json"); },
+                   {"residual_whiteness[0].count must be a whole number >= 0"});
+  ExpectInputError([&] { CalibrationFromJson(with(R"([0.1, null])", R"([0.1])"), "c.json"); },
+                   {"c.json: residual_whiteness[0].autocorrelation has 1 values for 2 lags"});
+  ExpectInputError([&] { CalibrationFromJson(with(R"("white": true)", R"("white": 1)"), "c.json"); },
+                   {"c.json: residual_whiteness[0].white must be true or false"});
+  ExpectInputError([&] { CalibrationFromJson(with(R"("series": "gnss_up", )", ""), "c.json"); },
+                   {"c.json: missing residual_whiteness[0].series"});
+  ExpectInputError([&] { CalibrationFromJson(with(R"([1, 10])", R"([1, "10"])"), "c.json"); },
+                   {"c.json: residual_whiteness[0].lags_s[1] must be a number or null"});
+}
+
+TEST(CalibrationJson, WriterRefusesInconsistentNoiseModelOrWhiteness) {
+  CalibrationResult result = WithNoiseModelAndWhiteness();
+  result.noise_model.push_back(result.noise_model.front());
+  EXPECT_THROW(CalibrationToJson(result), std::invalid_argument);
+  result = WithNoiseModelAndWhiteness();
+  result.whiteness.front().autocorrelation.pop_back();
+  EXPECT_THROW(CalibrationToJson(result), std::invalid_argument);
 }
 
 }  // namespace

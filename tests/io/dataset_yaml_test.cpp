@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <optional>
 #include <random>
 
 #include "io_test_util.h"
@@ -205,6 +206,164 @@ TEST(DatasetYaml, WriterRefusesWhatTheReaderRejects) {
   config.gnss.sigma_enu_m.z() = 0.0;
   ExpectInputError([&] { WriteDatasetYaml(dir.File("dataset.yaml"), config); },
                    {"dataset.yaml: refusing to write: gnss.sigma_enu_m[2] must be finite and > 0"});
+  EXPECT_EQ(dir.Listing(), "");
+}
+
+// ------------------------------------------------------------------ optional error processes
+
+TEST(DatasetYaml, OptionalErrorProcessesAreUnknownWhenAbsent) {
+  for (const char* file : {"dataset_full.yaml", "dataset_comments_only.yaml"}) {
+    SCOPED_TRACE(file);
+    const SensorConfig config = ReadDatasetYaml(IoData(file), nullptr);
+    EXPECT_FALSE(config.imu.gyro_bias_instability_radps.has_value());
+    EXPECT_FALSE(config.imu.accel_bias_instability_mps2.has_value());
+    EXPECT_FALSE(config.imu.bias_correlation_s.has_value());
+    EXPECT_FALSE(config.imu.gyro_scale_factor.has_value());
+    EXPECT_FALSE(config.imu.accel_scale_factor.has_value());
+    EXPECT_FALSE(config.ldv.velocity_noise_rel.has_value());
+    EXPECT_FALSE(config.gnss.markov_sigma_enu_m.has_value());
+    EXPECT_FALSE(config.gnss.markov_tau_s.has_value());
+  }
+  // ... and the writer writes none of them then.
+  ScratchDir dir;
+  WriteDatasetYaml(dir.File("dataset.yaml"), SensorConfig{});
+  const std::string text = test::Slurp(dir.File("dataset.yaml"));
+  for (const char* key : {"instability", "bias_correlation_s", "scale_factor", "velocity_noise_rel", "markov"}) {
+    EXPECT_THAT(text, ::testing::Not(HasSubstr(key)));
+  }
+}
+
+TEST(DatasetYaml, ReadsTheOptionalErrorProcessesInSi) {
+  std::vector<std::string> warnings;
+  const SensorConfig config = ReadDatasetYaml(IoData("dataset_error_processes.yaml"), &warnings);
+  EXPECT_TRUE(warnings.empty()) << "known keys, no unknown-key warning: " << warnings.front();
+  ExpectClose(0.002 * kDeg / kHour, config.imu.gyro_bias_instability_radps.value());  // 9.70e-9 rad/s
+  ExpectClose(10 * kMicroG, config.imu.accel_bias_instability_mps2.value());         // 9.81e-5 m/s^2
+  EXPECT_EQ(config.imu.bias_correlation_s.value(), 3600.0);
+  ExpectClose(10e-6, config.imu.gyro_scale_factor.value());
+  ExpectClose(60e-6, config.imu.accel_scale_factor.value());
+  EXPECT_EQ(config.ldv.velocity_noise_rel.value(), 0.0005);
+  EXPECT_EQ(config.gnss.markov_sigma_enu_m.value(), Eigen::Vector3d(0.3, 0.3, 0.5));
+  EXPECT_EQ(config.gnss.markov_tau_s.value(), 60.0);
+  EXPECT_EQ(config.gnss.sigma_enu_m, Eigen::Vector3d(0.5, 0.5, 0.8)) << "the total is unchanged";
+  // Zero is a known value (no such process), not an error.
+  const SensorConfig zero = ParseDatasetYaml(
+      "imu:\n  gyro_scale_factor_ppm: 0\ngnss:\n  markov_sigma_enu_m: [0, 0, 0]\n", "zero.yaml", nullptr);
+  EXPECT_EQ(zero.imu.gyro_scale_factor.value(), 0.0);
+  EXPECT_EQ(zero.gnss.markov_sigma_enu_m.value(), Eigen::Vector3d::Zero());
+}
+
+// The error message of parsing `text` as dataset.yaml, or "" if it parsed.
+std::string DatasetYamlError(const std::string& text) {
+  try {
+    ParseDatasetYaml(text, "bad.yaml", nullptr);
+  } catch (const InputError& error) {
+    return error.what();
+  }
+  return "";
+}
+
+TEST(DatasetYaml, RejectsEveryBadErrorProcessValueWithItsLine) {
+  EXPECT_EQ(DatasetYamlError("imu:\n  gyro_bias_instability_dph: -0.002\n"),
+            "bad.yaml:2: imu.gyro_bias_instability_dph must be >= 0, found -0.002");
+  EXPECT_EQ(DatasetYamlError("imu:\n  axes: RFU\n  accel_bias_instability_ug: nan\n"),
+            "bad.yaml:3: imu.accel_bias_instability_ug must be finite, found 'nan'");
+  EXPECT_EQ(DatasetYamlError("imu:\n  bias_correlation_s: 0\n"), "bad.yaml:2: imu.bias_correlation_s must be > 0, found 0");
+  EXPECT_EQ(DatasetYamlError("imu:\n  gyro_scale_factor_ppm: -10\n"),
+            "bad.yaml:2: imu.gyro_scale_factor_ppm must be >= 0, found -10");
+  EXPECT_EQ(DatasetYamlError("imu:\n  accel_scale_factor_ppm: sixty\n"),
+            "bad.yaml:2: imu.accel_scale_factor_ppm must be a number, found 'sixty'");
+  EXPECT_EQ(DatasetYamlError("ldv:\n  velocity_noise_rel: -0.0005\n"),
+            "bad.yaml:2: ldv.velocity_noise_rel must be >= 0, found -5e-04");
+  EXPECT_EQ(DatasetYamlError("ldv:\n  velocity_noise_rel: inf\n"),
+            "bad.yaml:2: ldv.velocity_noise_rel must be finite, found 'inf'");
+  EXPECT_EQ(DatasetYamlError("gnss:\n  markov_sigma_enu_m: [0.3, -0.3, 0.5]\n"),
+            "bad.yaml:2: gnss.markov_sigma_enu_m[1] must be >= 0, found -0.3");
+  EXPECT_THAT(DatasetYamlError("gnss:\n  markov_sigma_enu_m: [0.3, 0.3]\n"),
+              ::testing::StartsWith("bad.yaml:2: gnss.markov_sigma_enu_m must be a list of 3 numbers"));
+  EXPECT_EQ(DatasetYamlError("gnss:\n  markov_tau_s: -60\n"), "bad.yaml:2: gnss.markov_tau_s must be > 0, found -60");
+  EXPECT_EQ(DatasetYamlError("gnss:\n  markov_tau_s: 60\n  markov_tau_s: 61\n"),
+            "bad.yaml:3: duplicate key 'gnss.markov_tau_s'");
+}
+
+TEST(DatasetYaml, RejectsAGaussMarkovPartAboveTheTotal) {
+  // Against sigma_enu_m, axis by axis, at the line of the offending element.
+  EXPECT_EQ(DatasetYamlError("gnss:\n  sigma_enu_m: [0.5, 0.5, 0.8]\n  markov_sigma_enu_m:\n    - 0.3\n    - 0.3\n"
+                             "    - 0.9\n"),
+            "bad.yaml:6: gnss.markov_sigma_enu_m[2] 0.9 exceeds gnss.sigma_enu_m[2] 0.8 (the total 1-sigma, white "
+            "and correlated together)");
+  // Against sigma_m, in whichever order the keys come.
+  EXPECT_EQ(DatasetYamlError("gnss:\n  markov_sigma_enu_m: [0.4, 0.3, 0.3]\n  sigma_m: 0.35\n"),
+            "bad.yaml:2: gnss.markov_sigma_enu_m[0] 0.4 exceeds gnss.sigma_m 0.35 (the total 1-sigma, white and "
+            "correlated together)");
+  // Equal is allowed (all of the error correlated); without a total in the file there is no check
+  // (gnss.csv's sigma columns are the totals).
+  EXPECT_EQ(DatasetYamlError("gnss:\n  sigma_enu_m: [0.5, 0.5, 0.8]\n  markov_sigma_enu_m: [0.5, 0.5, 0.8]\n"), "");
+  EXPECT_EQ(DatasetYamlError("gnss:\n  markov_sigma_enu_m: [2, 2, 3]\n"), "");
+}
+
+TEST(DatasetYaml, OptionalErrorProcessesRoundTripBitExactly) {
+  ScratchDir dir;
+  std::mt19937_64 engine(13);
+  std::uniform_real_distribution<double> unit(0.1, 10.0);
+  for (int trial = 0; trial < 60; ++trial) {
+    SensorConfig config;
+    // Values as a file would hold them, converted as the reader converts them; every other
+    // trial leaves some of them unknown.
+    const bool all = trial % 2 == 0;
+    config.imu.gyro_bias_instability_radps = unit(engine) * 1e-3 * kDphToRadps;
+    config.imu.accel_bias_instability_mps2 = unit(engine) * kMicroGToMps2;
+    if (all) config.imu.bias_correlation_s = 1000.0 * unit(engine);
+    config.imu.gyro_scale_factor = unit(engine) * 1e-6;
+    if (all) config.imu.accel_scale_factor = 10.0 * unit(engine) * 1e-6;
+    config.ldv.velocity_noise_rel = unit(engine) * 1e-4;
+    config.gnss.sigma_enu_m = Eigen::Vector3d(unit(engine), unit(engine), unit(engine));
+    if (all) config.gnss.markov_sigma_enu_m = 0.1 * config.gnss.sigma_enu_m;
+    config.gnss.markov_tau_s = 10.0 * unit(engine);
+    WriteDatasetYaml(dir.File("dataset.yaml"), config);
+    std::vector<std::string> warnings;
+    const SensorConfig read = ReadDatasetYaml(dir.File("dataset.yaml"), &warnings);
+    ASSERT_TRUE(warnings.empty()) << warnings.front();
+    const auto same = [](const std::optional<double>& a, const std::optional<double>& b) {
+      return a.has_value() == b.has_value() && (!a || Bits(*a) == Bits(*b));
+    };
+    ASSERT_TRUE(same(read.imu.gyro_bias_instability_radps, config.imu.gyro_bias_instability_radps));
+    ASSERT_TRUE(same(read.imu.accel_bias_instability_mps2, config.imu.accel_bias_instability_mps2));
+    ASSERT_TRUE(same(read.imu.bias_correlation_s, config.imu.bias_correlation_s));
+    ASSERT_TRUE(same(read.imu.gyro_scale_factor, config.imu.gyro_scale_factor));
+    ASSERT_TRUE(same(read.imu.accel_scale_factor, config.imu.accel_scale_factor));
+    ASSERT_TRUE(same(read.ldv.velocity_noise_rel, config.ldv.velocity_noise_rel));
+    ASSERT_EQ(read.gnss.markov_sigma_enu_m.has_value(), config.gnss.markov_sigma_enu_m.has_value());
+    if (config.gnss.markov_sigma_enu_m) {
+      for (int k = 0; k < 3; ++k) ASSERT_EQ(Bits((*read.gnss.markov_sigma_enu_m)[k]), Bits((*config.gnss.markov_sigma_enu_m)[k]));
+    }
+    ASSERT_TRUE(same(read.gnss.markov_tau_s, config.gnss.markov_tau_s));
+  }
+  // The SPEC's example values are written as the SPEC writes them.
+  const SensorConfig spec = ReadDatasetYaml(IoData("dataset_error_processes.yaml"), nullptr);
+  WriteDatasetYaml(dir.File("dataset.yaml"), spec);
+  const std::string text = test::Slurp(dir.File("dataset.yaml"));
+  for (const char* entry : {"gyro_bias_instability_dph: 0.002", "accel_bias_instability_ug: 10", "bias_correlation_s: 3600",
+                            "gyro_scale_factor_ppm: 10", "accel_scale_factor_ppm: 60", "velocity_noise_rel: 5e-04",
+                            "markov_sigma_enu_m: [0.3, 0.3, 0.5]", "markov_tau_s: 60"}) {
+    EXPECT_THAT(text, HasSubstr(entry));
+  }
+}
+
+TEST(DatasetYaml, WriterRefusesBadErrorProcesses) {
+  ScratchDir dir;
+  SensorConfig config;
+  config.imu.bias_correlation_s = 0.0;
+  ExpectInputError([&] { WriteDatasetYaml(dir.File("dataset.yaml"), config); },
+                   {"dataset.yaml: refusing to write: imu.bias_correlation_s must be finite and > 0"});
+  config = SensorConfig{};
+  config.ldv.velocity_noise_rel = -1e-4;
+  ExpectInputError([&] { WriteDatasetYaml(dir.File("dataset.yaml"), config); },
+                   {"refusing to write: ldv.velocity_noise_rel must be finite and >= 0"});
+  config = SensorConfig{};
+  config.gnss.markov_sigma_enu_m = Eigen::Vector3d(0.3, 0.6, 0.3);  // the total is 0.5
+  ExpectInputError([&] { WriteDatasetYaml(dir.File("dataset.yaml"), config); },
+                   {"refusing to write: gnss.markov_sigma_enu_m[1] exceeds gnss.sigma_enu_m[1]"});
   EXPECT_EQ(dir.Listing(), "");
 }
 

@@ -9,3 +9,6 @@ target_link_libraries(ldvcal_test_sim PRIVATE ldvcal::ins GeographicLib::Geograp
 target_compile_definitions(ldvcal_test_sim PRIVATE LDVCAL_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
 # The simulator's faults (DGPS outliers and outages, LDV dropouts) and the shipped scenario files.
 ldvcal_add_test(sim fault_simulation_test.cpp)
+# The error processes beyond white noise: Gauss-Markov DGPS error, bias instability, scale
+# factors, the LDV's proportional noise and scale wander; stream independence.
+ldvcal_add_test(sim error_process_test.cpp)

@@ -333,13 +333,27 @@ TEST(ScenarioFiles, EveryShippedFileLoadsAndIsValid) {
     EXPECT_EQ(s.name, entry.path().stem().string());
     EXPECT_FALSE(s.description.empty());
   }
-  EXPECT_GE(files, 8u);  // paper-sim, paper-drive and the six stress scenarios
+  // paper-sim, paper-drive, the six fault stress scenarios, realistic, realistic-declared and
+  // the five error-process stress scenarios.
+  EXPECT_GE(files, 15u);
 }
 
 // The stress scenario as paper-sim with `change` applied, name and description aside.
 void ExpectPaperSimExcept(const std::string& name, const std::function<void(Scenario&)>& change) {
   SCOPED_TRACE(name);
   Scenario expected = PaperSimScenario();
+  change(expected);
+  Scenario loaded = LoadScenario(std::string(LDVCAL_SCENARIO_DIR) + "/" + name + ".yaml");
+  loaded.description = expected.description;
+  EXPECT_EQ(loaded.name, name);
+  expected.name = name;
+  EXPECT_EQ(ScenarioToYaml(loaded), ScenarioToYaml(expected));
+}
+
+// The same with realistic (paper-sim with the error processes) as the base.
+void ExpectRealisticExcept(const std::string& name, const std::function<void(Scenario&)>& change) {
+  SCOPED_TRACE(name);
+  Scenario expected = RealisticScenario();
   change(expected);
   Scenario loaded = LoadScenario(std::string(LDVCAL_SCENARIO_DIR) + "/" + name + ".yaml");
   loaded.description = expected.description;
@@ -361,6 +375,22 @@ TEST(ScenarioFiles, StressScenariosArePaperSimWithOneThingChanged) {
   ExpectPaperSimExcept("stress-lever-arms", [](Scenario& s) {
     s.ldv.lever_arm_b_m = Eigen::Vector3d(0.3, 1.0, -0.5);
     s.gnss.lever_arm_b_m = Eigen::Vector3d(0.4, -0.6, 0.8);
+  });
+  // The error-process stress scenarios: realistic with one process made hard.
+  ExpectRealisticExcept("stress-gnss-markov-short", [](Scenario& s) { s.gnss.markov_tau_s = 10.0; });
+  ExpectRealisticExcept("stress-gnss-markov-long", [](Scenario& s) { s.gnss.markov_tau_s = 300.0; });
+  ExpectRealisticExcept("stress-gnss-rtk", [](Scenario& s) {
+    s.gnss.sigma_enu_m = Eigen::Vector3d(0.01, 0.01, 0.02);
+    s.gnss.markov_sigma_enu_m = Eigen::Vector3d(0.02, 0.02, 0.04);
+  });
+  ExpectRealisticExcept("stress-bias-instability", [](Scenario& s) {
+    s.imu.gyro_bias_instability_radps = 0.01 * kDphToRadps;
+    s.imu.accel_bias_instability_mps2 = 50.0 * kMicroGToMps2;
+    s.imu.bias_correlation_s = 1800.0;
+  });
+  ExpectRealisticExcept("stress-ldv-scale-wander", [](Scenario& s) {
+    s.ldv.scale_wander_sigma = 5e-6;
+    s.ldv.scale_wander_tau_s = 1200.0;
   });
   // The outage lies while driving, through the first turn (paper-sim: 802-1802 s cruise, turn
   // to 1835 s).

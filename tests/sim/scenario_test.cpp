@@ -53,9 +53,53 @@ TEST(Scenario, YamlRoundTrips) {
   s.ldv.time_offset_s = 0.004;
   s.perfect_sensors = true;
   s.description = "quotes \" and back\\slashes\nand a second line";
+  // Every error process, with true scale factors on one sensor and drawn on the other.
+  s.declare_error_processes = true;
+  s.imu.gyro_bias_instability_radps = 0.002 * kDphToRadps;
+  s.imu.accel_bias_instability_mps2 = 10.0 * kMicroGToMps2;
+  s.imu.bias_correlation_s = 3600.0;
+  s.imu.gyro_scale_factor_sigma = 7e-6;
+  s.imu.gyro_scale_factor = Eigen::Vector3d(5e-6, -6e-6, 7.5e-6);
+  s.imu.accel_scale_factor_sigma = 45e-6;
+  s.ldv.velocity_noise_rel = 0.0005;
+  s.ldv.scale_wander_sigma = 5e-6;
+  s.ldv.scale_wander_tau_s = 1200.0;
+  s.gnss.markov_sigma_enu_m = Eigen::Vector3d(0.3, 0.3, 0.5);
+  s.gnss.markov_tau_s = 60.0;
   const std::string yaml = ScenarioToYaml(s);
   const Scenario back = ParseScenarioYaml(yaml, "round-trip");
   EXPECT_EQ(ScenarioToYaml(back), yaml);
+  EXPECT_TRUE(back.declare_error_processes);
+  EXPECT_NEAR(back.imu.gyro_bias_instability_radps, s.imu.gyro_bias_instability_radps, 1e-22);
+  EXPECT_NEAR(back.imu.accel_bias_instability_mps2, s.imu.accel_bias_instability_mps2, 1e-18);
+  EXPECT_EQ(back.imu.bias_correlation_s, 3600.0);
+  EXPECT_NEAR(back.imu.gyro_scale_factor_sigma, 7e-6, 1e-20);
+  ASSERT_TRUE(back.imu.gyro_scale_factor.has_value());
+  EXPECT_LT((*back.imu.gyro_scale_factor - *s.imu.gyro_scale_factor).norm(), 1e-20);
+  EXPECT_FALSE(back.imu.accel_scale_factor.has_value());
+  EXPECT_NEAR(back.imu.accel_scale_factor_sigma, 45e-6, 1e-20);
+  EXPECT_EQ(back.ldv.velocity_noise_rel, 0.0005);
+  EXPECT_NEAR(back.ldv.scale_wander_sigma, 5e-6, 1e-20);
+  EXPECT_EQ(back.ldv.scale_wander_tau_s, 1200.0);
+  EXPECT_EQ(back.gnss.markov_sigma_enu_m, s.gnss.markov_sigma_enu_m);
+  EXPECT_EQ(back.gnss.markov_tau_s, 60.0);
+  // The file keys, in the units they name.
+  const Scenario keys = ParseScenarioYaml(std::string(kMinimal) +
+      "declare_error_processes: true\n"
+      "imu: {gyro_bias_instability_dph: 0.002, accel_bias_instability_ug: 10, bias_correlation_s: 3600,\n"
+      "      gyro_scale_factor_ppm: 7, accel_scale_factor_ppm: 45, gyro_scale_factor_true_ppm: [1, 2, 3],\n"
+      "      accel_scale_factor_true_ppm: [-10, 0, 10]}\n"
+      "ldv: {velocity_noise_rel: 0.0005, scale_wander_ppm: 5, scale_wander_tau_s: 1200}\n"
+      "gnss: {markov_sigma_enu_m: [0.3, 0.3, 0.5], markov_tau_s: 60}\n", "keys");
+  EXPECT_TRUE(keys.declare_error_processes);
+  EXPECT_DOUBLE_EQ(keys.imu.gyro_bias_instability_radps, 0.002 * kDphToRadps);
+  EXPECT_DOUBLE_EQ(keys.imu.accel_bias_instability_mps2, 10.0 * kMicroGToMps2);
+  EXPECT_DOUBLE_EQ(keys.imu.gyro_scale_factor_sigma, 7e-6);
+  EXPECT_DOUBLE_EQ((*keys.imu.accel_scale_factor)[0], -10e-6);
+  EXPECT_DOUBLE_EQ((*keys.imu.gyro_scale_factor)[2], 3e-6);
+  EXPECT_DOUBLE_EQ(keys.ldv.scale_wander_sigma, 5e-6);
+  EXPECT_EQ(keys.gnss.markov_sigma_enu_m, Eigen::Vector3d(0.3, 0.3, 0.5));
+  EXPECT_FALSE(ParseScenarioYaml(kMinimal, "minimal").declare_error_processes);
   EXPECT_EQ(back.description, s.description);
   EXPECT_NEAR(back.misalignment.heading_rad, s.misalignment.heading_rad, 1e-17);
   EXPECT_NEAR(back.drive.segments.back().duration_s, 60.0, 0.0);
@@ -147,6 +191,37 @@ TEST(Scenario, UnknownKeysAndBadValuesAreErrorsAtTheirLine) {
   EXPECT_EQ(ParseError("profile:\n  - {type: stop, duration_s: -1}\n"),
             "bad.yaml:2: profile[0].duration_s: must be positive");
   EXPECT_EQ(ParseError("name: x\n"), "bad.yaml:1: profile: required (the list of drive segments)");
+}
+
+TEST(Scenario, BadErrorProcessValuesAreErrorsAtTheirLine) {
+  const std::string m = kMinimal;
+  EXPECT_EQ(ParseError(m + "imu:\n  rate_hz: 100\n  gyro_bias_instability_dph: -1\n"),
+            "bad.yaml:5: imu.gyro_bias_instability_dph: must be >= 0");
+  EXPECT_EQ(ParseError(m + "imu:\n  accel_bias_instability_ug: 10\n"),
+            "bad.yaml:4: imu.bias_correlation_s: must be positive where a bias instability is given");
+  EXPECT_EQ(ParseError(m + "imu:\n  accel_bias_instability_ug: 10\n  bias_correlation_s: 0\n"),
+            "bad.yaml:5: imu.bias_correlation_s: must be positive where a bias instability is given");
+  EXPECT_EQ(ParseError(m + "imu:\n  gyro_scale_factor_ppm: lots\n"),
+            "bad.yaml:4: imu.gyro_scale_factor_ppm: expected a number, got 'lots'");
+  EXPECT_EQ(ParseError(m + "imu:\n  accel_scale_factor_true_ppm: [1, 2]\n"),
+            "bad.yaml:4: imu.accel_scale_factor_true_ppm: expected a list of 3 numbers [x, y, z]");
+  EXPECT_EQ(ParseError(m + "imu:\n  gyro_scale_factor_ppn: 7\n"), "bad.yaml:4: imu.gyro_scale_factor_ppn: unknown key");
+  EXPECT_EQ(ParseError(m + "ldv:\n  velocity_noise_rel: -0.1\n"), "bad.yaml:4: ldv.velocity_noise_rel: must be >= 0");
+  EXPECT_EQ(ParseError(m + "ldv:\n  velocity_noise_rel: 1.5\n"), "bad.yaml:4: ldv.velocity_noise_rel: must be below 1");
+  EXPECT_EQ(ParseError(m + "ldv:\n  scale_wander_ppm: 5\n"),
+            "bad.yaml:4: ldv.scale_wander_tau_s: must be positive where scale_wander_ppm is given");
+  EXPECT_EQ(ParseError(m + "ldv:\n  scale_wander_ppm: 5\n  scale_wander_tau_s: -3\n"),
+            "bad.yaml:5: ldv.scale_wander_tau_s: must be >= 0");
+  EXPECT_EQ(ParseError(m + "gnss:\n  rate_hz: 10\n  markov_sigma_enu_m: [0.3, -0.3, 0.5]\n  markov_tau_s: 60\n"),
+            "bad.yaml:5: gnss.markov_sigma_enu_m: must be >= 0");
+  EXPECT_EQ(ParseError(m + "gnss:\n  markov_sigma_enu_m: [0.3, 0.3, 0.5]\n"),
+            "bad.yaml:4: gnss.markov_tau_s: must be positive where markov_sigma_enu_m is given");
+  EXPECT_EQ(ParseError(m + "gnss:\n  markov_tau_s: .inf\n"), "bad.yaml:4: gnss.markov_tau_s: must be finite");
+  EXPECT_EQ(ParseError(m + "declare_error_processes: maybe\n"),
+            "bad.yaml:3: declare_error_processes: expected true or false");
+  // A scale factor of 20 % passes the parser and fails the scenario's own check.
+  EXPECT_EQ(ParseError(m + "imu:\n  gyro_scale_factor_true_ppm: [0, 200000, 0]\n"),
+            "bad.yaml: imu scale factors must be finite and within 100000 ppm");
 }
 
 TEST(Scenario, InvalidDrivesAreErrorsAtTheSegmentsLine) {

@@ -20,6 +20,7 @@
 
 #include "ldvcal/estimation/kalman_calibrator.h"
 #include "ldvcal/estimation/smoother.h"
+#include "ldvcal/sensors/measurements.h"
 #include "ldvcal/sensors/sensor_config.h"
 
 namespace ldvcal {
@@ -32,6 +33,20 @@ struct SensorOverrides {
   std::optional<double> accel_vrw_mpspsqrts;       ///< noise.accel_vrw_ugpsHz, m/s/sqrt(s)
   std::optional<double> ldv_velocity_noise_mps;    ///< noise.ldv_velocity_noise_mps, 1-sigma, m/s
   std::optional<Eigen::Vector3d> gnss_sigma_enu_m; ///< noise.gnss_sigma_enu_m, 1-sigma E, N, U, m
+  /// noise.gnss_sigma_scale: every DGPS sigma (gnss.csv's per-row columns included) times this
+  /// (a receiver's sigma is often optimistic; also the crude inflation of docs/results.md).
+  std::optional<double> gnss_sigma_scale;
+  // The optional error processes of dataset.yaml (SPEC §3); an unset field keeps the dataset's,
+  // which may itself be unknown (empty).
+  /// noise.gnss_markov_sigma_enu_m, Gauss-Markov part of the DGPS error, E, N, U, m (>= 0)
+  std::optional<Eigen::Vector3d> gnss_markov_sigma_enu_m;
+  std::optional<double> gnss_markov_tau_s;            ///< noise.gnss_markov_tau_s, its correlation time, s (> 0)
+  std::optional<double> gyro_bias_instability_radps;  ///< noise.gyro_bias_instability_dph, rad/s (>= 0)
+  std::optional<double> accel_bias_instability_mps2;  ///< noise.accel_bias_instability_ug, m/s^2 (>= 0)
+  std::optional<double> bias_correlation_s;           ///< noise.bias_correlation_s, s (> 0)
+  std::optional<double> gyro_scale_factor;            ///< noise.gyro_scale_factor_ppm, fraction (>= 0)
+  std::optional<double> accel_scale_factor;           ///< noise.accel_scale_factor_ppm, fraction (>= 0)
+  std::optional<double> ldv_velocity_noise_rel;       ///< noise.ldv_velocity_noise_rel, fraction (>= 0)
   std::optional<Eigen::Vector3d> ldv_lever_arm_b_m;   ///< lever_arms.ldv_b_m, LDV origin in b, m
   std::optional<Eigen::Vector3d> gnss_lever_arm_b_m;  ///< lever_arms.gnss_b_m, antenna in b, m
 };
@@ -74,17 +89,21 @@ struct ConfigKey {
 };
 const std::vector<ConfigKey>& CalibrateConfigKeys();
 
-/// Reads FILE.yaml. An empty file is the defaults. Throws InputError "FILE:LINE: problem".
+/// Reads FILE.yaml. An empty file is the defaults. Throws InputError "FILE:LINE: problem", also
+/// when the file gives both noise.gnss_markov_sigma_enu_m and noise.gnss_sigma_enu_m and an axis
+/// of the Gauss-Markov part exceeds the total.
 CalibrateConfig ReadCalibrateConfig(const std::string& path);
 /// As ReadCalibrateConfig, from text; `source` names it in error messages.
 CalibrateConfig ParseCalibrateConfig(std::string_view text, const std::string& source);
 
 /// The dataset's sensor description with the configuration's overrides applied.
 SensorConfig ApplySensorOverrides(const SensorOverrides& overrides, SensorConfig sensors);
+/// The overrides that act on the data themselves: noise.gnss_sigma_scale on every fix's sigma.
+void ApplyDataOverrides(const SensorOverrides& overrides, std::vector<GnssSample>* gnss);
 
 /// Every option of CalibrateConfigKeys() with its effective value: the configuration's, and for
 /// the `noise` and `lever_arms` keys the dataset's (`dataset`, before overrides) where the file
-/// sets none.
+/// sets none. An optional error process (SPEC §3) that neither sets is echoed as "unknown".
 std::vector<ConfigEntry> DescribeCalibrateConfig(const CalibrateConfig& config, const SensorConfig& dataset);
 
 /// The echo as text, one "  key = value unit  (origin)" line per entry under a title line.

@@ -9,7 +9,18 @@
 #include <string>
 #include <vector>
 
+#include "ldvcal/estimation/residual_whiteness.h"
+
 namespace ldvcal {
+
+/// A value of the noise model an estimator used (e.g. the DGPS Gauss-Markov sigma and
+/// correlation time), and where it came from, so that the output says what was assumed.
+struct NoiseModelValue {
+  std::string name;    ///< with its unit, e.g. "gnss_markov_tau_s", "gnss_markov_sigma_e_m"
+  double value = 0.0;  ///< in the unit of the name
+  double sigma = 0.0;  ///< 1-sigma of an estimated value; NaN where given or not estimated
+  std::string source;  ///< "dataset.yaml", "config", "estimated", "default"
+};
 
 struct CalibrationParameter {
   std::string name;    ///< SPEC §5 name with unit suffix, e.g. "tilt_error_deg"
@@ -44,6 +55,10 @@ struct CalibrationResult {
   /// Free-form numbers for the report (e.g. solver iterations, final cost), flat name: value.
   std::map<std::string, double> summary;
   std::vector<std::string> warnings;  ///< e.g. poorly observable parameters
+  /// The noise-model values used (smoother): what was given and what was estimated.
+  std::vector<NoiseModelValue> noise_model;
+  /// Whiteness of each sensor's normalised residuals at the solution (smoother).
+  std::vector<ResidualWhiteness> whiteness;
 
   /// The parameter with this name, or nullptr.
   const CalibrationParameter* Find(const std::string& name) const {

@@ -38,24 +38,25 @@ struct GnssResidual {
   Eigen::Vector3d x_b0 = Eigen::Vector3d::Zero();       ///< x_b at zero biases, m
   Eigen::Matrix3d B_g = Eigen::Matrix3d::Zero();        ///< d x_b / d b_g, m per rad/s
   Eigen::Matrix3d B_a = Eigen::Matrix3d::Zero();        ///< d x_b / d b_a, m per m/s^2
+  /// The correlated DGPS error at the fix (gauss_markov.h), ENU: fix = truth + e(t) + white, with
+  /// e(t) = w_k e_k + w_k1 e_k+1 from the error states of nodes k, k + 1 (GaussMarkovBridge), so
+  /// the whitened residual gains + diag(error_inv_sigma) (w_k e_k + w_k1 e_k+1). Unused (zero
+  /// weights) under the white model.
+  Eigen::Vector3d error_inv_sigma_enu = Eigen::Vector3d::Zero();  ///< 1 / the white sigma, 1/m
+  double error_weight_k = 0.0, error_weight_k1 = 0.0;
 
-  /// Builds the residual for a fix at ECEF `fix_e_m` with ENU 1-sigma `sigma_enu_m`, tau after
-  /// node k, with gravitation G_k (at node k, linearisation) and its change dG over the
-  /// interval T.
+  /// The one way a fix is built is Displacement (while preintegrating) then SetFix (per build).
+  /// This convenience does both from a whole preintegration (tests and benchmarks): a fix at ECEF
+  /// `fix_e_m` with ENU 1-sigma `sigma_enu_m`, tau = at.dt_s after node k, with gravitation G_k
+  /// (at node k, linearisation) and its change dG over the interval T.
   static GnssResidual Make(const PreintegratedImu& at, const Eigen::Vector3d& lever_arm_b_m,
                            const Eigen::Vector3d& origin_e_m, const Eigen::Vector3d& fix_e_m,
                            const Eigen::Vector3d& sigma_enu_m, const Eigen::Vector3d& gravitation_k_e,
                            const Eigen::Vector3d& gravitation_change_e, double interval_s);
-  /// The same with the whitening diag(1/sigma_enu) C_n_e given (Whitening): it does not depend
-  /// on the state, so the smoother computes it once per fix instead of once per build.
-  static GnssResidual MakeWhitened(const PreintegratedImu& at, const Eigen::Vector3d& lever_arm_b_m,
-                           const Eigen::Vector3d& origin_e_m, const Eigen::Vector3d& fix_e_m,
-                           const Eigen::Matrix3d& whitening, const Eigen::Vector3d& gravitation_k_e,
-                           const Eigen::Vector3d& gravitation_change_e, double interval_s);
   /// diag(1/sigma_enu) C_n_e at the fix's latitude and longitude (rad): ECEF to whitened ENU.
   static Eigen::Matrix3d Whitening(double lat_rad, double lon_rad, const Eigen::Vector3d& sigma_enu_m);
 
-  /// MakeWhitened in two steps. The displacement part (tau, x_b0, B_g, B_a) depends only on the
+  /// The displacement part (tau, x_b0, B_g, B_a) depends only on the
   /// preintegration to the epoch and the lever arm, so the smoother computes it while it
   /// preintegrates and keeps these 28 numbers, not the preintegration; SetFix adds what depends
   /// on the fix and on the build (origin, gravitation at the node). Arguments as PreintegratedImu.
@@ -63,7 +64,7 @@ struct GnssResidual {
                                    const Eigen::Matrix3d& d_R_d_bg, const Eigen::Matrix3d& d_p_d_bg,
                                    const Eigen::Matrix3d& d_p_d_ba, const Eigen::Vector3d& gyro_bias_lin_radps,
                                    const Eigen::Vector3d& accel_bias_lin_mps2, const Eigen::Vector3d& lever_arm_b_m);
-  /// Sets SC and offset (the rest of MakeWhitened) on a Displacement.
+  /// Sets SC and offset on a Displacement: what depends on the fix and on the build.
   void SetFix(const Eigen::Vector3d& origin_e_m, const Eigen::Vector3d& fix_e_m, const Eigen::Matrix3d& whitening,
               const Eigen::Vector3d& gravitation_k_e, const Eigen::Vector3d& gravitation_change_e, double interval_s);
 
@@ -102,7 +103,8 @@ class GnssFactor final : public ceres::SizedCostFunction<3, 4, 3, 3, 3, 3> {
 };
 
 /// All DGPS fixes of one node interval as one residual block, 3 whitened rows per fix, blocks
-/// as GnssResidual. One block per node instead of one per fix: at 10 Hz and 2-s nodes 20x fewer
+/// as GnssResidual, then (with the correlated error modelled) the error states e_k [3] and, but
+/// at the last node, e_k+1 [3]. One block per node instead of one per fix: at 10 Hz and 2-s nodes 20x fewer
 /// residual blocks for Ceres' per-block work (evaluation, J^T J assembly), the same cost.
 ///
 /// The robust loss stays per fix: each fix's whitened residual r (s = |r|^2) is returned as
@@ -112,7 +114,7 @@ class GnssFactor final : public ceres::SizedCostFunction<3, 4, 3, 3, 3, 3> {
 class GnssNodeFactor final : public ceres::CostFunction {
  public:
   /// `loss` (nullptr: none) is applied per fix and must outlive the factor (not owned).
-  GnssNodeFactor(std::vector<GnssResidual> fixes, const ceres::LossFunction* loss);
+  GnssNodeFactor(std::vector<GnssResidual> fixes, const ceres::LossFunction* loss, int num_error_blocks = 0);
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
   /// The whitened residual of fix i without the loss (outlier test, statistics).
   Eigen::Vector3d RawResidual(size_t i, double const* const* parameters) const;
@@ -122,6 +124,7 @@ class GnssNodeFactor final : public ceres::CostFunction {
  private:
   std::vector<GnssResidual> fixes_;
   const ceres::LossFunction* loss_;
+  int num_error_blocks_;
 };
 
 }  // namespace ldvcal::smoother

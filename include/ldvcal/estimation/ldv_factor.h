@@ -230,7 +230,9 @@ Eigen::Matrix<T, 3, 1> MeanLdvOriginVelocity_b(const LdvBeamSums& s, const LdvIn
 struct LdvFrequencyResidual {
   LdvBeamSums beam[2];
   LdvIntervalContext context;
-  double sigma_f_hz = 1.0;  ///< per-sample 1-sigma frequency noise of one beam
+  /// Per-sample 1-sigma frequency noise of beams 1 and 2: sqrt(sigma_f^2 + (rel f)^2) with the
+  /// proportional part (ldv.velocity_noise_rel) at the interval's mean frequency of the beam.
+  double sigma_f_hz[2] = {1.0, 1.0};
   double side_slip_sigma_mps = 0.02;  ///< per-sample 1-sigma of the lateral velocity in m
   /// Apply the time-offset block (off: the prediction is that of tau_L = 0 and costs nothing).
   bool use_time_offset = false;
@@ -257,7 +259,7 @@ struct LdvFrequencyResidual {
       const T f = i == 0 ? k * (v_m.y() * cos(b.th1) - v_m.z() * sin(b.th1))
                          : k * (v_m.y() * cos(b.th2) + v_m.z() * sin(b.th2));
       const double sqrt_n = std::sqrt(static_cast<double>(s.count));
-      residual[i] = (T(s.sum_measured / s.count) - f) / T(sigma_f_hz / sqrt_n);
+      residual[i] = (T(s.sum_measured / s.count) - f) / T(sigma_f_hz[i] / sqrt_n);
       if (i == 0) residual[2] = -(b.C_b_m.col(0).dot(v_imu_b)) / T(side_slip_sigma_mps / sqrt_n);
     }
     return true;

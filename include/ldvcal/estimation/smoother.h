@@ -37,6 +37,18 @@ enum class SmootherCovarianceAlgorithm {
   kCeresSparseQr,
 };
 
+/// How the DGPS position error is modelled (docs/smoother.md §5.3).
+enum class SmootherGnssModel {
+  kWhite,        ///< independent per fix with the sigma of gnss.csv (the total)
+  /// white plus a first-order Gauss-Markov part per ENU axis, carried by error states at the
+  /// nodes; its sigma and correlation time from dataset.yaml (gnss.markov_sigma_enu_m,
+  /// gnss.markov_tau_s) or, where unknown, estimated from the drive with the states in the model
+  kGaussMarkov,
+  /// kGaussMarkov where dataset.yaml declares the correlated part, or where the white model's
+  /// DGPS residuals fail the whiteness test (residual_whiteness.h); kWhite otherwise
+  kAuto,
+};
+
 /// Where the initial trajectory, biases and calibration come from.
 enum class SmootherInitialization {
   kKalmanFilter,       ///< the paper's filter (method A, RunKalmanCalibration)
@@ -88,6 +100,23 @@ struct SmootherOptions {
   double gnss_outlier_threshold = 5.0;
   /// Solve / reject / re-solve passes at most.
   int max_outlier_passes = 3;
+
+  SmootherGnssModel gnss_model = SmootherGnssModel::kAuto;
+  /// kAuto: the white model's DGPS residuals are taken as correlated when the whiteness test's
+  /// sigma_optimism_factor of an axis exceeds this (1.2: its sigmas would be >= 20 % optimistic).
+  double gnss_whiteness_threshold = 1.2;
+  /// Estimation of an unknown correlated part: solve with the error states, fit sigma and tau
+  /// to the estimated states (gauss_markov.h), solve again, until both change by less than
+  /// gnss_model_tolerance (relative) or after gnss_model_max_rounds fits.
+  int gnss_model_max_rounds = 4;
+  double gnss_model_tolerance = 0.03;
+  /// The first round's tau (s) and correlated share of the total variance, where unknown.
+  double gnss_markov_initial_tau_s = 60.0;
+  double gnss_markov_initial_variance_share = 0.5;
+  /// The fitted tau is kept in [min, max] (s): node states 2 s apart cannot tell a shorter tau
+  /// from white noise, and a drive of an hour cannot tell a longer one from a constant.
+  double gnss_markov_min_tau_s = 4.0;
+  double gnss_markov_max_tau_s = 3600.0;
 
   /// 1-sigma of the zero-velocity (m/s) and zero-rotation-between-nodes (rad) factors while the
   /// vehicle stands still (dataset.yaml alignment.static_start_s..static_end_s).
@@ -159,6 +188,8 @@ struct SensorResidualStatistics {
 
 struct SmootherSummary {
   int num_nodes = 0;
+  bool gnss_markov = false;   ///< the correlated DGPS error was modelled
+  int gnss_model_rounds = 0;  ///< solves with the error states (estimation rounds)
   int iterations = 0;         ///< Ceres iterations over all passes
   int solves = 0;             ///< passes (outlier rejection and bias re-linearisation)
   int relinearizations = 0;   ///< preintegrations redone at a new bias

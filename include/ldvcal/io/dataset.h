@@ -75,6 +75,12 @@ Eigen::Matrix3d RfuFromImuAxes(ImuAxes axes);
 /// `*warnings` (may be null) as "PATH: unknown key 'imu.rate_hz' ignored"; bad values (unknown
 /// axes, non-numeric, non-finite, sigma or noise <= 0, design tilt outside (0, 90) deg, static
 /// end before static start, duplicate keys) throw InputError "PATH:LINE: problem".
+/// The optional error-process keys (imu.gyro_bias_instability_dph, imu.accel_bias_instability_ug,
+/// imu.bias_correlation_s, imu.gyro_scale_factor_ppm, imu.accel_scale_factor_ppm,
+/// ldv.velocity_noise_rel, gnss.markov_sigma_enu_m, gnss.markov_tau_s) fill the std::optional
+/// fields of SensorConfig, which stay empty (unknown, not zero) where a key is absent; each must
+/// be >= 0 (the correlation times > 0), and gnss.markov_sigma_enu_m may not exceed, axis by axis,
+/// the total gnss.sigma_enu_m (or gnss.sigma_m) where the file gives that too.
 SensorConfig ReadDatasetYaml(const std::string& path, std::vector<std::string>* warnings);
 /// imu.csv; increments are mapped from `axes` to RFU.
 std::vector<ImuSample> ReadImuCsv(const std::string& path, ImuAxes axes);
@@ -108,7 +114,8 @@ SensorConfig ParseDatasetYaml(std::string_view text, const std::string& source, 
 std::map<std::string, double> ParseTruthYaml(std::string_view text, const std::string& source);
 ///@}
 
-/// dataset.yaml with every SPEC key (values in the file units of the key names).
+/// dataset.yaml with every SPEC key (values in the file units of the key names); the optional
+/// error-process keys only where SensorConfig holds a value.
 void WriteDatasetYaml(const std::string& path, const SensorConfig& config);
 /// imu.csv; increments (given in RFU) are written in the axes `axes` (C_b_a transposed).
 void WriteImuCsv(const std::string& path, const std::vector<ImuSample>& imu,

@@ -1,7 +1,7 @@
 #pragma once
 /// \file
 /// The simulated DGPS: antenna positions (IMU position plus the lever arm turned into n) with
-/// white noise per ENU axis.
+/// white noise and a first-order Gauss-Markov error per ENU axis.
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -34,7 +34,11 @@ bool InGnssOutage(const std::vector<GnssOutage>& outages, double time_s);
 
 /// DGPS samples at GnssEpochs(gnss.rate_hz): antenna positions with N(0, noise_sigma_enu_m^2)
 /// per ENU axis from the stream RandomStream::kGnssNoise (three draws per epoch, E, N, U);
-/// each sample's sigma_enu_m is gnss.sigma_enu_m, the declared figure.
+/// with add_markov, plus the Gauss-Markov error of gnss.markov_sigma_enu_m and markov_tau_s
+/// (a GaussMarkov per axis from the stream RandomStream::kGnssMarkov, three draws per epoch,
+/// E, N, U: stationary start at the first epoch, one exact step per epoch after it, through
+/// the outages too). Each sample's sigma_enu_m is gnss.TotalSigma_enu_m(), the declared total,
+/// whatever is added.
 /// With apply_faults, then gnss.outliers (OutlierOffset_enu_m from four uniforms per epoch of
 /// the stream RandomStream::kGnssOutliers) and gnss.outages (the epochs removed). Every epoch
 /// draws its noise and its outlier uniforms whether it is output or not, so the faults leave
@@ -44,6 +48,7 @@ bool InGnssOutage(const std::vector<GnssOutage>& outages, double time_s);
 std::vector<GnssSample> SimulateGnss(const Trajectory& trajectory, const GnssScenario& gnss,
                                      const Eigen::Vector3d& noise_sigma_enu_m, std::uint64_t seed,
                                      bool apply_faults = true,
-                                     std::vector<std::size_t>* outlier_indices = nullptr);
+                                     std::vector<std::size_t>* outlier_indices = nullptr,
+                                     bool add_markov = true);
 
 }  // namespace ldvcal::sim

@@ -35,7 +35,14 @@ Eigen::Vector2d IdealLdvFrequencies_hz(const KinematicState& state, const LdvSce
 /// velocity_noise_mps) from the stream RandomStream::kLdvNoise, two draws per sample (also when
 /// there is no signal, so the noise does not depend on the dropouts); a frequency is reported
 /// as its magnitude, since a Doppler spectrum has no sign. Samples without signal stay exactly
-/// (0, 0).
+/// (0, 0). Where the scenario has them, two error processes, each on its own stream and drawn
+/// for every sample like the white noise:
+/// - the scale wander s(t) (ldv.scale_wander_sigma, scale_wander_tau_s): a GaussMarkov,
+///   stationary start at the first sample, one exact step per sample (the time since the
+///   previous sample) from RandomStream::kLdvScaleWander; both beams f_i *= 1 + s(t);
+/// - proportional noise (ldv.velocity_noise_rel): f_i += rel f_i N(0, 1), two draws per sample
+///   (beam 1, beam 2) from RandomStream::kLdvRelativeNoise, on top of the white noise.
+/// So the output is |f_i (1 + s) + sigma_f n_i + rel f_i (1 + s) m_i|.
 class LdvSimulator {
  public:
   LdvSimulator(const LdvScenario& ldv, std::uint64_t seed);
@@ -51,6 +58,11 @@ class LdvSimulator {
   LdvScenario ldv_;
   double sigma_hz_;
   RandomSource noise_;
+  RandomSource relative_noise_;
+  RandomSource scale_noise_;
+  GaussMarkov scale_;
+  bool scale_started_ = false;
+  double previous_time_s_ = 0.0;
 };
 
 /// Which of `count` samples at `sample_rate_hz` (Hz) `dropouts` loses: the two-state chain of

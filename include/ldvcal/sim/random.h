@@ -23,6 +23,12 @@ enum class RandomStream : std::uint64_t {
   kJolts = 6,       ///< jolt frequencies and phases (seeded by the drive's own jolt seed)
   kGnssOutliers = 7,  ///< which DGPS epochs are outliers, and their displacements
   kLdvDropouts = 8,   ///< which LDV samples are lost
+  kGnssMarkov = 9,        ///< time-correlated (Gauss-Markov) DGPS error, E, N, U per epoch
+  kGyroBiasWander = 10,   ///< gyro bias instability, x, y, z per IMU sample
+  kAccelBiasWander = 11,  ///< accelerometer bias instability, x, y, z per IMU sample
+  kImuScaleFactor = 12,   ///< scale-factor draws, gyro x, y, z then accelerometer x, y, z
+  kLdvRelativeNoise = 13, ///< per-beam noise proportional to the frequency, two per sample
+  kLdvScaleWander = 14,   ///< the LDV scale's wander (wavelength with temperature), one per sample
 };
 
 /// The seed of one stream: SplitMix64 (Steele, Lea & Flood 2014) of seed and stream, which
@@ -42,6 +48,31 @@ class RandomSource {
   std::mt19937_64 engine_;
   bool has_spare_ = false;
   double spare_ = 0.0;
+};
+
+/// A first-order Gauss-Markov process x' = -x / tau + w, sampled exactly (Brown & Hwang,
+/// Introduction to Random Signals and Applied Kalman Filtering): over a step dt,
+/// \f$x_{k+1} = \phi x_k + \sigma \sqrt{1 - \phi^2}\, w_k,\ \phi = e^{-dt/\tau}\f$, with
+/// \f$w_k \sim N(0, 1)\f$; the first value is drawn from the stationary N(0, sigma^2), so the
+/// process is stationary from its first sample: variance sigma^2, correlation phi^k at lag k.
+/// The normals come from the caller's RandomSource (one per value).
+class GaussMarkov {
+ public:
+  /// sigma: stationary 1-sigma (any unit); tau_s > 0: correlation time, s.
+  GaussMarkov(double sigma, double tau_s) : sigma_(sigma), tau_s_(tau_s) {}
+  /// The first value, from N(0, sigma^2).
+  double Start(RandomSource& random);
+  /// The value dt_s (>= 0) after the previous one.
+  double Step(double dt_s, RandomSource& random);
+  double value() const { return value_; }
+
+ private:
+  double sigma_;
+  double tau_s_;
+  double value_ = 0.0;
+  double last_dt_s_ = -1.0;  // the step whose phi and gain are cached
+  double phi_ = 0.0;
+  double gain_ = 0.0;        // sigma sqrt(1 - phi^2)
 };
 
 }  // namespace ldvcal::sim

@@ -36,7 +36,8 @@ struct SimulationOptions {
 };
 
 /// Simulates `scenario` with sensor errors drawn from `seed`:
-/// - imu: ideal increments at imu.rate_hz plus AddImuErrors; the increments are
+/// - imu: ideal increments at imu.rate_hz plus AddImuErrors (scale factors, biases and their
+///   wander, noise); the increments are
 ///   IdealImuIncrement over IdealImuIncrements' intervals (start + (k-1)/rate, start + k/rate],
 ///   computed in parallel chunks, equal to IdealImuIncrements bit for bit;
 /// - ldv: SimulateLdv at the IMU epochs;
@@ -49,9 +50,14 @@ struct SimulationOptions {
 ///   tilt_error_beam2_deg; ldv_time_offset_s), the true IMU biases (gyro_bias_{x,y,z}_dph,
 ///   accel_bias_{x,y,z}_ug) and the lever arms (ldv_lever_arm_{x,y,z}_m, gnss_lever_arm_{x,y,z}_m);
 ///   where the scenario has faults, also what was put in: gnss_outlier_epochs,
-///   gnss_outage_epochs, ldv_dropped_samples (counts);
+///   gnss_outage_epochs, ldv_dropped_samples (counts); and the error processes put in, those
+///   that are non-zero: gyro_/accel_scale_factor_{x,y,z}_ppm (drawn or given),
+///   gyro_bias_instability_dph, accel_bias_instability_ug, bias_correlation_s,
+///   gnss_markov_sigma_{e,n,u}_m, gnss_markov_tau_s, ldv_velocity_noise_rel,
+///   ldv_scale_wander_ppm, ldv_scale_wander_tau_s (a correlation time only with its process);
 /// - config: Scenario::DeclaredSensors().
-/// With scenario.perfect_sensors no IMU error, LDV noise, DGPS noise or fault is added. Each
+/// With scenario.perfect_sensors no IMU error, LDV noise, DGPS noise, error process or fault is
+/// added. Each
 /// fault has its own random stream, so a seed gives the same noise with and without faults. `progress` gets
 /// the fraction done. Throws InputError if !scenario.IsValid().
 Dataset Simulate(const Scenario& scenario, std::uint64_t seed, const ProgressCallback& progress = {},

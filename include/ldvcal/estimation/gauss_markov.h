@@ -1,0 +1,83 @@
+#pragma once
+/// \file
+/// The first-order Gauss-Markov process (Ornstein-Uhlenbeck; Maybeck 1979 §4.9, Groves 2013
+/// §3.2.3) that models the time-correlated part of an error, and what the smoother needs of it:
+/// the exact discrete transition between two epochs, its prior factors on a chain of error
+/// states, the exact conditional of the process between two states (the "bridge": where a DGPS
+/// fix falls between two nodes), and the fit of sigma and the correlation time tau to a chain of
+/// estimated states. Per axis x' = -x / tau + w, stationary variance sigma^2, so
+///   x(t + dt) = phi x(t) + w_d,  phi = exp(-dt / tau),  Var(w_d) = sigma^2 (1 - phi^2),
+/// and Corr(x(t), x(t + dt)) = phi exactly at any dt. docs/smoother.md §5.3.
+
+#include <ceres/ceres.h>
+
+#include <Eigen/Core>
+#include <vector>
+
+namespace ldvcal::smoother {
+
+/// The exact discrete step of a first-order Gauss-Markov process over dt.
+struct GaussMarkovStep {
+  double phi = 1.0;          ///< exp(-dt / tau)
+  double noise_factor = 0.0; ///< sqrt(1 - phi^2): the step's noise sigma is sigma * noise_factor
+  static GaussMarkovStep Over(double dt_s, double tau_s);
+};
+
+/// Stationary prior on the first error state of a chain, per axis N(0, sigma^2):
+/// r = diag(1 / sigma) e_0. Block: e_0 [3].
+class GaussMarkovPriorFactor final : public ceres::SizedCostFunction<3, 3> {
+ public:
+  explicit GaussMarkovPriorFactor(const Eigen::Vector3d& sigma) : inv_sigma_(sigma.cwiseInverse()) {}
+  bool Evaluate(double const* const* x, double* residuals, double** jacobians) const override;
+
+ private:
+  Eigen::Vector3d inv_sigma_;
+};
+
+/// The transition between consecutive error states dt apart, per axis:
+/// r = diag(1 / (sigma sqrt(1 - phi^2))) (e_{k+1} - phi e_k). Blocks: e_k [3], e_{k+1} [3].
+class GaussMarkovStepFactor final : public ceres::SizedCostFunction<3, 3, 3> {
+ public:
+  GaussMarkovStepFactor(const Eigen::Vector3d& sigma, double tau_s, double dt_s);
+  bool Evaluate(double const* const* x, double* residuals, double** jacobians) const override;
+
+ private:
+  double phi_;
+  Eigen::Vector3d inv_step_sigma_;
+};
+
+/// The process at t in [0, T] given its values x0 at 0 and x1 at T (Gaussian conditioning of
+/// the stationary process): mean w0 x0 + w1 x1 and variance variance_fraction * sigma^2, with
+/// r(s) = exp(-s / tau), a = r(t), b = r(T - t), c = r(T):
+///   w0 = (a - b c) / (1 - c^2),  w1 = (b - a c) / (1 - c^2),
+///   variance_fraction = 1 - (a^2 + b^2 - 2 a b c) / (1 - c^2).
+/// At t = 0: w0 = 1, w1 = 0, variance 0. T = 0 (one state): w0 = 1, w1 = 0.
+struct GaussMarkovBridge {
+  double w0 = 1.0, w1 = 0.0, variance_fraction = 0.0;
+  static GaussMarkovBridge At(double t_s, double interval_s, double tau_s);
+};
+
+/// A series per axis y(t) = g(t) + w(t): g a first-order Gauss-Markov process (sigma_m per
+/// axis, one tau for all) and w white (sigma_w per axis), fitted by exact maximum likelihood
+/// (the prediction-error decomposition of a scalar Kalman filter per axis, Harvey 1989 §3.4,
+/// with phi = exp(-dt / tau) over each sample's own gap, so outages and rejected samples are
+/// handled). Their 1-sigma from the inverse Hessian of the negative log-likelihood in the
+/// logarithms of the parameters (numeric, central differences).
+struct GaussMarkovFit {
+  Eigen::Vector3d markov_sigma = Eigen::Vector3d::Zero();        ///< per axis, the series' unit
+  Eigen::Vector3d markov_sigma_sigma = Eigen::Vector3d::Zero();  ///< 1-sigma of each
+  Eigen::Vector3d white_sigma = Eigen::Vector3d::Zero();
+  Eigen::Vector3d white_sigma_sigma = Eigen::Vector3d::Zero();
+  double tau_s = 0.0;
+  double tau_sigma_s = 0.0;
+  int samples = 0;
+};
+/// `series[a]` at `time_s` (increasing); tau is kept within [min_tau_s, max_tau_s] (a series
+/// cannot tell a much shorter tau from white noise nor a much longer one from a constant).
+GaussMarkovFit FitGaussMarkovPlusWhite(const std::vector<double>& time_s, const std::vector<double> series[3],
+                                       double min_tau_s, double max_tau_s);
+/// The negative log-likelihood of one axis (without the constant n log 2 pi / 2).
+double GaussMarkovPlusWhiteNll(const std::vector<double>& time_s, const std::vector<double>& y, double markov_sigma,
+                               double white_sigma, double tau_s);
+
+}  // namespace ldvcal::smoother

@@ -1,0 +1,185 @@
+#include "ldvcal/estimation/gauss_markov.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace ldvcal::smoother {
+
+GaussMarkovStep GaussMarkovStep::Over(double dt_s, double tau_s) {
+  GaussMarkovStep s;
+  s.phi = std::exp(-dt_s / tau_s);
+  // 1 - phi^2 = -expm1(-2 dt / tau), accurate for dt << tau.
+  s.noise_factor = std::sqrt(-std::expm1(-2.0 * dt_s / tau_s));
+  return s;
+}
+
+bool GaussMarkovPriorFactor::Evaluate(double const* const* x, double* residuals, double** jacobians) const {
+  const Eigen::Map<const Eigen::Vector3d> e(x[0]);
+  Eigen::Map<Eigen::Vector3d>{residuals} = inv_sigma_.cwiseProduct(e);
+  if (jacobians != nullptr && jacobians[0] != nullptr) {
+    Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>{jacobians[0]} = inv_sigma_.asDiagonal();
+  }
+  return true;
+}
+
+GaussMarkovStepFactor::GaussMarkovStepFactor(const Eigen::Vector3d& sigma, double tau_s, double dt_s) {
+  const GaussMarkovStep step = GaussMarkovStep::Over(dt_s, tau_s);
+  phi_ = step.phi;
+  inv_step_sigma_ = (sigma * step.noise_factor).cwiseInverse();
+}
+
+bool GaussMarkovStepFactor::Evaluate(double const* const* x, double* residuals, double** jacobians) const {
+  const Eigen::Map<const Eigen::Vector3d> e0(x[0]), e1(x[1]);
+  Eigen::Map<Eigen::Vector3d>{residuals} = inv_step_sigma_.cwiseProduct(e1 - phi_ * e0);
+  if (jacobians == nullptr) return true;
+  using RowMajor33 = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
+  if (jacobians[0] != nullptr) Eigen::Map<RowMajor33>{jacobians[0]} = (-phi_ * inv_step_sigma_).asDiagonal();
+  if (jacobians[1] != nullptr) Eigen::Map<RowMajor33>{jacobians[1]} = inv_step_sigma_.asDiagonal();
+  return true;
+}
+
+GaussMarkovBridge GaussMarkovBridge::At(double t_s, double interval_s, double tau_s) {
+  GaussMarkovBridge b;
+  if (!(interval_s > 0.0) || !(t_s > 0.0)) return b;
+  const double a = std::exp(-t_s / tau_s), r = std::exp(-(interval_s - t_s) / tau_s);
+  const double c = std::exp(-interval_s / tau_s);
+  const double one_minus_c2 = -std::expm1(-2.0 * interval_s / tau_s);
+  b.w0 = (a - r * c) / one_minus_c2;
+  b.w1 = (r - a * c) / one_minus_c2;
+  b.variance_fraction = std::max(0.0, 1.0 - (a * a + r * r - 2.0 * a * r * c) / one_minus_c2);
+  return b;
+}
+
+double GaussMarkovPlusWhiteNll(const std::vector<double>& time_s, const std::vector<double>& y, double markov_sigma,
+                               double white_sigma, double tau_s) {
+  const double q = markov_sigma * markov_sigma, r = white_sigma * white_sigma;
+  double g = 0.0, P = q, nll = 0.0;
+  double last_dt = -1.0, phi = 1.0, step_q = 0.0;  // most gaps are the nominal one: exp once
+  for (size_t i = 0; i < y.size(); ++i) {
+    if (i > 0) {
+      const double dt = time_s[i] - time_s[i - 1];
+      if (dt != last_dt) {
+        phi = std::exp(-dt / tau_s);
+        step_q = q * (-std::expm1(-2.0 * dt / tau_s));
+        last_dt = dt;
+      }
+      g *= phi;
+      P = phi * phi * P + step_q;
+    }
+    const double F = P + r;
+    const double nu = y[i] - g;
+    nll += 0.5 * (std::log(F) + nu * nu / F);
+    const double K = P / F;
+    g += K * nu;
+    P *= (1.0 - K);
+  }
+  return nll;
+}
+
+namespace {
+
+/// Golden-section minimisation of f on [a, b] (Press et al. 2007 §10.2).
+template <typename F>
+double GoldenMinimum(F f, double a, double b, int iterations) {
+  constexpr double kInvPhi = 0.6180339887498949;
+  double c = b - kInvPhi * (b - a), d = a + kInvPhi * (b - a);
+  double fc = f(c), fd = f(d);
+  for (int i = 0; i < iterations; ++i) {
+    if (fc < fd) {
+      b = d;
+      d = c;
+      fd = fc;
+      c = b - kInvPhi * (b - a);
+      fc = f(c);
+    } else {
+      a = c;
+      c = d;
+      fc = fd;
+      d = a + kInvPhi * (b - a);
+      fd = f(d);
+    }
+  }
+  return 0.5 * (a + b);
+}
+
+}  // namespace
+
+GaussMarkovFit FitGaussMarkovPlusWhite(const std::vector<double>& time_s, const std::vector<double> series[3],
+                                       double min_tau_s, double max_tau_s) {
+  GaussMarkovFit fit;
+  const size_t n = time_s.size();
+  fit.samples = static_cast<int>(n);
+  if (n < 10) return fit;
+  Eigen::Vector3d var;
+  for (int a = 0; a < 3; ++a) {
+    double s2 = 0.0;
+    for (double v : series[a]) s2 += v * v;
+    var(a) = std::max(s2 / double(n), 1e-30);
+  }
+  // Coordinate descent by golden sections: log tau (all axes), then per axis the variance split
+  // rho = sigma_m^2 / (sigma_m^2 + sigma_w^2) and the total's scale (from the sample variance,
+  // which is not the total's maximum-likelihood estimate for a correlated series); twice.
+  constexpr int kIterations = 16;
+  Eigen::Vector3d rho = Eigen::Vector3d::Constant(0.5);
+  auto axis_nll = [&](int a, double rho_a, double tau) {
+    return GaussMarkovPlusWhiteNll(time_s, series[a], std::sqrt(rho_a * var(a)), std::sqrt((1.0 - rho_a) * var(a)), tau);
+  };
+  double log_tau = 0.5 * (std::log(min_tau_s) + std::log(max_tau_s));
+  for (int sweep = 0; sweep < 2; ++sweep) {
+    log_tau = GoldenMinimum(
+        [&](double lt) {
+          double sum = 0.0;
+          for (int a = 0; a < 3; ++a) sum += axis_nll(a, rho(a), std::exp(lt));
+          return sum;
+        },
+        std::log(min_tau_s), std::log(max_tau_s), kIterations);
+    for (int a = 0; a < 3; ++a) {
+      rho(a) = GoldenMinimum([&](double r) { return axis_nll(a, r, std::exp(log_tau)); }, 1e-4, 1.0 - 1e-4, kIterations);
+      const double base = var(a);
+      const double log_scale = GoldenMinimum(
+          [&](double ls) {
+            var(a) = base * std::exp(ls);
+            const double f = axis_nll(a, rho(a), std::exp(log_tau));
+            var(a) = base;
+            return f;
+          },
+          -1.0, 1.0, kIterations);
+      var(a) = base * std::exp(log_scale);
+    }
+  }
+  fit.tau_s = std::exp(log_tau);
+  for (int a = 0; a < 3; ++a) {
+    fit.markov_sigma(a) = std::sqrt(rho(a) * var(a));
+    fit.white_sigma(a) = std::sqrt((1.0 - rho(a)) * var(a));
+  }
+  // Uncertainty: numeric Hessian of the NLL in (ln sigma_m, ln sigma_w) per axis and ln tau.
+  // The axes are independent given tau, so the Hessian has a 2x2 block per axis and a row and
+  // column for tau only: 2 + 2 + 2 x 2 terms per axis instead of the full 7 x 7.
+  constexpr double h = 1e-3;
+  auto f = [&](int a, double lm, double lw, double lt) {
+    return GaussMarkovPlusWhiteNll(time_s, series[a], std::exp(lm), std::exp(lw), std::exp(lt));
+  };
+  Eigen::Matrix<double, 7, 7> H = Eigen::Matrix<double, 7, 7>::Zero();
+  for (int a = 0; a < 3; ++a) {
+    const double lm = std::log(fit.markov_sigma(a)), lw = std::log(fit.white_sigma(a)), lt = log_tau;
+    const double f0 = f(a, lm, lw, lt);
+    H(a, a) = (f(a, lm + h, lw, lt) - 2.0 * f0 + f(a, lm - h, lw, lt)) / (h * h);
+    H(3 + a, 3 + a) = (f(a, lm, lw + h, lt) - 2.0 * f0 + f(a, lm, lw - h, lt)) / (h * h);
+    H(6, 6) += (f(a, lm, lw, lt + h) - 2.0 * f0 + f(a, lm, lw, lt - h)) / (h * h);
+    H(a, 3 + a) = H(3 + a, a) = (f(a, lm + h, lw + h, lt) - f(a, lm + h, lw - h, lt) - f(a, lm - h, lw + h, lt) +
+                                 f(a, lm - h, lw - h, lt)) / (4.0 * h * h);
+    H(a, 6) = H(6, a) = (f(a, lm + h, lw, lt + h) - f(a, lm + h, lw, lt - h) - f(a, lm - h, lw, lt + h) +
+                         f(a, lm - h, lw, lt - h)) / (4.0 * h * h);
+    H(3 + a, 6) = H(6, 3 + a) = (f(a, lm, lw + h, lt + h) - f(a, lm, lw + h, lt - h) - f(a, lm, lw - h, lt + h) +
+                                 f(a, lm, lw - h, lt - h)) / (4.0 * h * h);
+  }
+  const Eigen::Matrix<double, 7, 7> C = H.ldlt().solve(Eigen::Matrix<double, 7, 7>::Identity());
+  for (int a = 0; a < 3; ++a) {
+    fit.markov_sigma_sigma(a) = fit.markov_sigma(a) * std::sqrt(std::max(0.0, C(a, a)));
+    fit.white_sigma_sigma(a) = fit.white_sigma(a) * std::sqrt(std::max(0.0, C(3 + a, 3 + a)));
+  }
+  fit.tau_sigma_s = fit.tau_s * std::sqrt(std::max(0.0, C(6, 6)));
+  return fit;
+}
+
+}  // namespace ldvcal::smoother

@@ -1,0 +1,461 @@
+#include "smoother_problem.h"
+
+#include <algorithm>
+#include <cmath>
+#include <thread>
+
+#include "ldvcal/estimation/bias_factor.h"
+#include "ldvcal/estimation/ecef_earth.h"
+#include "ldvcal/estimation/gauss_markov.h"
+#include "ldvcal/estimation/static_factor.h"
+#include "ldvcal/geodesy/coordinates.h"
+
+namespace ldvcal::smoother {
+
+namespace {
+
+ImuIncrement Increment(const std::vector<ImuSample>& imu, size_t i, double nominal_dt_s) {
+  ImuIncrement inc;
+  inc.dtheta_rad = imu[i].dtheta_b_rad;
+  inc.dvel_mps = imu[i].dvel_b_mps;
+  inc.dt_s = i > 0 ? imu[i].time_s - imu[i - 1].time_s : nominal_dt_s;  // SPEC §3: first row one period
+  return inc;
+}
+
+bool LdvValue(const LdvSeries& ldv, size_t j, int beam, double* value) {
+  const LdvSample& s = ldv.samples[j];
+  if (ldv.mode == LdvMode::kCombinedSpeed) {
+    if (beam != 0) return false;
+    *value = s.speed_mps;
+    return std::isfinite(s.speed_mps) && s.speed_mps > 0.0;
+  }
+  *value = beam == 0 ? s.f1_hz : s.f2_hz;
+  return std::isfinite(*value) && *value > 0.0;  // 0: no Doppler signal (SPEC §3)
+}
+
+void PreintegrateInterval(const Dataset& d, const NodeLayout& layout, const SensorTimes& times, size_t k,
+                          const Eigen::Vector3d& bg, const Eigen::Vector3d& ba,
+                          const ImuNoiseDensities& noise, bool coning_sculling, IntervalData* out) {
+  const size_t n_nodes = layout.time_s.size();
+  const double t_k = layout.time_s[k];
+  *out = IntervalData{};
+  if (k + 1 == n_nodes) {  // the last node: only fixes at its own epoch
+    auto lo = std::lower_bound(times.gnss_s.begin(), times.gnss_s.end(), t_k - kSameTime_s);
+    const Eigen::Matrix3d I = Eigen::Matrix3d::Identity(), Z = Eigen::Matrix3d::Zero();
+    for (; lo != times.gnss_s.end() && *lo <= t_k + kSameTime_s; ++lo) {
+      out->gnss.emplace_back(static_cast<size_t>(lo - times.gnss_s.begin()),
+                             GnssResidual::Displacement(0.0, I, Eigen::Vector3d::Zero(), Z, Z, Z, bg, ba,
+                                                                  d.config.gnss.lever_arm_b_m));
+    }
+    return;
+  }
+  const double t_k1 = layout.time_s[k + 1];
+  size_t jg = std::lower_bound(times.gnss_s.begin(), times.gnss_s.end(), t_k - kSameTime_s) - times.gnss_s.begin();
+  const size_t jg_end =
+      std::lower_bound(times.gnss_s.begin(), times.gnss_s.end(), t_k1 - kSameTime_s) - times.gnss_s.begin();
+  size_t jl = std::upper_bound(times.ldv_s.begin(), times.ldv_s.end(), t_k + kSameTime_s) - times.ldv_s.begin();
+  const size_t jl_end =
+      std::upper_bound(times.ldv_s.begin(), times.ldv_s.end(), t_k1 + kSameTime_s) - times.ldv_s.begin();
+  const bool static_interval = InStatic(d.config.alignment, t_k) && InStatic(d.config.alignment, t_k1);
+
+  ImuPreintegrator integ(bg, ba, noise, coning_sculling, true);
+  auto add_ldv = [&](size_t j, double tau, const Eigen::Matrix3d& dR, const Eigen::Vector3d& dv,
+                     const Eigen::Vector3d& dp, const Eigen::Vector3d& omega) {
+    if (static_interval) return;
+    // A lost sample (f = 0, SPEC §3) or a missing row ends a run of consecutive epochs (the
+    // time-offset rate term, LdvBeamSums); it is never used as a zero speed.
+    const bool next_row = j > 0 && times.ldv_s[j] - times.ldv_s[j - 1] < 1.5 * times.ldv_nominal_dt_s;
+    double value[2] = {0.0, 0.0};
+    const bool valid[2] = {LdvValue(d.ldv, j, 0, &value[0]), LdvValue(d.ldv, j, 1, &value[1])};
+    if (!valid[0] && !valid[1]) return;
+    LdvEpoch e;
+    e.tau_s = tau;
+    e.delta_R = dR;
+    e.delta_v_mps = dv;
+    e.delta_p_m = dp;
+    e.d_R_d_bg = integ.d_R_d_bg();
+    e.d_v_d_bg = integ.d_v_d_bg();
+    e.d_v_d_ba = integ.d_v_d_ba();
+    e.omega_ib_radps = omega;
+    const LdvEpochTerms terms(e);  // shared by both beams
+    for (int beam = 0; beam < 2; ++beam) {
+      if (!valid[beam]) continue;
+      double previous = 0.0;
+      const bool continues = next_row && LdvValue(d.ldv, j - 1, beam, &previous);
+      out->beam[beam].Add(value[beam], terms, continues);
+    }
+  };
+  for (size_t i = layout.imu_index[k] + 1; i <= layout.imu_index[k + 1]; ++i) {
+    const ImuIncrement inc = Increment(d.imu, i, layout.nominal_dt_s);
+    const ImuIncrement prev = Increment(d.imu, i - 1, layout.nominal_dt_s);
+    const double t0 = d.imu[i - 1].time_s, t1 = d.imu[i].time_s;
+    const Eigen::Vector3d omega = inc.dtheta_rad / inc.dt_s;
+    for (; jg < jg_end && times.gnss_s[jg] < t1 - kSameTime_s; ++jg) {
+      const double alpha = std::max(0.0, (times.gnss_s[jg] - t0) / inc.dt_s);
+      // The preintegration a fraction alpha into this IMU interval, and its bias Jacobians.
+      Eigen::Matrix3d dR;
+      Eigen::Vector3d dv, dp;
+      const double tau = integ.dt_s() + (alpha > 0.0 ? alpha * inc.dt_s : 0.0);
+      if (alpha > 0.0) {
+        integ.PartialDeltas(inc, alpha, &dR, &dv, &dp);
+      } else {
+        dR = integ.delta_R();
+        dp = integ.delta_p_m();
+      }
+      out->gnss.emplace_back(jg, GnssResidual::Displacement(
+                                     tau, dR, dp, integ.d_R_d_bg(), integ.d_p_d_bg(), integ.d_p_d_ba(),
+                                     integ.gyro_bias_lin_radps(), integ.accel_bias_lin_mps2(),
+                                     d.config.gnss.lever_arm_b_m));
+    }
+    for (; jl < jl_end && times.ldv_s[jl] < t1 - kSameTime_s; ++jl) {
+      const double alpha = std::max(0.0, (times.ldv_s[jl] - t0) / inc.dt_s);
+      Eigen::Matrix3d dR;
+      Eigen::Vector3d dv, dp;
+      integ.PartialDeltas(inc, alpha, &dR, &dv, &dp);
+      add_ldv(jl, times.ldv_s[jl] - t_k, dR, dv, dp, omega);
+    }
+    integ.Integrate(inc, i >= 1 ? &prev : nullptr);
+    if (jl < jl_end && times.ldv_s[jl] <= t1 + kSameTime_s) {
+      // The body rate at the epoch t1 itself: the mean of the two IMU intervals around it
+      // (second-order accurate; one interval's rate is the rate half an interval earlier).
+      Eigen::Vector3d omega_t1 = omega;
+      if (i + 1 < d.imu.size()) {
+        const ImuIncrement after = Increment(d.imu, i + 1, layout.nominal_dt_s);
+        omega_t1 = (inc.dtheta_rad + after.dtheta_rad) / (inc.dt_s + after.dt_s);
+      }
+      for (; jl < jl_end && times.ldv_s[jl] <= t1 + kSameTime_s; ++jl) {
+        add_ldv(jl, times.ldv_s[jl] - t_k, integ.delta_R(), integ.delta_v_mps(), integ.delta_p_m(), omega_t1);
+      }
+    }
+  }
+  out->beam[0].Finish();
+  out->beam[1].Finish();
+  out->imu = integ.Result();
+}
+
+}  // namespace
+
+NodeLayout MakeLayout(const std::vector<ImuSample>& imu, double interval_s) {
+  NodeLayout layout;
+  std::vector<double> dts;
+  for (size_t i = 1; i < std::min<size_t>(imu.size(), 1001); ++i) dts.push_back(imu[i].time_s - imu[i - 1].time_s);
+  std::nth_element(dts.begin(), dts.begin() + dts.size() / 2, dts.end());
+  layout.nominal_dt_s = dts[dts.size() / 2];
+  // Nodes at IMU epochs every interval_s (by time, so gaps in the data do not shift them).
+  double next = imu.front().time_s;
+  for (size_t i = 0; i < imu.size(); ++i) {
+    if (imu[i].time_s >= next - 0.5 * layout.nominal_dt_s) {
+      layout.imu_index.push_back(i);
+      layout.time_s.push_back(imu[i].time_s);
+      next = imu[i].time_s + interval_s;
+    }
+  }
+  // The last IMU epoch closes the drive: replace a last node less than half an interval before
+  // it, append otherwise.
+  const size_t last = imu.size() - 1;
+  if (layout.imu_index.back() != last) {
+    if (imu[last].time_s - layout.time_s.back() < 0.5 * interval_s && layout.imu_index.size() > 1) {
+      layout.imu_index.back() = last;
+      layout.time_s.back() = imu[last].time_s;
+    } else {
+      layout.imu_index.push_back(last);
+      layout.time_s.push_back(imu[last].time_s);
+    }
+  }
+  return layout;
+}
+
+SensorTimes MakeSensorTimes(const Dataset& d) {
+  SensorTimes times;
+  for (const auto& s : d.ldv.samples) times.ldv_s.push_back(s.time_s);
+  for (const auto& g : d.gnss) times.gnss_s.push_back(g.time_s);
+  if (times.ldv_s.size() > 2) {
+    std::vector<double> dts;
+    for (size_t i = 1; i < std::min<size_t>(times.ldv_s.size(), 1001); ++i) dts.push_back(times.ldv_s[i] - times.ldv_s[i - 1]);
+    std::nth_element(dts.begin(), dts.begin() + dts.size() / 2, dts.end());
+    times.ldv_nominal_dt_s = dts[dts.size() / 2];
+  }
+  return times;
+}
+
+bool InStatic(const AlignmentConfig& a, double t) {
+  return a.static_end_s > a.static_start_s && t >= a.static_start_s - kSameTime_s && t <= a.static_end_s + kSameTime_s;
+}
+
+std::vector<IntervalData> PreintegrateAll(const Dataset& d, const NodeLayout& layout, const SensorTimes& times,
+                                          const Eigen::Vector3d& bg, const Eigen::Vector3d& ba,
+                                          const SmootherOptions& options) {
+  const ImuNoiseDensities noise{d.config.imu.gyro_arw_radpsqrts, d.config.imu.accel_vrw_mpspsqrts};
+  std::vector<IntervalData> intervals(layout.time_s.size());
+  // Intervals are independent (the two-sample terms read the raw sample before): split them
+  // over the threads in contiguous chunks.
+  const size_t n = intervals.size();
+  const size_t threads = std::max<size_t>(1, std::min<size_t>(options.num_threads, n));
+  auto work = [&](size_t begin, size_t end) {
+    for (size_t k = begin; k < end; ++k) {
+      PreintegrateInterval(d, layout, times, k, bg, ba, noise, options.coning_sculling, &intervals[k]);
+    }
+  };
+  std::vector<std::thread> pool;
+  for (size_t t = 1; t < threads; ++t) pool.emplace_back(work, n * t / threads, n * (t + 1) / threads);
+  work(0, n / threads);
+  for (auto& th : pool) th.join();
+  return intervals;
+}
+
+EcefNavState NodeState(const Parameters& x, const Eigen::Vector3d& origin, size_t k, double t) {
+  EcefNavState s;
+  s.time_s = t;
+  s.q_e_b = Eigen::Quaterniond(x.q[k][3], x.q[k][0], x.q[k][1], x.q[k][2]).normalized();
+  s.v_e_mps = Vec(x.v[k]);
+  s.r_e_m = origin + Vec(x.p[k]);
+  return s;
+}
+
+namespace {
+
+/// The correlated DGPS error states' priors (gauss_markov.h): the stationary N(0, sigma^2) on
+/// the first node's and the exact discrete transition between consecutive nodes. Together they
+/// are the process's exact joint density at the node epochs, so the chain stays a chain.
+void AddGnssErrorPriors(const Context& c, Parameters* x, ceres::Problem* P) {
+  if (!c.gnss_model.markov) return;
+  const std::vector<double>& t = c.layout.time_s;
+  const Eigen::Vector3d& sigma = c.gnss_model.markov_sigma_enu_m;
+  for (size_t k = 0; k < t.size(); ++k) P->AddParameterBlock(x->gnss_error[k].data(), 3);
+  P->AddResidualBlock(new GaussMarkovPriorFactor(sigma), nullptr, x->gnss_error[0].data());
+  for (size_t k = 0; k + 1 < t.size(); ++k) {
+    P->AddResidualBlock(new GaussMarkovStepFactor(sigma, c.gnss_model.markov_tau_s, t[k + 1] - t[k]), nullptr,
+                        x->gnss_error[k].data(), x->gnss_error[k + 1].data());
+  }
+}
+
+}  // namespace
+
+void SetGnssWhitening(Context* c) {
+  const Dataset& d = c->d;
+  GnssNoiseModel& m = c->gnss_model;
+  const std::vector<double>& t = c->layout.time_s;
+  c->gnss_whitening.resize(d.gnss.size());
+  if (m.markov) m.white_sigma_enu_m.resize(d.gnss.size());
+  for (size_t i = 0; i < d.gnss.size(); ++i) {
+    const GnssSample& g = d.gnss[i];
+    Eigen::Vector3d sigma = g.sigma_enu_m;
+    if (m.markov) {
+      // The white part: the total less the correlated part (floored: a receiver's total below
+      // the model's correlated sigma leaves kMinWhiteFraction of it), plus what the bridge
+      // between the two nodes around the fix leaves of the correlated part.
+      constexpr double kMinWhiteFraction = 0.1;
+      const size_t k = std::min<size_t>(
+          t.size() - 1, std::upper_bound(t.begin(), t.end(), g.time_s + kSameTime_s) - t.begin() - 1);
+      const double T = k + 1 < t.size() ? t[k + 1] - t[k] : 0.0;
+      const GaussMarkovBridge bridge = GaussMarkovBridge::At(g.time_s - t[k], T, m.markov_tau_s);
+      for (int a = 0; a < 3; ++a) {
+        const double total2 = g.sigma_enu_m(a) * g.sigma_enu_m(a);
+        const double markov2 = m.markov_sigma_enu_m(a) * m.markov_sigma_enu_m(a);
+        double white2 = std::max(total2 - markov2, kMinWhiteFraction * kMinWhiteFraction * total2);
+        if (m.white_sigma_at_median_enu_m) {
+          const double ratio = (*m.white_sigma_at_median_enu_m)(a) / m.median_total_sigma_enu_m(a);
+          white2 = ratio * ratio * total2;
+        }
+        sigma(a) = std::sqrt(white2 + bridge.variance_fraction * markov2);
+      }
+      m.white_sigma_enu_m[i] = sigma;
+    }
+    c->gnss_whitening[i] = GnssResidual::Whitening(g.lat_rad, g.lon_rad, sigma);
+  }
+}
+
+BuiltProblem BuildProblem(const Context& c, const std::vector<IntervalData>& intervals,
+                          const std::vector<bool>& rejected, Parameters* x, ceres::Manifold* so3,
+                          ceres::LossFunction* gnss_loss, std::vector<std::unique_ptr<ceres::Manifold>>* manifolds) {
+  const SmootherOptions& o = c.options;
+  const size_t n = c.layout.time_s.size();
+  BuiltProblem b;
+  ceres::Problem::Options po;
+  po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  po.enable_fast_removal = false;
+  b.problem = std::make_unique<ceres::Problem>(po);
+  ceres::Problem& P = *b.problem;
+
+  // Gravitation at each node's current position (re-linearised every build).
+  std::vector<GravitationLinearization> grav(n);
+  for (size_t k = 0; k < n; ++k) grav[k] = GravitationLinearization::At(c.origin, Vec(x->p[k]));
+
+  for (size_t k = 0; k < n; ++k) {
+    P.AddParameterBlock(x->q[k].data(), 4, so3);
+    P.AddParameterBlock(x->v[k].data(), 3);
+    P.AddParameterBlock(x->p[k].data(), 3);
+  }
+  // Calibration blocks; roll is never observable from beams in the Y-Z plane (SPEC §2).
+  P.AddParameterBlock(x->misalignment.data(), 3);
+  std::vector<int> fixed_mis = {2};
+  if (!o.estimate_pitch_misalignment) fixed_mis.push_back(1);
+  manifolds->push_back(std::make_unique<ceres::SubsetManifold>(3, fixed_mis));
+  P.SetManifold(x->misalignment.data(), manifolds->back().get());
+  P.AddParameterBlock(x->tilt.data(), 2);
+  if (!o.estimate_beam_tilts) {
+    manifolds->push_back(std::make_unique<ceres::SubsetManifold>(2, std::vector<int>{1}));
+    P.SetManifold(x->tilt.data(), manifolds->back().get());
+  }
+  P.AddParameterBlock(x->lever.data(), 3);
+  if (!o.estimate_lever_arm) P.SetParameterBlockConstant(x->lever.data());
+  P.AddParameterBlock(x->time_offset.data(), 1);
+  if (!o.estimate_ldv_time_offset) P.SetParameterBlockConstant(x->time_offset.data());
+  AddGnssErrorPriors(c, x, &P);
+
+  const ImuConfig& imu_cfg = c.d.config.imu;
+  if (o.use_bias_prior) {
+    // On the turn-on bias: the only bias, or the first node's under the random walk.
+    P.AddResidualBlock(new BiasPriorFactor(Eigen::Vector3d::Zero(), imu_cfg.gyro_bias_radps), nullptr,
+                       x->Bg(0));
+    P.AddResidualBlock(new BiasPriorFactor(Eigen::Vector3d::Zero(), imu_cfg.accel_bias_mps2), nullptr,
+                       x->Ba(0));
+  }
+
+  for (size_t k = 0; k < n; ++k) {
+    const IntervalData& iv = intervals[k];
+    const double t_k = c.layout.time_s[k];
+    if (k + 1 < n) {
+      auto* f = new ImuFactor(iv.imu, c.origin, grav[k], grav[k + 1]);
+      std::vector<double*> blocks = {x->q[k].data(),     x->v[k].data(),     x->p[k].data(), x->q[k + 1].data(),
+                                     x->v[k + 1].data(), x->p[k + 1].data(), x->Bg(k),       x->Ba(k)};
+      b.imu.push_back({P.AddResidualBlock(f, nullptr, blocks), f, blocks});
+      if (x->bg.size() > 1) {
+        const double T = iv.imu.dt_s;
+        P.AddResidualBlock(new BiasRandomWalkFactor(o.gyro_bias_random_walk_radpsps * std::sqrt(T)),
+                           nullptr, x->Bg(k), x->Bg(k + 1));
+        P.AddResidualBlock(new BiasRandomWalkFactor(o.accel_bias_random_walk_mpspsps * std::sqrt(T)),
+                           nullptr, x->Ba(k), x->Ba(k + 1));
+      }
+      const double t_k1 = c.layout.time_s[k + 1];
+      if (InStatic(c.d.config.alignment, t_k) && InStatic(c.d.config.alignment, t_k1)) {
+        P.AddResidualBlock(new ZeroRotationFactor(o.zero_rotation_sigma_rad), nullptr, x->q[k].data(),
+                           x->q[k + 1].data());
+      }
+      // LDV: interval means.
+      const Eigen::Vector3d w = EarthRate_e();
+      const Eigen::Vector3d r_k = c.origin + Vec(x->p[k]);
+      LdvIntervalContext ctx;
+      ctx.interval_s = iv.imu.dt_s;
+      ctx.gravity_e_mps2 = grav[k].G_lin_e_mps2 - w.cross(w.cross(r_k));
+      ctx.gravitation_change_e_mps2 = grav[k + 1].G_lin_e_mps2 - grav[k].G_lin_e_mps2;
+      ctx.gyro_bias_lin_radps = iv.imu.gyro_bias_lin_radps;
+      ctx.accel_bias_lin_mps2 = iv.imu.accel_bias_lin_mps2;
+      ctx.wavelength_m = c.d.config.ldv.wavelength_m;
+      ctx.design_tilt_rad = c.d.config.ldv.design_tilt_rad;
+      std::vector<double*> ldv_blocks = {x->q[k].data(),         x->v[k].data(),    x->Bg(k),
+                                         x->Ba(k),               x->misalignment.data(), x->tilt.data(),
+                                         x->lever.data(),        x->time_offset.data()};
+      if (c.d.ldv.mode == LdvMode::kFrequencies && (iv.beam[0].count > 0 || iv.beam[1].count > 0)) {
+        LdvFrequencyResidual r;
+        r.beam[0] = iv.beam[0];
+        r.beam[1] = iv.beam[1];
+        r.context = ctx;
+        // Heteroscedastic beams (SPEC §3 ldv.velocity_noise_rel): sqrt(sigma_f^2 + (rel f)^2) at
+        // the beam's mean frequency over the interval (the noise of a mean of N samples of
+        // slowly varying sigma is that of the mean sigma to second order in its variation).
+        const double rel = c.d.config.ldv.velocity_noise_rel.value_or(0.0);
+        for (int i = 0; i < 2; ++i) {
+          const double f_mean = iv.beam[i].count > 0 ? iv.beam[i].sum_measured / iv.beam[i].count : 0.0;
+          r.sigma_f_hz[i] = std::hypot(c.sigma_f_hz, rel * f_mean);
+        }
+        r.side_slip_sigma_mps = o.side_slip_sigma_mps;
+        r.use_time_offset = o.estimate_ldv_time_offset;
+        BuiltProblem::Ldv entry{P.AddResidualBlock(LdvFrequencyResidual::Create(r), nullptr, ldv_blocks),
+                                {0.0, 0.0, 0.0}, 3, k};
+        for (int i = 0; i < 2; ++i) {
+          entry.sigma_mean[i] = iv.beam[i].count > 0 ? r.sigma_f_hz[i] / std::sqrt(double(iv.beam[i].count)) : 0.0;
+        }
+        entry.sigma_mean[2] = iv.beam[0].count > 0 ? o.side_slip_sigma_mps / std::sqrt(double(iv.beam[0].count)) : 0.0;
+        b.ldv.push_back(entry);
+        b.ldv_epochs += std::max(iv.beam[0].count, iv.beam[1].count);
+      } else if (c.d.ldv.mode == LdvMode::kCombinedSpeed && iv.beam[0].count > 0) {
+        LdvSpeedResidual r;
+        r.sums = iv.beam[0];
+        r.context = ctx;
+        // Each beam's proportional noise rel f gives the combined speed rel v / sqrt(2).
+        const double rel = c.d.config.ldv.velocity_noise_rel.value_or(0.0);
+        r.sigma_speed_mps = std::hypot(c.d.config.ldv.velocity_noise_mps,
+                                       rel * (iv.beam[0].sum_measured / iv.beam[0].count) / std::sqrt(2.0));
+        r.side_slip_sigma_mps = o.side_slip_sigma_mps;
+        r.use_time_offset = o.estimate_ldv_time_offset;
+        const double sqrt_n = std::sqrt(double(iv.beam[0].count));
+        b.ldv.push_back({P.AddResidualBlock(LdvSpeedResidual::Create(r), nullptr, ldv_blocks),
+                         {r.sigma_speed_mps / sqrt_n, o.side_slip_sigma_mps / sqrt_n, 0.0}, 2, k});
+        b.ldv_epochs += iv.beam[0].count;
+      }
+    }
+    if (InStatic(c.d.config.alignment, t_k)) {
+      P.AddResidualBlock(new ZeroVelocityFactor(o.zero_velocity_sigma_mps), nullptr, x->v[k].data());
+    }
+    // DGPS.
+    const Eigen::Vector3d G_k = grav[k].G_lin_e_mps2;
+    const Eigen::Vector3d dG = k + 1 < n ? Eigen::Vector3d(grav[k + 1].G_lin_e_mps2 - G_k) : Eigen::Vector3d::Zero();
+    const double T = k + 1 < n ? iv.imu.dt_s : 1.0;
+    BuiltProblem::Gnss node{nullptr, nullptr, {x->q[k].data(), x->v[k].data(), x->p[k].data(), x->Bg(k), x->Ba(k)},
+                            {}, {}};
+    const bool markov = c.gnss_model.markov;
+    if (markov) {
+      node.blocks.push_back(x->gnss_error[k].data());
+      if (k + 1 < n) node.blocks.push_back(x->gnss_error[k + 1].data());
+    }
+    std::vector<GnssResidual> residuals;
+    residuals.reserve(iv.gnss.size());
+    node.fixes.reserve(iv.gnss.size());
+    node.sigma_enu.reserve(iv.gnss.size());
+    for (const auto& [fix, displacement] : iv.gnss) {
+      if (rejected[fix]) continue;
+      const GnssSample& g = c.d.gnss[fix];
+      residuals.push_back(displacement);
+      residuals.back().SetFix(c.origin, c.fixes_e[fix], c.gnss_whitening[fix], G_k, dG, T);
+      if (markov) {
+        const GaussMarkovBridge bridge =
+            GaussMarkovBridge::At(displacement.tau_s, k + 1 < n ? T : 0.0, c.gnss_model.markov_tau_s);
+        residuals.back().error_inv_sigma_enu = c.gnss_model.white_sigma_enu_m[fix].cwiseInverse();
+        residuals.back().error_weight_k = bridge.w0;
+        residuals.back().error_weight_k1 = bridge.w1;
+      }
+      node.fixes.push_back(fix);
+      node.sigma_enu.push_back(markov ? c.gnss_model.white_sigma_enu_m[fix] : g.sigma_enu_m);
+    }
+    if (residuals.empty()) continue;
+    const int error_blocks = static_cast<int>(node.blocks.size()) - 5;
+    auto* factor = new GnssNodeFactor(std::move(residuals), gnss_loss, error_blocks);
+    node.factor = factor;
+    node.id = P.AddResidualBlock(factor, nullptr, node.blocks);
+    b.gnss_fixes += static_cast<int>(node.fixes.size());
+    b.gnss.push_back(std::move(node));
+  }
+  return b;
+}
+
+void DropRejectedFixes(const std::vector<bool>& rejected, ceres::LossFunction* gnss_loss, BuiltProblem* b) {
+  std::vector<BuiltProblem::Gnss> kept;
+  kept.reserve(b->gnss.size());
+  for (BuiltProblem::Gnss& node : b->gnss) {
+    const bool touched = std::any_of(node.fixes.begin(), node.fixes.end(), [&](size_t f) { return rejected[f]; });
+    if (!touched) {
+      kept.push_back(std::move(node));
+      continue;
+    }
+    std::vector<GnssResidual> residuals;
+    BuiltProblem::Gnss replacement{nullptr, nullptr, node.blocks, {}, {}};
+    for (size_t i = 0; i < node.fixes.size(); ++i) {
+      if (rejected[node.fixes[i]]) continue;
+      residuals.push_back(node.factor->fixes()[i]);
+      replacement.fixes.push_back(node.fixes[i]);
+      replacement.sigma_enu.push_back(node.sigma_enu[i]);
+    }
+    b->gnss_fixes -= static_cast<int>(node.fixes.size() - replacement.fixes.size());
+    b->problem->RemoveResidualBlock(node.id);  // deletes node.factor
+    if (residuals.empty()) continue;
+    auto* factor = new GnssNodeFactor(std::move(residuals), gnss_loss, static_cast<int>(node.blocks.size()) - 5);
+    replacement.factor = factor;
+    replacement.id = b->problem->AddResidualBlock(factor, nullptr, replacement.blocks);
+    kept.push_back(std::move(replacement));
+  }
+  b->gnss = std::move(kept);
+}
+
+}  // namespace ldvcal::smoother

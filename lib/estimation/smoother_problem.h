@@ -1,0 +1,141 @@
+#pragma once
+/// \file
+/// The smoother's problem assembly (internal to lib/estimation): the node layout, the sensor
+/// data of each node interval, the parameter blocks Ceres estimates, and the building of the
+/// residual blocks from them (docs/smoother.md §2-§6). smoother.cpp runs the passes over it,
+/// smoother_covariance.cpp computes the static parameters' covariance, smoother_outputs.cpp
+/// reads the solution back. Frames as in the factors: e (ECEF) for the states, ENU per fix for
+/// the DGPS residuals and the correlated DGPS error states.
+
+#include <ceres/ceres.h>
+
+#include <Eigen/Core>
+#include <array>
+#include <chrono>
+#include <memory>
+#include <optional>
+#include <utility>
+#include <vector>
+
+#include "ldvcal/estimation/ecef_state.h"
+#include "ldvcal/estimation/gnss_factor.h"
+#include "ldvcal/estimation/imu_factor.h"
+#include "ldvcal/estimation/ldv_factor.h"
+#include "ldvcal/estimation/preintegration.h"
+#include "ldvcal/estimation/smoother.h"
+#include "ldvcal/io/dataset.h"
+
+namespace ldvcal::smoother {
+
+using Clock = std::chrono::steady_clock;
+inline double SecondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// Times closer than this are the same instant (data are on a common time base, us resolution).
+constexpr double kSameTime_s = 1e-7;
+
+/// Which IMU samples are nodes.
+struct NodeLayout {
+  std::vector<size_t> imu_index;
+  std::vector<double> time_s;
+  double nominal_dt_s = 0.01;
+};
+NodeLayout MakeLayout(const std::vector<ImuSample>& imu, double interval_s);
+
+/// Everything the factors of one node interval need from the sensor data.
+struct IntervalData {
+  PreintegratedImu imu;  // node k -> k+1 (absent for the last node)
+  LdvBeamSums beam[2];   // frequency mode: beams 1, 2; speed mode: beam[0]
+  // Fix index and GnssResidual::Displacement at it (what the preintegration to it gives).
+  std::vector<std::pair<size_t, GnssResidual>> gnss;
+};
+
+struct SensorTimes {
+  std::vector<double> ldv_s, gnss_s;
+  double ldv_nominal_dt_s = 0.01;  // median spacing of the LDV rows
+};
+SensorTimes MakeSensorTimes(const Dataset& d);
+
+bool InStatic(const AlignmentConfig& a, double t);
+
+/// Preintegrates every node interval at the biases (bg, ba) and collects its LDV sums and fixes.
+std::vector<IntervalData> PreintegrateAll(const Dataset& d, const NodeLayout& layout, const SensorTimes& times,
+                                          const Eigen::Vector3d& bg, const Eigen::Vector3d& ba,
+                                          const SmootherOptions& o);
+
+/// The values Ceres estimates.
+struct Parameters {
+  std::vector<std::array<double, 4>> q;  // q_e_b [x, y, z, w]
+  std::vector<std::array<double, 3>> v, p;
+  std::vector<std::array<double, 3>> bg, ba;  // one entry (constant) or one per node
+  /// The correlated (Gauss-Markov) DGPS error at each node, ENU, m; empty under the white model.
+  std::vector<std::array<double, 3>> gnss_error;
+  std::array<double, 3> misalignment{};       // heading, pitch, roll (rad)
+  std::array<double, 2> tilt{};               // mean error, half difference (rad)
+  std::array<double, 3> lever{};              // LDV lever arm in b (m)
+  std::array<double, 1> time_offset{};        // LDV time offset tau_L (s)
+  double* Bg(size_t k) { return bg.size() == 1 ? bg[0].data() : bg[k].data(); }
+  double* Ba(size_t k) { return ba.size() == 1 ? ba[0].data() : ba[k].data(); }
+};
+
+inline Eigen::Vector3d Vec(const std::array<double, 3>& a) { return {a[0], a[1], a[2]}; }
+EcefNavState NodeState(const Parameters& x, const Eigen::Vector3d& origin, size_t k, double t);
+
+/// The DGPS error model of one build: white only, or white plus a first-order Gauss-Markov
+/// process per ENU axis carried by error states at the nodes (gauss_markov.h).
+struct GnssNoiseModel {
+  bool markov = false;
+  Eigen::Vector3d markov_sigma_enu_m = Eigen::Vector3d::Zero();
+  double markov_tau_s = 60.0;
+  /// The white part's 1-sigma at the median total sigma of gnss.csv, ENU, m, where estimated
+  /// (each fix's then scales with its own total); empty: the total less the Gauss-Markov part.
+  std::optional<Eigen::Vector3d> white_sigma_at_median_enu_m;
+  Eigen::Vector3d median_total_sigma_enu_m = Eigen::Vector3d::Ones();
+  /// Per fix: the white 1-sigma each fix is whitened with (plus what the bridge leaves), ENU, m.
+  std::vector<Eigen::Vector3d> white_sigma_enu_m;
+};
+
+/// One assembled problem and what is needed to read its residuals back.
+struct BuiltProblem {
+  std::unique_ptr<ceres::Problem> problem;
+  struct Imu { ceres::ResidualBlockId id; const ImuFactor* factor; std::vector<double*> blocks; };
+  struct Ldv { ceres::ResidualBlockId id; double sigma_mean[3]; int n_res; size_t node; };  // sigma 0: unused
+  // One residual block per node with all its fixes (GnssNodeFactor, 3 rows per fix).
+  struct Gnss {
+    ceres::ResidualBlockId id;
+    const GnssNodeFactor* factor;
+    std::vector<double*> blocks;           // node k's 5 blocks (+ the error states of k, k + 1)
+    std::vector<size_t> fixes;             // indices into Dataset::gnss, in the factor's order
+    std::vector<Eigen::Vector3d> sigma_enu;  // the white sigma each fix is whitened with
+  };
+  std::vector<Imu> imu;
+  std::vector<Ldv> ldv;
+  std::vector<Gnss> gnss;
+  int gnss_fixes = 0;
+  int ldv_epochs = 0;
+};
+
+struct Context {
+  const Dataset& d;
+  const SmootherOptions& options;
+  const NodeLayout& layout;
+  Eigen::Vector3d origin;
+  std::vector<Eigen::Vector3d> fixes_e;  // DGPS antenna positions, ECEF
+  std::vector<Eigen::Matrix3d> gnss_whitening;  // GnssResidual::Whitening of each fix (white sigma)
+  GnssNoiseModel gnss_model;
+  double sigma_f_hz = 1.0;
+};
+
+/// The whitening of every fix under `model` (its white sigma), into c->gnss_whitening.
+void SetGnssWhitening(Context* c);
+
+/// Builds the whole problem at the current values of *x (gravitation at the node positions).
+BuiltProblem BuildProblem(const Context& c, const std::vector<IntervalData>& intervals,
+                          const std::vector<bool>& rejected, Parameters* x, ceres::Manifold* so3,
+                          ceres::LossFunction* gnss_loss, std::vector<std::unique_ptr<ceres::Manifold>>* manifolds);
+
+/// Removes newly rejected DGPS fixes from an assembled problem: each node block that lost a fix
+/// is replaced by one without it (dropped if none is left). The other factors, their
+/// linearisation and the problem's structure stay, so only the outlier pass is redone.
+void DropRejectedFixes(const std::vector<bool>& rejected, ceres::LossFunction* gnss_loss, BuiltProblem* b);
+
+}  // namespace ldvcal::smoother
