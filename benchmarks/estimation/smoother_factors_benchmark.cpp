@@ -1,5 +1,6 @@
 // Micro-benchmarks of the smoother's hot paths: preintegration per IMU sample (with and without
-// Jacobians and covariance), and each factor's evaluation with all Jacobians.
+// Jacobians and covariance; "with" includes the bias and scale-factor Jacobians), and each
+// factor's evaluation with all Jacobians (with and without the IMU scale-factor blocks).
 #include <benchmark/benchmark.h>
 
 #include <Eigen/Geometry>
@@ -51,18 +52,20 @@ void BM_PreintegrationPerSample(benchmark::State& state) {
 }
 BENCHMARK(BM_PreintegrationPerSample)->Arg(1)->Arg(0);
 
-void BM_ImuFactorWithJacobians(benchmark::State& state) {
+void RunImuFactor(benchmark::State& state, bool with_scale_factors) {
   const PreintegratedImu pre = OneSecond();
   const GravitationLinearization g = GravitationLinearization::At(kOrigin, Eigen::Vector3d::Zero());
-  ImuFactor factor(pre, kOrigin, g, g);
+  ImuFactor factor(pre, kOrigin, g, g, with_scale_factors);
   Eigen::Quaterniond q0 = Eigen::Quaterniond::Identity(), q1 = q0;
   Eigen::Vector3d v0(1, 2, 3), p0 = Eigen::Vector3d::Zero(), v1 = v0, p1(1, 2, 3), bg = Eigen::Vector3d::Zero(), ba = bg;
-  const double* x[] = {q0.coeffs().data(), v0.data(), p0.data(), q1.coeffs().data(), v1.data(), p1.data(), bg.data(), ba.data()};
+  Eigen::Vector3d sg(1e-5, -2e-5, 3e-5), sa(2e-5, 1e-5, -1e-5);
+  const double* x[] = {q0.coeffs().data(), v0.data(), p0.data(), q1.coeffs().data(), v1.data(),
+                       p1.data(),          bg.data(), ba.data(), sg.data(),          sa.data()};
   double r[9];
-  std::vector<double> storage(9 * 4 * 2 + 9 * 3 * 6);
-  double* J[8];
+  std::vector<double> storage(9 * 4 * 2 + 9 * 3 * 8);
+  double* J[10];
   double* next = storage.data();
-  for (int b = 0; b < 8; ++b) {
+  for (int b = 0; b < 10; ++b) {
     J[b] = next;
     next += 9 * ((b == 0 || b == 3) ? 4 : 3);
   }
@@ -71,7 +74,13 @@ void BM_ImuFactorWithJacobians(benchmark::State& state) {
     benchmark::DoNotOptimize(r[0]);
   }
 }
+
+void BM_ImuFactorWithJacobians(benchmark::State& state) { RunImuFactor(state, false); }
 BENCHMARK(BM_ImuFactorWithJacobians);
+
+// The same with the scale-factor blocks s_g, s_a (10 blocks).
+void BM_ImuFactorWithScaleFactors(benchmark::State& state) { RunImuFactor(state, true); }
+BENCHMARK(BM_ImuFactorWithScaleFactors);
 
 // One LDV interval of 100 epochs per beam (the smoother's 1-s nodes at 100 Hz).
 LdvFrequencyResidual OneLdvInterval(bool use_time_offset) {
@@ -90,18 +99,22 @@ LdvFrequencyResidual OneLdvInterval(bool use_time_offset) {
 
 // Evaluates `cost` with Jacobians of all blocks, or (constant_lever_and_offset) with nullptr for
 // the lever arm and time offset, as Ceres passes them when those blocks are held constant.
+// The cost function's blocks (8, or 10 with the scale factors) come from parameter_block_sizes().
 void RunLdvFactor(benchmark::State& state, const ceres::CostFunction& cost, bool constant_lever_and_offset) {
   Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
   Eigen::Vector3d v(1, 20, 0), bg = Eigen::Vector3d::Zero(), ba = bg, mis(0.01, 0.005, 0.0), lever(0, 0.8, -0.3);
+  Eigen::Vector3d sg(1e-5, -2e-5, 3e-5), sa(2e-5, 1e-5, -1e-5);
   Eigen::Vector2d tilt(0.01, 0.0);
   double offset = 0.02;
-  const double* x[] = {q.coeffs().data(), v.data(), bg.data(), ba.data(), mis.data(), tilt.data(), lever.data(), &offset};
+  const double* x[] = {q.coeffs().data(),   v.data(),     bg.data(), ba.data(), mis.data(),
+                       tilt.data(),         lever.data(), &offset,   sg.data(), sa.data()};
   double r[3];
-  std::vector<double> storage(3 * 22);
-  const int sizes[] = {4, 3, 3, 3, 3, 2, 3, 1};
-  double* J[8];
+  std::vector<double> storage(3 * 28);
+  const int sizes[] = {4, 3, 3, 3, 3, 2, 3, 1, 3, 3};
+  const int blocks = static_cast<int>(cost.parameter_block_sizes().size());
+  double* J[10];
   double* next = storage.data();
-  for (int b = 0; b < 8; ++b) {
+  for (int b = 0; b < blocks; ++b) {
     J[b] = next;
     next += 3 * sizes[b];
   }
@@ -127,6 +140,16 @@ void BM_LdvFactorAutoDiffWithJacobians(benchmark::State& state) {
   RunLdvFactor(state, *cost, false);
 }
 BENCHMARK(BM_LdvFactorAutoDiffWithJacobians)->Arg(0)->Arg(1);
+
+// With the IMU scale-factor blocks s_g, s_a (sums carrying their Jacobians), analytic; the
+// smoother's usual case of lever arm and time offset constant, no offset term.
+void BM_LdvFactorWithScaleFactors(benchmark::State& state) {
+  LdvFrequencyResidual res = OneLdvInterval(false);
+  res.with_scale_factors = true;
+  std::unique_ptr<ceres::CostFunction> cost(LdvFrequencyResidual::Create(res));
+  RunLdvFactor(state, *cost, true);
+}
+BENCHMARK(BM_LdvFactorWithScaleFactors);
 
 // The smoother's usual case: lever arm and time offset constant (their Jacobians nullptr), no
 // offset term. state.range(0): 0 = analytic, 1 = autodiff.

@@ -9,7 +9,11 @@
 // (getrusage RUSAGE_CHILDREN ru_maxrss = the child's VmHWM) is its own. Prints a Markdown table
 // and writes CSV.
 //
-//   whole_drive_growth [--hours 1,2,5,10] [--no-paper-sim] [--threads T] [--csv FILE] [--keep]
+//   whole_drive_growth [--hours 1,2,5,10] [--no-paper-sim] [--realistic] [--threads T] [--csv FILE] [--keep]
+//
+// --realistic: the drives carry the `realistic` scenario's error processes (DGPS Gauss-Markov
+// error, bias instability, scale factors, proportional LDV noise) undeclared, so the smoother
+// estimates the correlated DGPS error (its default kAuto) as `ldvcal calibrate` would.
 //
 // --threads: the smoother's num_threads and the reading's (default 1, so that wall ~ CPU on a
 // loaded machine; the filter is single-threaded). Both read as `ldvcal calibrate` does, without
@@ -43,8 +47,8 @@ using Clock = std::chrono::steady_clock;
 double Since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 // paper-sim's drive cut or extended to `hours` in all (static period included); 0 = paper-sim.
-ldvcal::sim::Scenario GrowthScenario(double hours) {
-  ldvcal::sim::Scenario s = ldvcal::sim::PaperSimScenario();
+ldvcal::sim::Scenario GrowthScenario(double hours, bool realistic) {
+  ldvcal::sim::Scenario s = realistic ? ldvcal::sim::RealisticScenario() : ldvcal::sim::PaperSimScenario();
   if (hours <= 0.0) return s;
   s.name = "paper-sim-like " + std::to_string(hours) + " h";
   const std::vector<ldvcal::sim::DriveSegment> paper = s.drive.segments;
@@ -114,13 +118,13 @@ std::map<std::string, double> ParseKeyValues(const std::string& text) {
 }
 
 // Child: one job, results as "key value" lines on stdout.
-int Child(const std::string& job, double hours, const std::string& dir, int threads) {
+int Child(const std::string& job, double hours, const std::string& dir, int threads, bool realistic) {
   if (job == "simulate") {
     const auto t0 = Clock::now();
     ldvcal::sim::SimulationOptions so;
     so.threads = threads;
     ldvcal::sim::SimulationReport report;
-    const ldvcal::Dataset d = ldvcal::sim::Simulate(GrowthScenario(hours), 1, {}, &report, so);
+    const ldvcal::Dataset d = ldvcal::sim::Simulate(GrowthScenario(hours, realistic), 1, {}, &report, so);
     const double t_sim = Since(t0);
     const auto t1 = Clock::now();
     ldvcal::WriteDataset(dir, d);
@@ -156,11 +160,11 @@ int Child(const std::string& job, double hours, const std::string& dir, int thre
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc == 6 && std::string(argv[1]) == "--child") {
-    return Child(argv[2], std::stod(argv[3]), argv[4], std::stoi(argv[5]));
+  if (argc == 7 && std::string(argv[1]) == "--child") {
+    return Child(argv[2], std::stod(argv[3]), argv[4], std::stoi(argv[5]), std::string(argv[6]) == "realistic");
   }
   std::vector<double> hours = {1, 2, 5, 10};
-  bool paper_sim = true, keep = false;
+  bool paper_sim = true, keep = false, realistic = false;
   int threads = 1;
   std::string csv_path = "whole_drive_growth.csv";
   for (int i = 1; i < argc; ++i) {
@@ -172,6 +176,8 @@ int main(int argc, char** argv) {
       while (std::getline(list, item, ',')) hours.push_back(std::stod(item));
     } else if (a == "--no-paper-sim") {
       paper_sim = false;
+    } else if (a == "--realistic") {
+      realistic = true;
     } else if (a == "--threads" && i + 1 < argc) {
       threads = std::stoi(argv[++i]);
     } else if (a == "--csv" && i + 1 < argc) {
@@ -179,7 +185,7 @@ int main(int argc, char** argv) {
     } else if (a == "--keep") {
       keep = true;
     } else {
-      std::fprintf(stderr, "usage: %s [--hours 1,2,5,10] [--no-paper-sim] [--threads T] [--csv FILE] [--keep]\n",
+      std::fprintf(stderr, "usage: %s [--hours 1,2,5,10] [--no-paper-sim] [--realistic] [--threads T] [--csv FILE] [--keep]\n",
                    argv[0]);
       return 2;
     }
@@ -198,11 +204,13 @@ int main(int argc, char** argv) {
   for (double h : hours) {
     const std::string dir = (root / (h <= 0.0 ? std::string("paper-sim") : std::to_string(int(h)) + "h")).string();
     const std::string hs = std::to_string(h), ts = std::to_string(threads);
+    const std::string base = realistic ? "realistic" : "paper-sim";
     Rusage sim_usage, smoother_usage, filter_usage;
-    const auto sim = ParseKeyValues(RunChild({argv[0], "--child", "simulate", hs, dir, ts}, &sim_usage));
-    const auto sm = ParseKeyValues(RunChild({argv[0], "--child", "smoother", hs, dir, ts}, &smoother_usage));
-    const auto kf = ParseKeyValues(RunChild({argv[0], "--child", "filter", hs, dir, ts}, &filter_usage));
-    const std::string name = h <= 0.0 ? "paper-sim" : "paper-sim-like";
+    const auto sim = ParseKeyValues(RunChild({argv[0], "--child", "simulate", hs, dir, ts, base}, &sim_usage));
+    const auto sm = ParseKeyValues(RunChild({argv[0], "--child", "smoother", hs, dir, ts, base}, &smoother_usage));
+    const auto kf = ParseKeyValues(RunChild({argv[0], "--child", "filter", hs, dir, ts, base}, &filter_usage));
+    const std::string name = (h <= 0.0 ? std::string("paper-sim") : std::string("paper-sim-like")) +
+                             (realistic ? " (realistic errors)" : "");
     const double length_h = sim.at("duration_s") / 3600.0;
     const double ratio = smoother_usage.cpu_s / filter_usage.cpu_s;
     std::printf("| %s | %.2f h | %.0f | smoother | %.2f s | %.2f s | %.2f s (%.0f) | %.2f s | | %.2f s | %.2f s | "

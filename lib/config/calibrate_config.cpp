@@ -174,9 +174,11 @@ struct KeySpec {
 };
 
 const std::vector<std::string> kInitializationNames = {"kf", "dgps"};
-const std::vector<std::string> kBiasModelNames = {"constant", "random_walk"};
+const std::vector<std::string> kBiasModelNames = {"constant", "random_walk", "gauss_markov", "auto"};
+const SmootherBiasModel kBiasModels[] = {SmootherBiasModel::kConstant, SmootherBiasModel::kRandomWalk,
+                                         SmootherBiasModel::kGaussMarkov, SmootherBiasModel::kAuto};
 const std::vector<std::string> kLossNames = {"none", "huber", "cauchy"};
-const std::vector<std::string> kGnssModelNames = {"white", "gauss-markov", "auto"};
+const std::vector<std::string> kGnssModelNames = {"white", "gauss_markov", "auto"};
 
 // The table. The order is docs/configuration.md's.
 const std::vector<KeySpec>& Specs() {
@@ -230,11 +232,12 @@ const std::vector<KeySpec>& Specs() {
                  nullptr});
     s.push_back({"smoother.bias_model", "-",
                  [](const Reader& r, const YAML::Node& v, const std::string& k, CalibrateConfig* c) {
-                   c->smoother.bias_model = r.Choice(v, k, kBiasModelNames) == 0 ? SmootherBiasModel::kConstant
-                                                                                 : SmootherBiasModel::kRandomWalk;
+                   c->smoother.bias_model = kBiasModels[r.Choice(v, k, kBiasModelNames)];
                  },
                  [](const CalibrateConfig& c, const SensorConfig&) {
-                   return kBiasModelNames[c.smoother.bias_model == SmootherBiasModel::kConstant ? 0 : 1];
+                   size_t i = 0;
+                   while (kBiasModels[i] != c.smoother.bias_model) ++i;
+                   return kBiasModelNames[i];
                  },
                  nullptr});
     smoother_number("smoother.gyro_bias_random_walk_radps_per_sqrts", "rad/s/sqrt(s)",

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
+#include <thread>
 
 namespace ldvcal::smoother {
 
@@ -102,6 +104,15 @@ double GoldenMinimum(F f, double a, double b, int iterations) {
   return 0.5 * (a + b);
 }
 
+/// f(a) for the three axes, axis 2 on a second thread (the axes are independent; each call
+/// writes only its own axis' results).
+void ForEachAxis(const std::function<void(int)>& f) {
+  std::thread other([&f] { f(2); });
+  f(0);
+  f(1);
+  other.join();
+}
+
 }  // namespace
 
 GaussMarkovFit FitGaussMarkovPlusWhite(const std::vector<double>& time_s, const std::vector<double> series[3],
@@ -128,12 +139,12 @@ GaussMarkovFit FitGaussMarkovPlusWhite(const std::vector<double>& time_s, const 
   for (int sweep = 0; sweep < 2; ++sweep) {
     log_tau = GoldenMinimum(
         [&](double lt) {
-          double sum = 0.0;
-          for (int a = 0; a < 3; ++a) sum += axis_nll(a, rho(a), std::exp(lt));
-          return sum;
+          double nll[3];
+          ForEachAxis([&](int a) { nll[a] = axis_nll(a, rho(a), std::exp(lt)); });
+          return nll[0] + nll[1] + nll[2];
         },
         std::log(min_tau_s), std::log(max_tau_s), kIterations);
-    for (int a = 0; a < 3; ++a) {
+    ForEachAxis([&](int a) {
       rho(a) = GoldenMinimum([&](double r) { return axis_nll(a, r, std::exp(log_tau)); }, 1e-4, 1.0 - 1e-4, kIterations);
       const double base = var(a);
       const double log_scale = GoldenMinimum(
@@ -145,7 +156,7 @@ GaussMarkovFit FitGaussMarkovPlusWhite(const std::vector<double>& time_s, const 
           },
           -1.0, 1.0, kIterations);
       var(a) = base * std::exp(log_scale);
-    }
+    });
   }
   fit.tau_s = std::exp(log_tau);
   for (int a = 0; a < 3; ++a) {
@@ -160,19 +171,21 @@ GaussMarkovFit FitGaussMarkovPlusWhite(const std::vector<double>& time_s, const 
     return GaussMarkovPlusWhiteNll(time_s, series[a], std::exp(lm), std::exp(lw), std::exp(lt));
   };
   Eigen::Matrix<double, 7, 7> H = Eigen::Matrix<double, 7, 7>::Zero();
-  for (int a = 0; a < 3; ++a) {
+  double tau_tau[3];  // each axis' share of H(6, 6), summed after the threads
+  ForEachAxis([&](int a) {
     const double lm = std::log(fit.markov_sigma(a)), lw = std::log(fit.white_sigma(a)), lt = log_tau;
     const double f0 = f(a, lm, lw, lt);
     H(a, a) = (f(a, lm + h, lw, lt) - 2.0 * f0 + f(a, lm - h, lw, lt)) / (h * h);
     H(3 + a, 3 + a) = (f(a, lm, lw + h, lt) - 2.0 * f0 + f(a, lm, lw - h, lt)) / (h * h);
-    H(6, 6) += (f(a, lm, lw, lt + h) - 2.0 * f0 + f(a, lm, lw, lt - h)) / (h * h);
+    tau_tau[a] = (f(a, lm, lw, lt + h) - 2.0 * f0 + f(a, lm, lw, lt - h)) / (h * h);
     H(a, 3 + a) = H(3 + a, a) = (f(a, lm + h, lw + h, lt) - f(a, lm + h, lw - h, lt) - f(a, lm - h, lw + h, lt) +
                                  f(a, lm - h, lw - h, lt)) / (4.0 * h * h);
     H(a, 6) = H(6, a) = (f(a, lm + h, lw, lt + h) - f(a, lm + h, lw, lt - h) - f(a, lm - h, lw, lt + h) +
                          f(a, lm - h, lw, lt - h)) / (4.0 * h * h);
     H(3 + a, 6) = H(6, 3 + a) = (f(a, lm, lw + h, lt + h) - f(a, lm, lw + h, lt - h) - f(a, lm, lw - h, lt + h) +
                                  f(a, lm, lw - h, lt - h)) / (4.0 * h * h);
-  }
+  });
+  H(6, 6) = tau_tau[0] + tau_tau[1] + tau_tau[2];
   const Eigen::Matrix<double, 7, 7> C = H.ldlt().solve(Eigen::Matrix<double, 7, 7>::Identity());
   for (int a = 0; a < 3; ++a) {
     fit.markov_sigma_sigma(a) = fit.markov_sigma(a) * std::sqrt(std::max(0.0, C(a, a)));

@@ -23,8 +23,15 @@ void GravitationWeights(double T, const Eigen::Matrix3d& W, Eigen::Matrix3d* K_v
 }  // namespace
 
 ImuFactor::ImuFactor(const PreintegratedImu& pre, const Eigen::Vector3d& origin_e_m,
-                     const GravitationLinearization& grav_k, const GravitationLinearization& grav_k1)
-    : pre_(pre), origin_e_m_(origin_e_m), grav_k_(grav_k), grav_k1_(grav_k1) {
+                     const GravitationLinearization& grav_k, const GravitationLinearization& grav_k1,
+                     bool with_scale_factors)
+    : pre_(pre), with_scale_factors_(with_scale_factors), origin_e_m_(origin_e_m), grav_k_(grav_k), grav_k1_(grav_k1) {
+  set_num_residuals(kNumResiduals);
+  *mutable_parameter_block_sizes() = {4, 3, 3, 4, 3, 3, 3, 3};
+  if (with_scale_factors_) {
+    mutable_parameter_block_sizes()->push_back(3);
+    mutable_parameter_block_sizes()->push_back(3);
+  }
   const double T = pre_.dt_s;
   const Eigen::Vector3d w = EarthRate_e();
   W_ = Skew(w);
@@ -58,10 +65,16 @@ bool ImuFactor::Evaluate(double const* const* x, double* residuals, double** jac
 
   const Eigen::Vector3d dbg = bg - pre_.gyro_bias_lin_radps;
   const Eigen::Vector3d dba = ba - pre_.accel_bias_lin_mps2;
-  const Eigen::Vector3d rot_corr = pre_.d_R_d_bg * dbg;
+  Eigen::Vector3d rot_corr = pre_.d_R_d_bg * dbg;
+  Eigen::Vector3d dv_hat = pre_.delta_v_mps + pre_.d_v_d_bg * dbg + pre_.d_v_d_ba * dba;
+  Eigen::Vector3d dp_hat = pre_.delta_p_m + pre_.d_p_d_bg * dbg + pre_.d_p_d_ba * dba;
+  if (with_scale_factors_) {  // first order at s = 0, as the biases (preintegration.h)
+    const Eigen::Map<const Eigen::Vector3d> sg(x[8]), sa(x[9]);
+    rot_corr += pre_.d_R_d_sg * sg;
+    dv_hat += pre_.d_v_d_sg * sg + pre_.d_v_d_sa * sa;
+    dp_hat += pre_.d_p_d_sg * sg + pre_.d_p_d_sa * sa;
+  }
   const Eigen::Matrix3d dR_hat = pre_.delta_R * ExpSO3(rot_corr);
-  const Eigen::Vector3d dv_hat = pre_.delta_v_mps + pre_.d_v_d_bg * dbg + pre_.d_v_d_ba * dba;
-  const Eigen::Vector3d dp_hat = pre_.delta_p_m + pre_.d_p_d_bg * dbg + pre_.d_p_d_ba * dba;
 
   const Eigen::Vector3d G_k = grav_k_.Evaluate<double>(p_k);
   const Eigen::Vector3d G_k1 = grav_k1_.Evaluate<double>(p_k1);
@@ -135,6 +148,20 @@ bool ImuFactor::Evaluate(double const* const* x, double* residuals, double** jac
     J.block<3, 3>(3, 0) = -pre_.d_v_d_ba;
     J.block<3, 3>(6, 0) = -pre_.d_p_d_ba;
     Eigen::Map<RowMajor93>{jacobians[7]} = sqrt_info_ * J;
+  }
+  if (!with_scale_factors_) return true;
+  if (jacobians[8] != nullptr) {  // gyro scale factor: rot_corr = d_R_d_bg db_g + d_R_d_sg s_g
+    J93 J;
+    J.block<3, 3>(0, 0) = -Jr_inv * Q.transpose() * RightJacobianSO3(rot_corr) * pre_.d_R_d_sg;
+    J.block<3, 3>(3, 0) = -pre_.d_v_d_sg;
+    J.block<3, 3>(6, 0) = -pre_.d_p_d_sg;
+    Eigen::Map<RowMajor93>{jacobians[8]} = sqrt_info_ * J;
+  }
+  if (jacobians[9] != nullptr) {  // accelerometer scale factor
+    J93 J = J93::Zero();
+    J.block<3, 3>(3, 0) = -pre_.d_v_d_sa;
+    J.block<3, 3>(6, 0) = -pre_.d_p_d_sa;
+    Eigen::Map<RowMajor93>{jacobians[9]} = sqrt_info_ * J;
   }
   return true;
 }

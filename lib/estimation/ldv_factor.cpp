@@ -1,6 +1,8 @@
 #include "ldvcal/estimation/ldv_factor.h"
 
 #include <cmath>
+#include <cstdint>
+#include <vector>
 
 #include "ldvcal/estimation/so3_manifold.h"
 #include "ldvcal/math/rotation.h"
@@ -14,6 +16,10 @@ LdvEpochTerms::LdvEpochTerms(const LdvEpoch& e) : tau_s(e.tau_s), omega_ib(e.ome
   // d(Exp(-J db) Delta R^T Delta v)/d b_g = [Delta R^T Delta v]x J + Delta R^T d_v_d_bg.
   d_dRtdv_d_bg = Skew(dRt_dv) * e.d_R_d_bg + dRt * e.d_v_d_bg;
   d_dRtdv_d_ba = dRt * e.d_v_d_ba;
+  // The same for the scale factors, and d(Exp(-J s) Delta R^T)/d s_i = -[J e_i]x Delta R^T.
+  d_dRtdv_d_sg = Skew(dRt_dv) * e.d_R_d_sg + dRt * e.d_v_d_sg;
+  d_dRtdv_d_sa = dRt * e.d_v_d_sa;
+  for (int i = 0; i < 3; ++i) d_dRt_d_sg[i] = -Skew(e.d_R_d_sg.col(i)) * dRt;
 }
 
 void LdvAffineSums::Add(double w, const LdvEpochTerms& e) {
@@ -26,6 +32,12 @@ void LdvAffineSums::Add(double w, const LdvEpochTerms& e) {
   d_dRtdv_d_bg += w * e.d_dRtdv_d_bg;
   d_dRtdv_d_ba += w * e.d_dRtdv_d_ba;
   omega_ib += w * e.omega_ib;
+  d_dRtdv_d_sg += w * e.d_dRtdv_d_sg;
+  d_dRtdv_d_sa += w * e.d_dRtdv_d_sa;
+  for (int i = 0; i < 3; ++i) {
+    d_dRt_d_sg[i] += w * e.d_dRt_d_sg[i];
+    d_tau_dRt_d_sg[i] += (w * e.tau_s) * e.d_dRt_d_sg[i];
+  }
 }
 
 void LdvBeamSums::Add(double measured, const LdvEpochTerms& epoch, bool continues_run) {
@@ -76,9 +88,27 @@ struct RowGradient {
   Eigen::Vector3d v_bk = Eigen::Vector3d::Zero(), w_b = Eigen::Vector3d::Zero(), g_b = Eigen::Vector3d::Zero();
   Eigen::Vector3d dG_b = Eigen::Vector3d::Zero(), bg = Eigen::Vector3d::Zero(), ba = Eigen::Vector3d::Zero();
   Eigen::Vector3d mis = Eigen::Vector3d::Zero(), lever = Eigen::Vector3d::Zero();
+  Eigen::Vector3d sg = Eigen::Vector3d::Zero(), sa = Eigen::Vector3d::Zero();
   Eigen::Vector2d tilt = Eigen::Vector2d::Zero();
   double offset = 0.0;
 };
+
+/// The scale-factor part of AddAffineGradient (out of line: the factors without the scale
+/// factors keep their inlined hot path). hw = weight * h, hl = hw x l_b (nullptr: IMU origin).
+[[gnu::noinline]] void AddScaleFactorGradient(const LdvAffineSums& s, const Eigen::Vector3d& hw,
+                                              const LdvNodeTerms<double>& n, const Eigen::Vector3d* hl,
+                                              RowGradient* g) {
+  // D_sg s_g + D_sa s_a + sum_i s_g,i (A_i v_bk + B_i g_b) (ldv_factor.h, scale factors).
+  g->sg += s.d_dRtdv_d_sg.transpose() * hw;
+  g->sa += s.d_dRtdv_d_sa.transpose() * hw;
+  for (int i = 0; i < 3; ++i) {
+    g->sg[i] += hw.dot(s.d_dRt_d_sg[i] * n.v_bk + s.d_tau_dRt_d_sg[i] * n.g_b);
+    g->v_bk += n.sg[i] * (s.d_dRt_d_sg[i].transpose() * hw);
+    g->g_b += n.sg[i] * (s.d_tau_dRt_d_sg[i].transpose() * hw);
+  }
+  // omega_eb has - diag(sum omega_ib) s_g: h . (-(omega_ib o s_g) x l) = s_g . (omega_ib o (h x l)).
+  if (hl != nullptr) g->sg += s.omega_ib.cwiseProduct(*hl);
+}
 
 /// Adds to *g the gradient of weight * h . S(s), S = AffineOriginVelocitySum_b (with the lever
 /// term when lever_b != nullptr, else the IMU origin's sum). h: 3-vector in b. The lever arm's own
@@ -97,13 +127,18 @@ void AddAffineGradient(const LdvAffineSums& s, double weight, const Eigen::Vecto
   g->dG_b += (0.5 / c.interval_s) * (s.tau2_dRt.transpose() * hw);
   g->bg += s.d_dRtdv_d_bg.transpose() * hw;
   g->ba += s.d_dRtdv_d_ba.transpose() * hw;
-  if (lever_b == nullptr) return;
+  if (lever_b == nullptr) {
+    if (n.with_scale_factors) AddScaleFactorGradient(s, hw, n, nullptr, g);
+    return;
+  }
   // omega_eb x l = -[l]x omega_eb, omega_eb = omega_ib - W b_g - A w_b: h^T [l]x = (h x l)^T.
   const Eigen::Vector3d hl = hw.cross(*lever_b);
   g->w_b += s.dRt.transpose() * hl;
   g->bg += s.weight * hl;
+  if (n.with_scale_factors) AddScaleFactorGradient(s, hw, n, &hl, g);
   if (want_lever) {
-    const Eigen::Vector3d omega_eb = s.omega_ib - s.weight * n.bg - s.dRt * n.w_b;
+    Eigen::Vector3d omega_eb = s.omega_ib - s.weight * n.bg - s.dRt * n.w_b;
+    if (n.with_scale_factors) omega_eb -= n.sg.cwiseProduct(s.omega_ib);
     g->lever += hw.cross(omega_eb);  // d(h . omega_eb x l)/dl = (h x omega_eb)^T
   }
 }
@@ -118,9 +153,11 @@ struct FactorState {
   Eigen::Matrix3d dC_b_m[3];  // d C_b_m / d [heading, pitch, roll]
   bool want_mis, want_lever;
 
-  FactorState(const LdvIntervalContext& c, double const* const* x, bool use_time_offset, double** jacobians)
+  FactorState(const LdvIntervalContext& c, double const* const* x, bool use_time_offset, bool with_scale_factors,
+              double** jacobians)
       : context(c),
-        b(c, x[0], x[1], x[2], x[3], x[4], x[5]),
+        b(c, x[0], x[1], x[2], x[3], x[4], x[5], with_scale_factors ? x[8] : nullptr,
+          with_scale_factors ? x[9] : nullptr),
         lever_b(x[6]),
         time_offset(use_time_offset ? x[7] : nullptr),
         want_mis(jacobians != nullptr && jacobians[4] != nullptr),
@@ -224,16 +261,39 @@ void MapToBlocks(const FactorState& f, const RowGradient (&rows)[kRows], double 
     if (jacobians[6] != nullptr) J_lever.row(i) = rows[i].lever.transpose();
     if (jacobians[7] != nullptr) jacobians[7][i] = rows[i].offset;
   }
+  if (!n.with_scale_factors) return;
+  Eigen::Map<RowMajor3> J_sg{jacobians[8]}, J_sa{jacobians[9]};
+  for (int i = 0; i < kRows; ++i) {
+    if (jacobians[8] != nullptr) J_sg.row(i) = rows[i].sg.transpose();
+    if (jacobians[9] != nullptr) J_sa.row(i) = rows[i].sa.transpose();
+  }
+}
+
+/// The blocks of both factors: 8, then s_g [3], s_a [3] with the scale factors.
+std::vector<int32_t> LdvBlockSizes(bool with_scale_factors) {
+  std::vector<int32_t> sizes = {4, 3, 3, 3, 3, 2, 3, 1};
+  if (with_scale_factors) sizes.insert(sizes.end(), {3, 3});
+  return sizes;
 }
 
 }  // namespace
 
 ceres::CostFunction* LdvFrequencyResidual::Create(const LdvFrequencyResidual& r) { return new LdvFrequencyFactor(r); }
 
+LdvFrequencyFactor::LdvFrequencyFactor(const LdvFrequencyResidual& r) : r_(r) {
+  set_num_residuals(3);
+  *mutable_parameter_block_sizes() = LdvBlockSizes(r_.with_scale_factors);
+}
+
+LdvSpeedFactor::LdvSpeedFactor(const LdvSpeedResidual& r) : r_(r) {
+  set_num_residuals(2);
+  *mutable_parameter_block_sizes() = LdvBlockSizes(r_.with_scale_factors);
+}
+
 ceres::CostFunction* LdvSpeedResidual::Create(const LdvSpeedResidual& r) { return new LdvSpeedFactor(r); }
 
 bool LdvFrequencyFactor::Evaluate(double const* const* x, double* residual, double** jacobians) const {
-  const FactorState f(r_.context, x, r_.use_time_offset, jacobians);
+  const FactorState f(r_.context, x, r_.use_time_offset, r_.with_scale_factors, jacobians);
   const double k = 2.0 / r_.context.wavelength_m;
   RowGradient rows[3];  // zero: a beam without epochs has a zero residual and zero rows
   residual[2] = 0.0;
@@ -267,7 +327,7 @@ bool LdvFrequencyFactor::Evaluate(double const* const* x, double* residual, doub
 }
 
 bool LdvSpeedFactor::Evaluate(double const* const* x, double* residual, double** jacobians) const {
-  const FactorState f(r_.context, x, r_.use_time_offset, jacobians);
+  const FactorState f(r_.context, x, r_.use_time_offset, r_.with_scale_factors, jacobians);
   const LdvBeamSums& s = r_.sums;
   const BeamVelocities bv = Velocities(f, s);
   const Eigen::Vector3d& v_m = bv.v_m;

@@ -51,7 +51,20 @@ void ImuPreintegrator::Integrate(const ImuIncrement& cur, const ImuIncrement* pr
     r_.d_p_d_bg += r_.d_v_d_bg * dt - 0.5 * dt * R_wx * r_.d_R_d_bg;
     r_.d_v_d_ba -= dt * R;
     r_.d_v_d_bg -= R_wx * r_.d_R_d_bg;
-    r_.d_R_d_bg = dR_step.transpose() * r_.d_R_d_bg - RightJacobianSO3(phi) * dt;
+    const Eigen::Matrix3d Jr_phi = RightJacobianSO3(phi);
+    r_.d_R_d_bg = dR_step.transpose() * r_.d_R_d_bg - Jr_phi * dt;
+
+    // Scale-factor Jacobians at s = 0: the same recursion with d theta / d s_g = -diag(theta_meas)
+    // for d theta / d b_g = -I dt (and -diag(w_meas) for -I dt of the accelerometers), the
+    // two-sample and rotation-compensation terms left out of the Jacobians as for the biases.
+    const Eigen::Vector3d& theta_meas = cur.dtheta_rad;
+    const Eigen::Vector3d& w_meas = cur.dvel_mps;
+    const Eigen::Matrix3d R_w_meas = R * w_meas.asDiagonal();
+    r_.d_p_d_sa += r_.d_v_d_sa * dt - 0.5 * dt * R_w_meas;
+    r_.d_p_d_sg += r_.d_v_d_sg * dt - 0.5 * dt * R_wx * r_.d_R_d_sg;
+    r_.d_v_d_sa -= R_w_meas;
+    r_.d_v_d_sg -= R_wx * r_.d_R_d_sg;
+    r_.d_R_d_sg = dR_step.transpose() * r_.d_R_d_sg - Jr_phi * theta_meas.asDiagonal();
 
     // Covariance Sigma' = A Sigma A^T + noise, A = [[Phi,0,0],[M,I,0],[dt/2 M, dt I, I]],
     // Phi = dR_step^T, M = -R [w]x (Forster 2017 eq. 62), evaluated block by block.
@@ -85,8 +98,6 @@ void ImuPreintegrator::Integrate(const ImuIncrement& cur, const ImuIncrement* pr
     s_pp_.diagonal().array() += h * h * var_w;
   }
 
-  // Position over the interval: int_0^dt int_0^s R(u) f du ds with R(u) = I + [omega u]x is
-  // dt (w/2 + theta x w / 6) for constant rates (the 1/6, not the 1/4 of dt/2 * dv_b).
   // Position over the interval: int_0^dt int_0^s R(u) f du ds with R(u) = I + [omega u]x is
   // dt (w/2 + theta x w / 6) for constant rates (the 1/6, not the 1/4 of dt/2 * dv_b).
   r_.delta_p_m += r_.delta_v_mps * dt + dt * (R * (0.5 * w + theta.cross(w) / 6.0));

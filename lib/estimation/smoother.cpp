@@ -6,12 +6,12 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <limits>
 #include <memory>
 #include <utility>
 
 #include "ldvcal/core/error.h"
+#include "ldvcal/core/units.h"
 #include "ldvcal/estimation/gauss_markov.h"
 #include "ldvcal/estimation/kalman_calibrator.h"
 #include "ldvcal/estimation/residual_whiteness.h"
@@ -177,18 +177,22 @@ struct PassState {
   BuiltProblem built;
   So3RightManifold so3;
   std::unique_ptr<ceres::LossFunction> loss;
+  /// Fixes were rejected after the last solve and not yet solved without (resolve_outliers off).
+  bool pending_rejections = false;
 };
 
 /// The solve passes under one noise model: solve; reject DGPS outliers; re-linearise the
 /// preintegration at a new bias (Forster 2017 §VI.C) or the gravitation at moved nodes; solve
-/// again until nothing changes. The first pass always builds the problem afresh.
+/// again until nothing changes. The first pass always builds the problem afresh. Without
+/// `resolve_outliers` the fixes beyond the threshold are rejected but not solved without
+/// (s->pending_rejections): for a solve that another one will follow anyway.
 void SolvePasses(const Context& c, const SensorTimes& times, PassState* s, Parameters* x, SmootherRun* run,
-                 const std::function<void(double)>& report) {
+                 const std::function<void(double)>& report, bool resolve_outliers = true) {
   const SmootherOptions& o = c.options;
   const Dataset& d = c.d;
   const NodeLayout& layout = c.layout;
   const size_t n = layout.time_s.size();
-  const size_t n_bias = x->bg.size();
+  const size_t n_bias = std::max(x->bg.size(), x->ba.size());
   std::vector<IntervalData>& intervals = s->intervals;
   std::vector<bool>& rejected = s->rejected;
   BuiltProblem& built = s->built;
@@ -241,18 +245,16 @@ void SolvePasses(const Context& c, const SensorTimes& times, PassState* s, Param
     const Eigen::Vector3d ba_lin = intervals.front().imu.accel_bias_lin_mps2;
     bool relinearize = false;
     for (size_t k = 0; k < n_bias; ++k) {
-      relinearize |= (Vec(x->bg[k]) - bg_lin).cwiseAbs().maxCoeff() > o.relinearize_gyro_bias_radps;
-      relinearize |= (Vec(x->ba[k]) - ba_lin).cwiseAbs().maxCoeff() > o.relinearize_accel_bias_mps2;
+      relinearize |= (Vec(x->bg[std::min(k, x->bg.size() - 1)]) - bg_lin).cwiseAbs().maxCoeff() > o.relinearize_gyro_bias_radps;
+      relinearize |= (Vec(x->ba[std::min(k, x->ba.size() - 1)]) - ba_lin).cwiseAbs().maxCoeff() > o.relinearize_accel_bias_mps2;
     }
     if (relinearize && run->summary.relinearizations < kMaxRelinearizations) {
       t0 = Clock::now();
       // With per-node biases the preintegration is redone at the mean bias; the remaining
       // per-node differences are tiny and handled by the Jacobians.
       Eigen::Vector3d bg = Eigen::Vector3d::Zero(), ba = Eigen::Vector3d::Zero();
-      for (size_t k = 0; k < n_bias; ++k) {
-        bg += Vec(x->bg[k]) / double(n_bias);
-        ba += Vec(x->ba[k]) / double(n_bias);
-      }
+      for (const auto& b : x->bg) bg += Vec(b) / double(x->bg.size());
+      for (const auto& b : x->ba) ba += Vec(b) / double(x->ba.size());
       intervals = PreintegrateAll(d, layout, times, bg, ba, o);
       run->summary.time_preintegration_s += SecondsSince(t0);
       ++run->summary.relinearizations;
@@ -271,7 +273,9 @@ void SolvePasses(const Context& c, const SensorTimes& times, PassState* s, Param
     if (regravitate) ++run->summary.gravity_relinearizations;
     run->summary.max_node_move_m = moved_m;
     rebuild = relinearize || regravitate;
+    s->pending_rejections = new_rejections > 0 && !rebuild;
     if (new_rejections == 0 && !rebuild) break;
+    if (!resolve_outliers && !rebuild) break;
   }
 }
 
@@ -315,9 +319,24 @@ Parameters InitialParameters(const SmootherInitialGuess* guess, const SensorTime
     x.v[k] = {s.v_e_mps.x(), s.v_e_mps.y(), s.v_e_mps.z()};
     x.p[k] = {p.x(), p.y(), p.z()};
   }
-  const size_t n_bias = o.bias_model == SmootherBiasModel::kConstant ? 1 : n;
-  x.bg.assign(n_bias, {init.gyro_bias_radps.x(), init.gyro_bias_radps.y(), init.gyro_bias_radps.z()});
-  x.ba.assign(n_bias, {init.accel_bias_mps2.x(), init.accel_bias_mps2.y(), init.accel_bias_mps2.z()});
+  // Bias model per sensor: a wander where its instability is declared (kAuto, kGaussMarkov).
+  const ImuConfig& imu = d.config.imu;
+  const bool wander_model = o.bias_model == SmootherBiasModel::kAuto || o.bias_model == SmootherBiasModel::kGaussMarkov;
+  const bool correlation = imu.bias_correlation_s.value_or(0.0) > 0.0;
+  x.gyro_wander = wander_model && correlation && imu.gyro_bias_instability_radps.value_or(0.0) > 0.0;
+  x.accel_wander = wander_model && correlation && imu.accel_bias_instability_mps2.value_or(0.0) > 0.0;
+  const bool random_walk = o.bias_model == SmootherBiasModel::kRandomWalk;
+  const std::array<double, 3> bg0 = {init.gyro_bias_radps.x(), init.gyro_bias_radps.y(), init.gyro_bias_radps.z()};
+  const std::array<double, 3> ba0 = {init.accel_bias_mps2.x(), init.accel_bias_mps2.y(), init.accel_bias_mps2.z()};
+  x.bg.assign(random_walk || x.gyro_wander ? n : 1, bg0);
+  x.ba.assign(random_walk || x.accel_wander ? n : 1, ba0);
+  x.bg_turn_on = bg0;
+  x.ba_turn_on = ba0;
+  x.scale_factors = ScaleFactorsModelled(o, imu);
+  if (x.scale_factors) {
+    x.sg_prior_sigma = imu.gyro_scale_factor.value_or(0.0);
+    x.sa_prior_sigma = imu.accel_scale_factor.value_or(0.0);
+  }
   x.misalignment = {init.calibration.heading_misalignment_rad, init.calibration.pitch_misalignment_rad,
                     init.calibration.roll_misalignment_rad};
   const double half_diff = 0.5 * (init.calibration.tilt_error_beam1_rad - init.calibration.tilt_error_beam2_rad);
@@ -345,15 +364,17 @@ Eigen::Vector3d MedianTotalSigma(const Dataset& d) {
 /// The DGPS fixes' differences from the solved trajectory, predicted antenna position - fix, per
 /// ENU axis at the used fixes' epochs: under the Gauss-Markov model the trajectory follows the
 /// IMU and LDV at the scale of tau, so these are the DGPS error itself (white and correlated).
-void DgpsMinusTrajectory(const BuiltProblem& built, const Dataset& d, std::vector<double>* time_s,
-                         std::vector<double> series[3]) {
+void DgpsMinusTrajectory(const BuiltProblem& built, const Dataset& d, const std::vector<bool>& rejected,
+                         std::vector<double>* time_s, std::vector<double> series[3]) {
   std::vector<std::pair<double, Eigen::Vector3d>> rows;
   for (const auto& g : built.gnss) {
     for (size_t f = 0; f < g.fixes.size(); ++f) {
+      if (rejected[g.fixes[f]]) continue;  // rejected after the last solve
       const GnssResidual& fix = g.factor->fixes()[f];
       Eigen::Vector3d e = Eigen::Vector3d::Zero();
-      if (g.blocks.size() > 5) e += fix.error_weight_k * Eigen::Map<const Eigen::Vector3d>(g.blocks[5]);
-      if (g.blocks.size() > 6) e += fix.error_weight_k1 * Eigen::Map<const Eigen::Vector3d>(g.blocks[6]);
+      const int error_blocks = g.factor->num_error_blocks();
+      if (error_blocks >= 1) e += fix.error_weight_k * Eigen::Map<const Eigen::Vector3d>(g.blocks[5]);
+      if (error_blocks >= 2) e += fix.error_weight_k1 * Eigen::Map<const Eigen::Vector3d>(g.blocks[6]);
       // RawResidual = (predicted - fix + e) / sigma_white per axis.
       const Eigen::Vector3d diff = g.sigma_enu[f].cwiseProduct(g.factor->RawResidual(f, g.blocks.data())) - e;
       rows.emplace_back(d.gnss[g.fixes[f]].time_s, diff);
@@ -419,23 +440,19 @@ void SolveWithGnssModel(const SensorTimes& times, Context* c, PassState* s, Para
     m.markov_tau_s = o.gnss_markov_initial_tau_s;
   }
   x->gnss_error.assign(x->q.size(), {0.0, 0.0, 0.0});
+  // A round whose fit moves the values is solved again: its outlier re-solve would be wasted
+  // (the next build leaves the rejected fixes out); it is done after the last round instead.
+  const bool estimating = !declared && o.max_iterations > 0;
   GaussMarkovFit fit;
   bool settled = declared;
   std::vector<double> t_fix, series[3];
   for (int round = 0; round < o.gnss_model_max_rounds; ++round) {
     SetGnssWhitening(c);
-    SolvePasses(*c, times, s, x, run, report);
+    SolvePasses(*c, times, s, x, run, report, !estimating);
     ++run->summary.gnss_model_rounds;
-    if (declared || o.max_iterations == 0) break;
-    DgpsMinusTrajectory(s->built, c->d, &t_fix, series);
+    if (!estimating) break;
+    DgpsMinusTrajectory(s->built, c->d, s->rejected, &t_fix, series);
     fit = FitGaussMarkovPlusWhite(t_fix, series, o.gnss_markov_min_tau_s, o.gnss_markov_max_tau_s);
-    if (std::getenv("LDVCAL_DEBUG_GM")) {
-      std::fprintf(stderr, "round %d: used sigma %g %g %g tau %g -> fit %g %g %g white %g %g %g tau %g (rejected %d)\n",
-                   round, m.markov_sigma_enu_m(0), m.markov_sigma_enu_m(1), m.markov_sigma_enu_m(2), m.markov_tau_s,
-                   fit.markov_sigma(0), fit.markov_sigma(1), fit.markov_sigma(2), fit.white_sigma(0),
-                   fit.white_sigma(1), fit.white_sigma(2), fit.tau_s,
-                   int(std::count(s->rejected.begin(), s->rejected.end(), true)));
-    }
     const double d_tau = std::abs(fit.tau_s - m.markov_tau_s) / m.markov_tau_s;
     const double d_sigma =
         ((fit.markov_sigma - m.markov_sigma_enu_m).cwiseAbs().array() / m.markov_sigma_enu_m.array().max(1e-9))
@@ -445,6 +462,10 @@ void SolveWithGnssModel(const SensorTimes& times, Context* c, PassState* s, Para
     m.markov_tau_s = fit.tau_s;
     m.white_sigma_at_median_enu_m = fit.white_sigma;
     if (settled) break;
+  }
+  if (s->pending_rejections) {
+    SetGnssWhitening(c);
+    SolvePasses(*c, times, s, x, run, report);
   }
   run->summary.gnss_markov = true;
   const std::string source = declared ? "dataset.yaml" : "estimated";
@@ -465,6 +486,33 @@ void SolveWithGnssModel(const SensorTimes& times, Context* c, PassState* s, Para
                   run->summary.gnss_model_rounds, fit.tau_s);
     run->result.warnings.push_back(buf);
   }
+}
+
+/// The IMU and LDV noise-model values the build used, and where they came from, into the
+/// run's noise_model: what dataset.yaml (after calibrate --config) declares is modelled; what it
+/// leaves unknown is not, and says so.
+void NoteImuAndLdvModel(const Parameters& x, const Dataset& d, SmootherRun* run) {
+  const ImuConfig& imu = d.config.imu;
+  const double kNaN = std::numeric_limits<double>::quiet_NaN();
+  auto note = [run, kNaN](const std::string& name, double value, const std::string& source) {
+    run->result.noise_model.push_back({name, value, kNaN, source});
+  };
+  const std::string unknown = "unknown: not modelled (constant bias)";
+  note("gyro_bias_instability_dph", imu.gyro_bias_instability_radps.value_or(0.0) / kDphToRadps,
+       x.gyro_wander ? "dataset.yaml" : imu.gyro_bias_instability_radps ? "dataset.yaml (constant bias)" : unknown);
+  note("accel_bias_instability_ug", imu.accel_bias_instability_mps2.value_or(0.0) / kMicroGToMps2,
+       x.accel_wander ? "dataset.yaml" : imu.accel_bias_instability_mps2 ? "dataset.yaml (constant bias)" : unknown);
+  if (x.gyro_wander || x.accel_wander) note("bias_correlation_s", *imu.bias_correlation_s, "dataset.yaml");
+  const char* scale_names[2] = {"gyro_scale_factor_ppm", "accel_scale_factor_ppm"};
+  const std::optional<double> scale_sigma[2] = {imu.gyro_scale_factor, imu.accel_scale_factor};
+  for (int i = 0; i < 2; ++i) {
+    note(scale_names[i], scale_sigma[i].value_or(0.0) / kPpm,
+         x.scale_factors && scale_sigma[i].value_or(0.0) > 0.0 ? "dataset.yaml (estimated with this prior)"
+         : scale_sigma[i]                                       ? "dataset.yaml (zero: not estimated)"
+                                                                : "unknown: not modelled (zero scale factor)");
+  }
+  const std::optional<double>& rel = d.config.ldv.velocity_noise_rel;
+  note("ldv_velocity_noise_rel", rel.value_or(0.0), rel ? "dataset.yaml" : "unknown: not modelled (white LDV noise)");
 }
 
 /// Warnings for residual series that stay correlated: the sigmas they feed are optimistic.
@@ -513,6 +561,7 @@ SmootherRun RunSmootherImpl(const Dataset& d, const SmootherOptions& o, const Sm
   if (o.gnss_loss == RobustLoss::kCauchy) s.loss = std::make_unique<ceres::CauchyLoss>(o.gnss_loss_scale);
   s.rejected.assign(d.gnss.size(), false);
   SolveWithGnssModel(times, &c, &s, &x, &run, report);
+  NoteImuAndLdvModel(x, d, &run);
   run.summary.rejected_gnss_epochs = static_cast<int>(std::count(s.rejected.begin(), s.rejected.end(), true));
   run.summary.gnss_epochs_used = s.built.gnss_fixes;
   run.summary.ldv_epochs_used = s.built.ldv_epochs;

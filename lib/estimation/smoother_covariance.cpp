@@ -117,17 +117,22 @@ StaticCovariance ComputeStaticCovariance(BuiltProblem* built_problem, Parameters
   BuiltProblem& built = *built_problem;
   Parameters& x = *x_in;
   const size_t n = x.q.size();
-  const size_t n_bias = x.bg.size();
   ceres::Problem& P = *built.problem;
-  const bool const_bias = n_bias == 1;
-  // Stacked ambient vector: misalignment(3) tilt(2) lever(3) tau(1) bg(3) ba(3).
+  // The static bias blocks: the constant biases or the turn-on biases of a wander.
+  double* const gyro_static = const_cast<double*>(x.GyroStatic());
+  double* const accel_static = const_cast<double*>(x.AccelStatic());
+  const bool const_bias = gyro_static != nullptr && accel_static != nullptr;
+  // Stacked ambient vector: misalignment(3) tilt(2) lever(3) tau(1) bg(3) ba(3) s_g(3) s_a(3).
   std::vector<std::pair<double*, int>> blocks = {{x.misalignment.data(), 3}, {x.tilt.data(), 2}};
   if (o.estimate_lever_arm) blocks.push_back({x.lever.data(), 3});
   if (o.estimate_ldv_time_offset) blocks.push_back({x.time_offset.data(), 1});
   if (const_bias) {
-    blocks.push_back({x.bg[0].data(), 3});
-    blocks.push_back({x.ba[0].data(), 3});
+    blocks.push_back({gyro_static, 3});
+    blocks.push_back({accel_static, 3});
   }
+  // The IMU scale factors, each sensor's where it has a prior (the other is held).
+  if (x.scale_factors && x.sg_prior_sigma > 0.0) blocks.push_back({x.sg.data(), 3});
+  if (x.scale_factors && x.sa_prior_sigma > 0.0) blocks.push_back({x.sa.data(), 3});
   std::vector<int> offset(blocks.size(), 0);
   int dim = 0;
   for (size_t i = 0; i < blocks.size(); ++i) {
@@ -139,10 +144,8 @@ StaticCovariance ComputeStaticCovariance(BuiltProblem* built_problem, Parameters
   chain.nodes.resize(n);
   for (size_t k = 0; k < n; ++k) {
     chain.nodes[k] = {x.q[k].data(), x.v[k].data(), x.p[k].data()};
-    if (!const_bias) {
-      chain.nodes[k].push_back(x.bg[k].data());
-      chain.nodes[k].push_back(x.ba[k].data());
-    }
+    if (x.bg.size() > 1) chain.nodes[k].push_back(x.bg[k].data());
+    if (x.ba.size() > 1) chain.nodes[k].push_back(x.ba[k].data());
     if (!x.gnss_error.empty()) chain.nodes[k].push_back(x.gnss_error[k].data());
   }
   for (const auto& b : blocks) chain.statics.push_back(b.first);

@@ -30,7 +30,10 @@ void WriteParameters(const Parameters& x, const SmootherOptions& o, const Static
   const bool optional_dropped = sc.optional_dropped;
   const Eigen::MatrixXd& cov = sc.covariance;
   const std::string& covariance_message = sc.message;
-  const bool const_bias = x.bg.size() == 1;
+  // The drive's static biases (constant, or the turn-on bias of a wander) are reported.
+  const double* gyro_static = x.GyroStatic();
+  const double* accel_static = x.AccelStatic();
+  const bool const_bias = gyro_static != nullptr && accel_static != nullptr;
   // ---- Output parameters (SPEC §5 names, degrees) and their covariance. ----
   std::vector<Eigen::RowVectorXd> rows;  // d(output)/d(stacked ambient vector)
   std::vector<std::string> kinds;        // "angle", "length", "bias"
@@ -71,13 +74,33 @@ void WriteParameters(const Parameters& x, const SmootherOptions& o, const Static
   if (const_bias) {
     const char* axes[3] = {"x", "y", "z"};
     for (int i = 0; i < 3; ++i) {
-      add(std::string("gyro_bias_") + axes[i] + "_dph", x.bg[0][i] / kDphToRadps, unit_row(next + i, 1.0 / kDphToRadps),
+      add(std::string("gyro_bias_") + axes[i] + "_dph", gyro_static[i] / kDphToRadps, unit_row(next + i, 1.0 / kDphToRadps),
           "bias");
     }
     for (int i = 0; i < 3; ++i) {
-      add(std::string("accel_bias_") + axes[i] + "_ug", x.ba[0][i] / kMicroGToMps2,
+      add(std::string("accel_bias_") + axes[i] + "_ug", accel_static[i] / kMicroGToMps2,
           unit_row(next + 3 + i, 1.0 / kMicroGToMps2), "bias");
     }
+    next += 6;
+  }
+  // IMU scale factors (ppm), where estimated; their prior sigma for the observability verdict.
+  std::vector<double> prior_ppm(res.parameters.size(), 0.0);
+  const struct {
+    const char* name;
+    bool on;
+    const std::array<double, 3>* s;
+    double prior;
+  } scales[2] = {{"gyro_scale_factor_", x.scale_factors && x.sg_prior_sigma > 0.0, &x.sg, x.sg_prior_sigma},
+                 {"accel_scale_factor_", x.scale_factors && x.sa_prior_sigma > 0.0, &x.sa, x.sa_prior_sigma}};
+  for (const auto& sc_block : scales) {
+    if (!sc_block.on) continue;
+    const char* axes[3] = {"x", "y", "z"};
+    for (int i = 0; i < 3; ++i) {
+      add(std::string(sc_block.name) + axes[i] + "_ppm", (*sc_block.s)[i] / kPpm, unit_row(next + i, 1.0 / kPpm),
+          "scale");
+      prior_ppm.push_back(sc_block.prior / kPpm);
+    }
+    next += 3;
   }
   const size_t m = res.parameters.size();
   Eigen::MatrixXd A(m, dim);
@@ -90,7 +113,10 @@ void WriteParameters(const Parameters& x, const SmootherOptions& o, const Static
       // Held for the covariance only: they have no sigma (not the 0 of a constant block).
       for (size_t i = 0; i < m; ++i) {
         const std::string& name = res.parameters[i].name;
-        if (name == "heading_misalignment_deg" || name == "tilt_error_deg" || kinds[i] == "bias") continue;
+        if (name == "heading_misalignment_deg" || name == "tilt_error_deg" || kinds[i] == "bias" ||
+            kinds[i] == "scale") {
+          continue;
+        }
         res.parameters[i].sigma = std::numeric_limits<double>::quiet_NaN();
         res.covariance.row(i).setConstant(std::numeric_limits<double>::quiet_NaN());
         res.covariance.col(i).setConstant(std::numeric_limits<double>::quiet_NaN());
@@ -106,8 +132,17 @@ void WriteParameters(const Parameters& x, const SmootherOptions& o, const Static
     return kind == "angle" ? std::string("deg") : kind == "length" ? std::string("m") : kind == "time" ? std::string("s") : std::string();
   };
   char buf[256];
+  // An IMU scale factor whose sigma stays above this share of its prior's is not determined by
+  // the drive (a nuisance parameter: flagged, one summary line, not a warning each).
+  constexpr double kScaleDeterminedFraction = 0.9;
+  std::string undetermined_scales;
   for (size_t i = 0; i < m; ++i) {
     CalibrationParameter& p = res.parameters[i];
+    if (kinds[i] == "scale") {
+      p.observable = have_cov && std::isfinite(p.sigma) && p.sigma < kScaleDeterminedFraction * prior_ppm[i];
+      if (!p.observable) undetermined_scales += (undetermined_scales.empty() ? "" : ", ") + p.name;
+      continue;
+    }
     const bool optional = p.name != "heading_misalignment_deg" && p.name != "tilt_error_deg" && kinds[i] != "bias";
     std::string reason;
     if (have_cov && optional && optional_dropped) {
@@ -146,6 +181,11 @@ void WriteParameters(const Parameters& x, const SmootherOptions& o, const Static
                              (std::isfinite(p.sigma) && reason.rfind("sigma", 0) != 0 ? std::string(buf) : std::string()) +
                              ")");
     }
+  }
+
+  if (!undetermined_scales.empty()) {
+    res.warnings.push_back("smoother: the drive does not determine these IMU scale factors beyond their prior "
+                           "(sigma >= 90 % of the declared one): " + undetermined_scales);
   }
 
   res.calibration.heading_misalignment_rad = x.misalignment[0];

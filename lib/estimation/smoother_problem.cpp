@@ -35,7 +35,8 @@ bool LdvValue(const LdvSeries& ldv, size_t j, int beam, double* value) {
 
 void PreintegrateInterval(const Dataset& d, const NodeLayout& layout, const SensorTimes& times, size_t k,
                           const Eigen::Vector3d& bg, const Eigen::Vector3d& ba,
-                          const ImuNoiseDensities& noise, bool coning_sculling, IntervalData* out) {
+                          const ImuNoiseDensities& noise, bool coning_sculling, bool scale_factors,
+                          IntervalData* out) {
   const size_t n_nodes = layout.time_s.size();
   const double t_k = layout.time_s[k];
   *out = IntervalData{};
@@ -76,6 +77,11 @@ void PreintegrateInterval(const Dataset& d, const NodeLayout& layout, const Sens
     e.d_R_d_bg = integ.d_R_d_bg();
     e.d_v_d_bg = integ.d_v_d_bg();
     e.d_v_d_ba = integ.d_v_d_ba();
+    if (scale_factors) {  // read by the sums only then (a few 3x3 products per epoch)
+      e.d_R_d_sg = integ.d_R_d_sg();
+      e.d_v_d_sg = integ.d_v_d_sg();
+      e.d_v_d_sa = integ.d_v_d_sa();
+    }
     e.omega_ib_radps = omega;
     const LdvEpochTerms terms(e);  // shared by both beams
     for (int beam = 0; beam < 2; ++beam) {
@@ -105,7 +111,8 @@ void PreintegrateInterval(const Dataset& d, const NodeLayout& layout, const Sens
       out->gnss.emplace_back(jg, GnssResidual::Displacement(
                                      tau, dR, dp, integ.d_R_d_bg(), integ.d_p_d_bg(), integ.d_p_d_ba(),
                                      integ.gyro_bias_lin_radps(), integ.accel_bias_lin_mps2(),
-                                     d.config.gnss.lever_arm_b_m));
+                                     d.config.gnss.lever_arm_b_m, integ.d_R_d_sg(), integ.d_p_d_sg(),
+                                     integ.d_p_d_sa()));
     }
     for (; jl < jl_end && times.ldv_s[jl] < t1 - kSameTime_s; ++jl) {
       const double alpha = std::max(0.0, (times.ldv_s[jl] - t0) / inc.dt_s);
@@ -178,6 +185,11 @@ SensorTimes MakeSensorTimes(const Dataset& d) {
   return times;
 }
 
+bool ScaleFactorsModelled(const SmootherOptions& o, const ImuConfig& imu) {
+  return o.estimate_scale_factors &&
+         (imu.gyro_scale_factor.value_or(0.0) > 0.0 || imu.accel_scale_factor.value_or(0.0) > 0.0);
+}
+
 bool InStatic(const AlignmentConfig& a, double t) {
   return a.static_end_s > a.static_start_s && t >= a.static_start_s - kSameTime_s && t <= a.static_end_s + kSameTime_s;
 }
@@ -186,6 +198,7 @@ std::vector<IntervalData> PreintegrateAll(const Dataset& d, const NodeLayout& la
                                           const Eigen::Vector3d& bg, const Eigen::Vector3d& ba,
                                           const SmootherOptions& options) {
   const ImuNoiseDensities noise{d.config.imu.gyro_arw_radpsqrts, d.config.imu.accel_vrw_mpspsqrts};
+  const bool scale_factors = ScaleFactorsModelled(options, d.config.imu);
   std::vector<IntervalData> intervals(layout.time_s.size());
   // Intervals are independent (the two-sample terms read the raw sample before): split them
   // over the threads in contiguous chunks.
@@ -193,7 +206,7 @@ std::vector<IntervalData> PreintegrateAll(const Dataset& d, const NodeLayout& la
   const size_t threads = std::max<size_t>(1, std::min<size_t>(options.num_threads, n));
   auto work = [&](size_t begin, size_t end) {
     for (size_t k = begin; k < end; ++k) {
-      PreintegrateInterval(d, layout, times, k, bg, ba, noise, options.coning_sculling, &intervals[k]);
+      PreintegrateInterval(d, layout, times, k, bg, ba, noise, options.coning_sculling, scale_factors, &intervals[k]);
     }
   };
   std::vector<std::thread> pool;
@@ -226,6 +239,31 @@ void AddGnssErrorPriors(const Context& c, Parameters* x, ceres::Problem* P) {
   for (size_t k = 0; k + 1 < t.size(); ++k) {
     P->AddResidualBlock(new GaussMarkovStepFactor(sigma, c.gnss_model.markov_tau_s, t[k + 1] - t[k]), nullptr,
                         x->gnss_error[k].data(), x->gnss_error[k + 1].data());
+  }
+}
+
+/// The bias instability (bias_factor.h): per sensor whose bias wanders, the stationary start of
+/// the wander and its exact discrete step between nodes, about the turn-on bias.
+void AddBiasWander(const Context& c, Parameters* x, ceres::Problem* P) {
+  const ImuConfig& imu = c.d.config.imu;
+  const std::vector<double>& t = c.layout.time_s;
+  struct Sensor {
+    bool wander;
+    double sigma;
+    std::vector<std::array<double, 3>>* b;
+    double* turn_on;
+  };
+  const Sensor sensors[2] = {
+      {x->gyro_wander, imu.gyro_bias_instability_radps.value_or(0.0), &x->bg, x->bg_turn_on.data()},
+      {x->accel_wander, imu.accel_bias_instability_mps2.value_or(0.0), &x->ba, x->ba_turn_on.data()}};
+  for (const Sensor& s : sensors) {
+    if (!s.wander) continue;
+    const double tau = imu.bias_correlation_s.value_or(1.0);
+    P->AddResidualBlock(new BiasWanderPriorFactor(s.sigma), nullptr, (*s.b)[0].data(), s.turn_on);
+    for (size_t k = 0; k + 1 < t.size(); ++k) {
+      P->AddResidualBlock(new BiasWanderStepFactor(s.sigma, tau, t[k + 1] - t[k]), nullptr, (*s.b)[k].data(),
+                          (*s.b)[k + 1].data(), s.turn_on);
+    }
   }
 }
 
@@ -303,25 +341,50 @@ BuiltProblem BuildProblem(const Context& c, const std::vector<IntervalData>& int
   P.AddParameterBlock(x->time_offset.data(), 1);
   if (!o.estimate_ldv_time_offset) P.SetParameterBlockConstant(x->time_offset.data());
   AddGnssErrorPriors(c, x, &P);
+  const bool sf = x->scale_factors;
+  double* const sg = x->sg.data();
+  double* const sa = x->sa.data();
+  if (sf) {
+    // Zero-mean priors of the declared 1-sigma; a sensor without one keeps s = 0.
+    P.AddParameterBlock(sg, 3);
+    P.AddParameterBlock(sa, 3);
+    const double sigma[2] = {x->sg_prior_sigma, x->sa_prior_sigma};
+    double* const block[2] = {sg, sa};
+    for (int i = 0; i < 2; ++i) {
+      if (sigma[i] > 0.0) {
+        P.AddResidualBlock(new BiasPriorFactor(Eigen::Vector3d::Zero(), sigma[i]), nullptr, block[i]);
+      } else {
+        P.SetParameterBlockConstant(block[i]);
+      }
+    }
+  }
 
   const ImuConfig& imu_cfg = c.d.config.imu;
+  if (x->gyro_wander) P.AddParameterBlock(x->bg_turn_on.data(), 3);
+  if (x->accel_wander) P.AddParameterBlock(x->ba_turn_on.data(), 3);
   if (o.use_bias_prior) {
-    // On the turn-on bias: the only bias, or the first node's under the random walk.
+    // On the turn-on bias: the only bias, the wander's turn-on, or the first node's under the
+    // random walk.
     P.AddResidualBlock(new BiasPriorFactor(Eigen::Vector3d::Zero(), imu_cfg.gyro_bias_radps), nullptr,
-                       x->Bg(0));
+                       x->gyro_wander ? x->bg_turn_on.data() : x->Bg(0));
     P.AddResidualBlock(new BiasPriorFactor(Eigen::Vector3d::Zero(), imu_cfg.accel_bias_mps2), nullptr,
-                       x->Ba(0));
+                       x->accel_wander ? x->ba_turn_on.data() : x->Ba(0));
   }
+  AddBiasWander(c, x, &P);
 
   for (size_t k = 0; k < n; ++k) {
     const IntervalData& iv = intervals[k];
     const double t_k = c.layout.time_s[k];
     if (k + 1 < n) {
-      auto* f = new ImuFactor(iv.imu, c.origin, grav[k], grav[k + 1]);
+      auto* f = new ImuFactor(iv.imu, c.origin, grav[k], grav[k + 1], sf);
       std::vector<double*> blocks = {x->q[k].data(),     x->v[k].data(),     x->p[k].data(), x->q[k + 1].data(),
                                      x->v[k + 1].data(), x->p[k + 1].data(), x->Bg(k),       x->Ba(k)};
+      if (sf) {
+        blocks.push_back(sg);
+        blocks.push_back(sa);
+      }
       b.imu.push_back({P.AddResidualBlock(f, nullptr, blocks), f, blocks});
-      if (x->bg.size() > 1) {
+      if (x->bg.size() > 1 && !x->gyro_wander && !x->accel_wander) {
         const double T = iv.imu.dt_s;
         P.AddResidualBlock(new BiasRandomWalkFactor(o.gyro_bias_random_walk_radpsps * std::sqrt(T)),
                            nullptr, x->Bg(k), x->Bg(k + 1));
@@ -347,6 +410,10 @@ BuiltProblem BuildProblem(const Context& c, const std::vector<IntervalData>& int
       std::vector<double*> ldv_blocks = {x->q[k].data(),         x->v[k].data(),    x->Bg(k),
                                          x->Ba(k),               x->misalignment.data(), x->tilt.data(),
                                          x->lever.data(),        x->time_offset.data()};
+      if (sf) {
+        ldv_blocks.push_back(sg);
+        ldv_blocks.push_back(sa);
+      }
       if (c.d.ldv.mode == LdvMode::kFrequencies && (iv.beam[0].count > 0 || iv.beam[1].count > 0)) {
         LdvFrequencyResidual r;
         r.beam[0] = iv.beam[0];
@@ -362,6 +429,7 @@ BuiltProblem BuildProblem(const Context& c, const std::vector<IntervalData>& int
         }
         r.side_slip_sigma_mps = o.side_slip_sigma_mps;
         r.use_time_offset = o.estimate_ldv_time_offset;
+        r.with_scale_factors = sf;
         BuiltProblem::Ldv entry{P.AddResidualBlock(LdvFrequencyResidual::Create(r), nullptr, ldv_blocks),
                                 {0.0, 0.0, 0.0}, 3, k};
         for (int i = 0; i < 2; ++i) {
@@ -380,6 +448,7 @@ BuiltProblem BuildProblem(const Context& c, const std::vector<IntervalData>& int
                                        rel * (iv.beam[0].sum_measured / iv.beam[0].count) / std::sqrt(2.0));
         r.side_slip_sigma_mps = o.side_slip_sigma_mps;
         r.use_time_offset = o.estimate_ldv_time_offset;
+        r.with_scale_factors = sf;
         const double sqrt_n = std::sqrt(double(iv.beam[0].count));
         b.ldv.push_back({P.AddResidualBlock(LdvSpeedResidual::Create(r), nullptr, ldv_blocks),
                          {r.sigma_speed_mps / sqrt_n, o.side_slip_sigma_mps / sqrt_n, 0.0}, 2, k});
@@ -421,7 +490,11 @@ BuiltProblem BuildProblem(const Context& c, const std::vector<IntervalData>& int
     }
     if (residuals.empty()) continue;
     const int error_blocks = static_cast<int>(node.blocks.size()) - 5;
-    auto* factor = new GnssNodeFactor(std::move(residuals), gnss_loss, error_blocks);
+    if (sf) {
+      node.blocks.push_back(sg);
+      node.blocks.push_back(sa);
+    }
+    auto* factor = new GnssNodeFactor(std::move(residuals), gnss_loss, error_blocks, sf);
     node.factor = factor;
     node.id = P.AddResidualBlock(factor, nullptr, node.blocks);
     b.gnss_fixes += static_cast<int>(node.fixes.size());
@@ -448,9 +521,11 @@ void DropRejectedFixes(const std::vector<bool>& rejected, ceres::LossFunction* g
       replacement.sigma_enu.push_back(node.sigma_enu[i]);
     }
     b->gnss_fixes -= static_cast<int>(node.fixes.size() - replacement.fixes.size());
+    const int error_blocks = node.factor->num_error_blocks();
+    const bool sf = node.factor->with_scale_factors();
     b->problem->RemoveResidualBlock(node.id);  // deletes node.factor
     if (residuals.empty()) continue;
-    auto* factor = new GnssNodeFactor(std::move(residuals), gnss_loss, static_cast<int>(node.blocks.size()) - 5);
+    auto* factor = new GnssNodeFactor(std::move(residuals), gnss_loss, error_blocks, sf);
     replacement.factor = factor;
     replacement.id = b->problem->AddResidualBlock(factor, nullptr, replacement.blocks);
     kept.push_back(std::move(replacement));

@@ -57,6 +57,10 @@ SensorTimes MakeSensorTimes(const Dataset& d);
 
 bool InStatic(const AlignmentConfig& a, double t);
 
+/// Whether the IMU scale factors are parameters: options.estimate_scale_factors and a declared
+/// scale-factor sigma (> 0) of either sensor.
+bool ScaleFactorsModelled(const SmootherOptions& o, const ImuConfig& imu);
+
 /// Preintegrates every node interval at the biases (bg, ba) and collects its LDV sums and fixes.
 std::vector<IntervalData> PreintegrateAll(const Dataset& d, const NodeLayout& layout, const SensorTimes& times,
                                           const Eigen::Vector3d& bg, const Eigen::Vector3d& ba,
@@ -67,14 +71,32 @@ struct Parameters {
   std::vector<std::array<double, 4>> q;  // q_e_b [x, y, z, w]
   std::vector<std::array<double, 3>> v, p;
   std::vector<std::array<double, 3>> bg, ba;  // one entry (constant) or one per node
+  /// The turn-on biases that the per-node ones wander about (bias_factor.h), where the bias of
+  /// that sensor is a Gauss-Markov wander; unused otherwise.
+  std::array<double, 3> bg_turn_on{}, ba_turn_on{};
+  bool gyro_wander = false, accel_wander = false;
   /// The correlated (Gauss-Markov) DGPS error at each node, ENU, m; empty under the white model.
   std::vector<std::array<double, 3>> gnss_error;
   std::array<double, 3> misalignment{};       // heading, pitch, roll (rad)
   std::array<double, 2> tilt{};               // mean error, half difference (rad)
   std::array<double, 3> lever{};              // LDV lever arm in b (m)
   std::array<double, 1> time_offset{};        // LDV time offset tau_L (s)
+  /// IMU scale-factor errors s_g, s_a (dimensionless, per body axis; preintegration.h), used
+  /// where scale_factors (ScaleFactorsModelled).
+  std::array<double, 3> sg{}, sa{};
+  bool scale_factors = false;
+  /// The 1-sigma of their zero-mean priors (dataset.yaml); 0: that sensor's block is held at 0.
+  double sg_prior_sigma = 0.0, sa_prior_sigma = 0.0;
   double* Bg(size_t k) { return bg.size() == 1 ? bg[0].data() : bg[k].data(); }
   double* Ba(size_t k) { return ba.size() == 1 ? ba[0].data() : ba[k].data(); }
+  /// The drive's static gyro / accelerometer bias block (the constant bias, or the turn-on
+  /// bias of a wander), nullptr under the random walk.
+  const double* GyroStatic() const {
+    return gyro_wander ? bg_turn_on.data() : bg.size() == 1 ? bg[0].data() : nullptr;
+  }
+  const double* AccelStatic() const {
+    return accel_wander ? ba_turn_on.data() : ba.size() == 1 ? ba[0].data() : nullptr;
+  }
 };
 
 inline Eigen::Vector3d Vec(const std::array<double, 3>& a) { return {a[0], a[1], a[2]}; }

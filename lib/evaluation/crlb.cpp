@@ -42,6 +42,12 @@ CrlbResult ComputeCrlb(const sim::Scenario& scenario, const SmootherOptions& opt
     data.config.gnss.markov_tau_s = scenario.gnss.markov_tau_s;
   }
   if (scenario.ldv.velocity_noise_rel > 0.0) data.config.ldv.velocity_noise_rel = scenario.ldv.velocity_noise_rel;
+  if (scenario.imu.bias_correlation_s > 0.0 &&
+      (scenario.imu.gyro_bias_instability_radps > 0.0 || scenario.imu.accel_bias_instability_mps2 > 0.0)) {
+    data.config.imu.gyro_bias_instability_radps = scenario.imu.gyro_bias_instability_radps;
+    data.config.imu.accel_bias_instability_mps2 = scenario.imu.accel_bias_instability_mps2;
+    data.config.imu.bias_correlation_s = scenario.imu.bias_correlation_s;
+  }
 
   SmootherInitialGuess guess;
   guess.trajectory.reserve(data.truth.size());
@@ -65,6 +71,7 @@ CrlbResult ComputeCrlb(const sim::Scenario& scenario, const SmootherOptions& opt
   SmootherOptions o = options;
   o.max_iterations = 0;  // evaluate the information at the truth, do not move
   o.gnss_model = SmootherGnssModel::kAuto;  // the true model above, whatever the method assumed
+  o.bias_model = SmootherBiasModel::kAuto;
   if (guess.trajectory.empty()) throw InputError("crlb: the simulation produced no truth trajectory");
   const SmootherRun run = RunSmoother(data, o, guess, sub(0.5));
 

@@ -295,6 +295,140 @@ std::string DrRow(const std::string& label, const DeadReckoningSummary& s) {
               Num(s.final_error_percent, "%.4f"), Num(s.distance_m / 1000.0, "%.2f")});
 }
 
+// ---- Noise model and residual whiteness (Figure 5) ----
+
+// The value of `key` in a configuration echo (FormatConfigEcho: "  key = value   unit (origin)"),
+// or "" when the echo does not have it.
+std::string ConfigValue(const std::string& echo, const std::string& key) {
+  const std::string needle = "  " + key + " = ";
+  const size_t at = echo.find(needle);
+  if (at == std::string::npos) return "";
+  const size_t start = at + needle.size();
+  const size_t end = echo.find_first_of(" \n", start);
+  return echo.substr(start, end == std::string::npos ? std::string::npos : end - start);
+}
+
+const NoiseModelValue* FindNoise(const CalibrationResult& r, const std::string& name) {
+  for (const NoiseModelValue& v : r.noise_model) {
+    if (v.name == name) return &v;
+  }
+  return nullptr;
+}
+
+// True when the result modelled the correlated DGPS error (summary "gnss_markov", else a
+// Gauss-Markov correlation time among the noise-model values).
+bool GnssMarkov(const CalibrationResult& r) {
+  const auto it = r.summary.find("gnss_markov");
+  if (it != r.summary.end()) return it->second == 1.0;
+  return FindNoise(r, "gnss_markov_tau_s") != nullptr;
+}
+
+// Median of the DGPS sigmas per ENU axis as read (gnss.csv, else dataset.yaml), m.
+Eigen::Vector3d MedianGnssSigma(const Dataset& d) {
+  Eigen::Vector3d median = Eigen::Vector3d::Constant(kNaN);
+  if (d.gnss.empty()) return median;
+  for (int a = 0; a < 3; ++a) {
+    std::vector<double> v;
+    v.reserve(d.gnss.size());
+    for (const GnssSample& g : d.gnss) v.push_back(g.sigma_enu_m(a));
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    median(a) = v[v.size() / 2];
+  }
+  return median;
+}
+
+std::string EnuTriple(const Eigen::Vector3d& v, const char* format) {
+  return Num(v.x(), format) + " / " + Num(v.y(), format) + " / " + Num(v.z(), format);
+}
+
+// One sentence: how the DGPS error was modelled, and why.
+std::string GnssModelSentence(const CalibrationResult& r, const std::string& configuration_text) {
+  if (r.noise_model.empty()) {
+    return "The " + r.method + " method reports no noise-model values: it treats the DGPS error as white, "
+           "independent from fix to fix, with the σ of gnss.csv (only the batch smoother can model a correlated "
+           "part, docs/smoother.md §5.3).";
+  }
+  const NoiseModelValue* sigma_e = FindNoise(r, "gnss_markov_sigma_e_m");
+  const std::string source = sigma_e != nullptr ? sigma_e->source : r.noise_model.front().source;
+  const std::string configured = ConfigValue(configuration_text, "smoother.gnss_error_model");
+  if (GnssMarkov(r)) {
+    std::string text = "The DGPS error was modelled as **white + first-order Gauss–Markov** per ENU axis ";
+    if (source == "dataset.yaml") {
+      return text + "with the σ and τ declared in dataset.yaml (gnss.markov_sigma_enu_m, gnss.markov_tau_s): "
+                    "declared, not estimated.";
+    }
+    if (source == "estimated") {
+      text += "with its σ and τ (and the white part's σ) estimated from this drive by maximum likelihood "
+              "(docs/smoother.md §5.3), ";
+      if (configured == "gauss_markov") {
+        return text + "because the configuration asks for that model (smoother.gnss_error_model = gauss_markov) "
+                      "and dataset.yaml does not declare the correlated part.";
+      }
+      return text + "because dataset.yaml does not declare the correlated part and the white model's DGPS "
+                    "residuals failed the whiteness test (smoother.gnss_error_model = auto).";
+    }
+    return text + "(values from: " + source + ").";
+  }
+  std::string text = "The DGPS error was modelled as **white**, independent from fix to fix with the σ of gnss.csv, ";
+  if (source == "dataset.yaml") {
+    return text + "because dataset.yaml declares no correlated part (gnss.markov_sigma_enu_m = 0).";
+  }
+  if (source.rfind("options", 0) == 0 || configured == "white") {
+    return text + "because the configuration asks for it (smoother.gnss_error_model = white); the residuals were "
+                  "not used to choose the model.";
+  }
+  if (source.find("pass the whiteness test") != std::string::npos) {
+    return text + "because dataset.yaml does not declare a correlated part and the white model's DGPS residuals "
+                  "passed the whiteness test (smoother.gnss_error_model = auto).";
+  }
+  return text + "(" + source + ").";
+}
+
+// What the smoother assumed of the IMU biases, from the configuration echo's smoother.bias_model
+// (SmootherBiasModel) and, for "auto", what dataset.yaml declares.
+std::string BiasModelAssumption(const std::string& bias_model, const ImuConfig& imu) {
+  const bool correlation = imu.bias_correlation_s.has_value() && *imu.bias_correlation_s > 0.0;
+  const bool gyro = correlation && imu.gyro_bias_instability_radps.has_value() && *imu.gyro_bias_instability_radps > 0.0;
+  const bool accel =
+      correlation && imu.accel_bias_instability_mps2.has_value() && *imu.accel_bias_instability_mps2 > 0.0;
+  const std::string constant = "constant over the drive";
+  const std::string markov = "the turn-on bias plus a first-order Gauss–Markov wander with dataset.yaml's bias "
+                             "instability and imu.bias_correlation_s";
+  if (bias_model == "constant") return constant + " (turn-on biases; smoother.bias_model = constant)";
+  if (bias_model == "random_walk") {
+    return "a random walk between the nodes with the configuration's densities (smoother.bias_model = random_walk)";
+  }
+  if (bias_model == "gauss_markov" || bias_model == "auto") {
+    if (!gyro && !accel) {
+      return constant + " (turn-on biases; smoother.bias_model = " + bias_model +
+             ", and dataset.yaml declares no bias instability)";
+    }
+    const std::string which = gyro && accel ? "gyros and accelerometers" : gyro ? "gyros" : "accelerometers";
+    return "for the " + which + ", " + markov + (gyro && accel ? "" : "; the others " + constant) +
+           " (smoother.bias_model = " + bias_model + ")";
+  }
+  if (bias_model.empty()) return "as smoother.bias_model set them (not in the configuration echo of §2)";
+  return "smoother.bias_model = " + bias_model;
+}
+
+// The series' lags, if every series has the same ones (to 1 %); else empty.
+std::vector<double> CommonLags(const std::vector<ResidualWhiteness>& whiteness) {
+  if (whiteness.empty()) return {};
+  const std::vector<double>& lags = whiteness.front().lags_s;
+  for (const ResidualWhiteness& w : whiteness) {
+    if (w.lags_s.size() != lags.size()) return {};
+    for (size_t k = 0; k < lags.size(); ++k) {
+      if (!(std::abs(w.lags_s[k] - lags[k]) <= 0.01 * std::abs(lags[k]))) return {};
+    }
+  }
+  return lags;
+}
+
+// ±2/sqrt(n): where the autocorrelation of n white samples lies about 95 % of the time.
+double WhiteBand(const ResidualWhiteness& w) { return w.count > 0 ? 2.0 / std::sqrt(double(w.count)) : kNaN; }
+
+bool IsGnssSeries(const std::string& series) { return series.rfind("gnss", 0) == 0; }
+
 }  // namespace
 
 ReportOutcome WriteCalibrationReport(const std::string& directory, const CalibrationReportInputs& in,
@@ -594,6 +728,68 @@ ReportOutcome WriteCalibrationReport(const std::string& directory, const Calibra
                        "alone (Fig. 11), and the three horizontal errors on a log scale.",
                        false});
   }
+  if (!in.result.whiteness.empty()) {  // Figure 5: autocorrelation of the residuals (the whiteness test).
+    const std::vector<ResidualWhiteness>& whiteness = in.result.whiteness;
+    std::string csv = "# " + in.result.method +
+                      ": autocorrelation of each normalised residual series at the solution, at the lags of the "
+                      "whiteness test (ldvcal/estimation/residual_whiteness.h); band_2_over_sqrt_n = 2/sqrt(count), "
+                      "the 95 % band of a white series\n"
+                      "series,lag_s,autocorrelation,band_2_over_sqrt_n,count\n";
+    double min_lag = HUGE_VAL, max_lag = 0.0;
+    for (const ResidualWhiteness& w : whiteness) {
+      for (size_t k = 0; k < w.lags_s.size(); ++k) {
+        const double rho = k < w.autocorrelation.size() ? w.autocorrelation[k] : kNaN;
+        csv += w.series + "," + Num(w.lags_s[k], "%.6g") + "," + Num(rho, "%.6f") + "," + Num(WhiteBand(w), "%.6f") +
+               "," + std::to_string(w.count) + "\n";
+        if (w.lags_s[k] > 0.0) min_lag = std::min(min_lag, w.lags_s[k]), max_lag = std::max(max_lag, w.lags_s[k]);
+      }
+    }
+    out.Write("residual-autocorrelation.csv", csv);
+    if (!(max_lag > 0.0)) min_lag = 1.0, max_lag = 100.0;
+    const char* colours[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2"};
+    auto panel = [&](bool gnss, const std::string& title) {
+      std::string p = "set title '" + title + "'\nplot ";
+      bool first = true;
+      int colour = 0;
+      for (const ResidualWhiteness& w : whiteness) {
+        if (IsGnssSeries(w.series) != gnss) continue;
+        const std::string c = colours[colour++ % 7];
+        const std::string pick = "(strcol(1) eq '" + w.series + "' ? ";
+        p += std::string(first ? "" : ", \\\n     ") + "'residual-autocorrelation.csv' every ::1 using 2:" + pick +
+             "$3 : NaN) with linespoints lw 2 pt 7 ps 1.2 lc rgb '" + c + "' title '" + w.series + ": ×" +
+             Num(w.sigma_optimism_factor, "%.2f") + (w.white ? ", white" : ", NOT white") + "' noenhanced";
+        p += ", \\\n     '' every ::1 using 2:" + pick + "$4 : NaN) with lines lw 1 dt 2 lc rgb '" + c + "' notitle";
+        p += ", \\\n     '' every ::1 using 2:" + pick + "-$4 : NaN) with lines lw 1 dt 2 lc rgb '" + c + "' notitle";
+        first = false;
+      }
+      return p + ", \\\n     NaN with lines lw 1 dt 2 lc rgb 'gray40' title '±2/√n (dashed)', \\\n     0 with lines lw 1 lc rgb 'black' notitle\n";
+    };
+    const bool have_gnss = std::any_of(whiteness.begin(), whiteness.end(),
+                                       [](const ResidualWhiteness& w) { return IsGnssSeries(w.series); });
+    const bool have_other = std::any_of(whiteness.begin(), whiteness.end(),
+                                        [](const ResidualWhiteness& w) { return !IsGnssSeries(w.series); });
+    std::string gp = ScriptHeader("residual-autocorrelation.png", "") + "unset title\n" +
+                     "set multiplot layout " + std::to_string(int(have_gnss) + int(have_other)) +
+                     ",1 title \"Autocorrelation of the normalised residuals at the solution (" + in.result.method +
+                     "), with the ±2/√n band of a white series\"\n"
+                     "set xlabel 'lag (s)'\nset ylabel 'autocorrelation'\nset logscale x\n"
+                     "set xrange [" + Num(min_lag / 1.5) + ":" + Num(max_lag * 1.5) + "]\n"
+                     "set yrange [*<-0.1:0.1<*]\nset key outside right top vertical Left reverse\n";
+    if (have_gnss) gp += panel(true, "DGPS residuals per ENU axis");
+    if (have_other) gp += panel(false, "LDV residuals");
+    gp += "unset multiplot\n";
+    out.Write("residual-autocorrelation.gp", gp);
+    figures.push_back({"residual-autocorrelation.png", "residual-autocorrelation.gp", {"residual-autocorrelation.csv"},
+                       "Autocorrelation of each normalised residual series of the " + in.result.method +
+                           " at the solution, at the lags its whiteness test reports (" +
+                           std::string(have_gnss ? "DGPS East, North and Up" : "") +
+                           (have_gnss && have_other ? " on top, " : "") + (have_other ? "the LDV below" : "") +
+                           "), with the ±2/√n band (dashed, n the series' count) inside which the autocorrelation "
+                           "of white noise lies 95 % of the time. A series well outside its band at the short lags "
+                           "is correlated: the σ it feeds are optimistic by about its σ optimism factor (legend; "
+                           "§9).",
+                       false});
+  }
   report(0.9);
 
   // ---- Draw.
@@ -617,17 +813,27 @@ ReportOutcome WriteCalibrationReport(const std::string& directory, const Calibra
   // ---- report.md.
   const CalibrationResult& r = in.result;
   const std::vector<std::string> poorly = PoorlyObservableWarnings(r);
+  // A verdict holds under the noise model stated in §8; residuals that stay correlated say the
+  // σ it rests on are optimistic (docs/report.md "The verdict's qualification").
+  const std::string qualification = WhitenessQualification(r);
   std::string md = "# ldvcal calibration report\n\n";
   if (!in.command_line.empty()) md += "Produced by `" + in.command_line + "`.\n\n";
   md += "Dataset: `" + in.dataset_label + "`. Method: **" + r.method + "** (" + Num(r.runtime_s, "%.2f") + " s).\n\n";
 
   md += "## 1. Summary\n\n";
-  if (poorly.empty()) {
+  if (poorly.empty() && qualification.empty()) {
     md += "**Verdict: every estimated LDV parameter is observable on this drive.**\n\n";
+  } else if (poorly.empty()) {
+    md += "**Verdict: every estimated LDV parameter is observable on this drive under the stated noise model "
+          "(§8); " + qualification + " (§9).**\n\n";
   } else {
     md += "**Verdict: POORLY OBSERVABLE parameters — do not use them:**\n\n";
     for (const std::string& w : poorly) md += "- " + w + "\n";
     md += "\n";
+    if (!qualification.empty()) {
+      md += "The other parameters are observable under the stated noise model (§8) only; " + qualification +
+            " (§9).\n\n";
+    }
   }
   for (const char* name : {"heading_misalignment_deg", "tilt_error_deg"}) {
     if (const CalibrationParameter* p = r.Find(name)) {
@@ -690,9 +896,15 @@ ReportOutcome WriteCalibrationReport(const std::string& directory, const Calibra
   for (const CalibrationParameter& p : r.parameters) {
     if (!IsLdvParameter(p.name)) continue;
     md += Row({"`" + p.name + "`", Num(p.sigma, "%.3g"), ParameterUnit(p.name),
-               p.observable ? "observable" : "**poorly observable**"});
+               !p.observable           ? "**poorly observable**"
+               : qualification.empty() ? "observable"
+                                       : "observable under the stated noise model (σ likely optimistic, §9)"});
   }
   md += "\n";
+  if (!qualification.empty()) {
+    md += "**Qualified:** " + qualification + " (§9); the σ above, and the verdicts that rest on them, hold only "
+          "if the noise model of §8 is right.\n\n";
+  }
   if (!poorly.empty()) {
     for (const std::string& w : poorly) md += "- **warning:** " + w + "\n";
     md += "\n";
@@ -705,6 +917,46 @@ ReportOutcome WriteCalibrationReport(const std::string& directory, const Calibra
   md += "Excitation: " + Num(facts.turning_deg, "%.0f") +
         " deg of turning after the alignment (the heading misalignment is separated from the INS heading error "
         "by turns, the paper's §3.1).\n\n";
+  {  // The assumptions every σ and verdict above rests on.
+    const bool smoother_run = r.method == "smoother";
+    md += "Assumptions of these σ and verdicts:\n\n";
+    if (GnssMarkov(r)) {
+      auto value = [&](const std::string& name) {
+        const NoiseModelValue* v = FindNoise(r, name);
+        return v != nullptr ? v->value : kNaN;
+      };
+      const NoiseModelValue* tau = FindNoise(r, "gnss_markov_tau_s");
+      md += "- DGPS error: white + first-order Gauss–Markov per ENU axis, σ E / N / U = " +
+            EnuTriple({value("gnss_markov_sigma_e_m"), value("gnss_markov_sigma_n_m"), value("gnss_markov_sigma_u_m")},
+                      "%.3g") +
+            " m, τ = " + Num(value("gnss_markov_tau_s"), "%.3g") + " s (" + (tau ? tau->source : std::string("?")) +
+            "; §8).\n";
+    } else {
+      md += "- DGPS error: white, independent from fix to fix, with the σ of gnss.csv (median E / N / U " +
+            EnuTriple(MedianGnssSigma(d), "%.3g") + " m)" +
+            (smoother_run ? "; no correlated part (§8)" : "; the " + r.method + " method models no correlated part") +
+            ".\n";
+    }
+    if (smoother_run) {
+      md += "- IMU biases: " + BiasModelAssumption(ConfigValue(in.configuration_text, "smoother.bias_model"),
+                                                     d.config.imu) + ".\n";
+    } else {
+      md += "- IMU biases: constant over the drive (random constants of the " + r.method + " method).\n";
+    }
+    const ImuConfig& imu = d.config.imu;
+    std::string given;
+    if (imu.gyro_scale_factor) given += ", gyro " + Num(*imu.gyro_scale_factor * 1e6, "%.3g") + " ppm";
+    if (imu.accel_scale_factor) given += ", accelerometer " + Num(*imu.accel_scale_factor * 1e6, "%.3g") + " ppm";
+    md += "- Scale factors of the gyros, accelerometers and LDV: not modelled (taken as exact)" +
+          (given.empty() ? std::string("") : "; dataset.yaml gives 1σ" + given + ", which the σ above do not include") +
+          ".\n";
+    md += "- Every other sensor error white (IMU, LDV, and DGPS beyond the process above): " +
+          std::string(r.whiteness.empty() ? "this method does not test its residuals (§9)."
+                      : qualification.empty()
+                          ? "every tested residual series passes (§9)."
+                          : "the residual series of §9 that fail the whiteness test say it is not so for them.") +
+          "\n\n";
+  }
 
   md += "## 5. Correlation matrix\n\n";
   const Eigen::MatrixXd rho = CorrelationMatrix(r);
@@ -754,7 +1006,64 @@ ReportOutcome WriteCalibrationReport(const std::string& directory, const Calibra
   md += "\n";
   md += FigureBlock(4, figures[3], outcome.figure_error);
 
-  md += "## 8. Comparison of methods\n\n";
+  md += "## 8. Noise model\n\n";
+  if (!r.noise_model.empty()) {
+    md += "The noise-model values the " + r.method + " used, in the unit of their name; ± 1σ where estimated.\n\n";
+    md += Row({"value", "estimate", "± 1σ", "unit", "source"}) + Row({"---", "---", "---", "---", "---"});
+    for (const NoiseModelValue& v : r.noise_model) {
+      const bool estimated = std::isfinite(v.sigma);
+      md += Row({"`" + v.name + "`", estimated ? ValueAtSigma(v.value, v.sigma) : Num(v.value, "%.4g"),
+                 estimated ? Num(v.sigma, "%.2g") : "–", ParameterUnit(v.name), v.source});
+    }
+    md += "\n";
+  }
+  md += GnssModelSentence(r, in.configuration_text) + " The DGPS σ per fix as read (the total, white and correlated "
+        "together): median E / N / U " + EnuTriple(MedianGnssSigma(d), "%.3g") + " m.\n\n";
+
+  md += "## 9. Residual whiteness\n\n";
+  if (r.whiteness.empty()) {
+    md += "The " + r.method + " method tests no residual whiteness (the batch smoother does: run `--method "
+          "smoother`).\n\n";
+  } else {
+    md += "Each normalised residual series at the solution: its autocorrelation ρ at the test's lags (bold "
+          "outside ±2/√n, the 95 % band of white noise), the effective sample size n_eff = n / (1 + 2 Σ ρ) and the "
+          "**σ optimism factor** √(n / n_eff), by about which a σ fed by the series is too small if it is "
+          "correlated (ldvcal/estimation/residual_whiteness.h); white = the factor is within the test's threshold (1.2 by "
+          "default).\n\n";
+    const std::vector<double> lags = CommonLags(r.whiteness);
+    size_t max_lags = 0;
+    for (const ResidualWhiteness& w : r.whiteness) max_lags = std::max(max_lags, w.lags_s.size());
+    std::vector<std::string> h = {"series", "count", "Δt (s)"};
+    for (size_t k = 0; k < max_lags; ++k) {
+      h.push_back(lags.empty() ? "ρ, lag " + std::to_string(k + 1) : "ρ(" + Num(lags[k], "%.3g") + " s)");
+    }
+    h.insert(h.end(), {"n_eff", "σ optimism factor", "white"});
+    md += Row(h) + Row(std::vector<std::string>(h.size(), "---"));
+    for (const ResidualWhiteness& w : r.whiteness) {
+      std::vector<std::string> row = {w.series, std::to_string(w.count), Num(w.sample_interval_s, "%.3g")};
+      for (size_t k = 0; k < max_lags; ++k) {
+        const double rho = k < w.autocorrelation.size() ? w.autocorrelation[k] : kNaN;
+        std::string cell = k < w.lags_s.size() ? Num(rho, "%+.3f") : "";
+        if (std::isfinite(rho) && std::abs(rho) > WhiteBand(w)) cell = "**" + cell + "**";
+        if (lags.empty() && k < w.lags_s.size()) cell += " (" + Num(w.lags_s[k], "%.3g") + " s)";
+        row.push_back(cell);
+      }
+      row.insert(row.end(), {Num(w.effective_sample_size, "%.0f"), Num(w.sigma_optimism_factor, "%.2f"),
+                             w.white ? "yes" : "**no**"});
+      md += Row(row);
+    }
+    md += "\n";
+    const auto worst = r.summary.find("max_sigma_optimism_factor");
+    if (worst != r.summary.end()) md += "Largest σ optimism factor: " + Num(worst->second, "%.2f") + ". ";
+    md += qualification.empty()
+              ? "Every series passed: the residuals give no sign that the σ of §3 are optimistic under the noise model "
+                "of §8.\n\n"
+              : "Not white: " + qualification + ". The σ of §3 that these residuals feed, and the observability "
+                "verdict, hold only under the noise model of §8.\n\n";
+    if (figures.size() > 4) md += FigureBlock(5, figures[4], outcome.figure_error);
+  }
+
+  md += "## 10. Comparison of methods\n\n";
   if (in.other_results.empty()) {
     md += "Only " + r.method + " was run (`ldvcal demo` compares every method).\n\n";
   } else {
@@ -778,7 +1087,7 @@ ReportOutcome WriteCalibrationReport(const std::string& directory, const Calibra
     md += "\n";
   }
 
-  md += "## 9. Files\n\n";
+  md += "## 11. Files\n\n";
   md += "Every figure is drawn by gnuplot from the CSV files beside this report; re-plot one with "
         "`gnuplot NAME.gp` in this directory.\n\n";
   for (const std::string& f : out.files()) md += "- `" + f + "`\n";

@@ -106,4 +106,33 @@ std::vector<std::string> PoorlyObservableWarnings(const CalibrationResult& resul
   return warnings;
 }
 
+std::vector<ResidualWhiteness> CorrelatedResiduals(const CalibrationResult& result) {
+  std::vector<ResidualWhiteness> correlated;
+  for (const ResidualWhiteness& w : result.whiteness) {
+    if (!w.white) correlated.push_back(w);
+  }
+  return correlated;
+}
+
+std::string WhitenessQualification(const CalibrationResult& result) {
+  const std::vector<ResidualWhiteness> correlated = CorrelatedResiduals(result);
+  if (correlated.empty()) return "";
+  auto factor = [](double f) {
+    char buffer[32];
+    std::snprintf(buffer, sizeof buffer, "~%.2g×", f);
+    return std::string(buffer);
+  };
+  std::string names;
+  for (size_t i = 0; i < correlated.size(); ++i) {
+    if (i > 0) names += i + 1 == correlated.size() ? " and " : ", ";
+    names += correlated[i].series;
+  }
+  std::string text = "the " + names + " residuals are correlated: σ likely optimistic by ";
+  if (correlated.size() == 1) return text + factor(correlated.front().sigma_optimism_factor);
+  for (size_t i = 0; i < correlated.size(); ++i) {
+    text += (i > 0 ? ", " : "") + factor(correlated[i].sigma_optimism_factor) + " (" + correlated[i].series + ")";
+  }
+  return text;
+}
+
 }  // namespace ldvcal::report

@@ -62,7 +62,7 @@ smoother:
   max_observable_sigma_deg: 0.05
   max_observable_sigma_m: 0.25
   max_abs_correlation: 0.99
-  gnss_error_model: gauss-markov
+  gnss_error_model: gauss_markov
 kf:
   update_interval_s: 0.2
   dgps_window_samples: 5

@@ -3,6 +3,8 @@
 // maximum-likelihood fit of sigma and tau against series with known values.
 #include "ldvcal/estimation/gauss_markov.h"
 
+#include "ldvcal/estimation/bias_factor.h"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
@@ -151,6 +153,87 @@ TEST(GaussMarkov, LikelihoodIsBestNearTheTruth) {
   EXPECT_LT(truth, GaussMarkovPlusWhiteNll(t, y, 0.01, 0.424, 60.0));
   EXPECT_LT(truth, GaussMarkovPlusWhiteNll(t, y, 0.42, 0.01, 60.0));
   EXPECT_LT(truth, GaussMarkovPlusWhiteNll(t, y, 0.3, 0.3, 600.0));
+}
+
+// Central differences of a cost function with Euclidean blocks of 3 against its Jacobians.
+void ExpectEuclideanJacobians(const ceres::CostFunction& f, std::vector<Eigen::Vector3d> x) {
+  const int rows = f.num_residuals();
+  const size_t nb = x.size();
+  std::vector<const double*> ptr(nb);
+  for (size_t b = 0; b < nb; ++b) ptr[b] = x[b].data();
+  std::vector<Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>> J(nb, Eigen::MatrixXd::Zero(rows, 3));
+  std::vector<double*> jp(nb);
+  for (size_t b = 0; b < nb; ++b) jp[b] = J[b].data();
+  Eigen::VectorXd r0(rows);
+  ASSERT_TRUE(f.Evaluate(ptr.data(), r0.data(), jp.data()));
+  EXPECT_GT(r0.norm(), 1e-3);
+  constexpr double h = 1e-6;
+  for (size_t b = 0; b < nb; ++b) {
+    for (int i = 0; i < 3; ++i) {
+      Eigen::VectorXd rp(rows), rm(rows);
+      x[b](i) += h;
+      f.Evaluate(ptr.data(), rp.data(), nullptr);
+      x[b](i) -= 2 * h;
+      f.Evaluate(ptr.data(), rm.data(), nullptr);
+      x[b](i) += h;
+      const Eigen::VectorXd numeric = (rp - rm) / (2 * h);
+      EXPECT_LT((J[b].col(i) - numeric).cwiseAbs().maxCoeff(), 1e-6 * (1.0 + numeric.cwiseAbs().maxCoeff()))
+          << "block " << b << " coordinate " << i;
+    }
+  }
+}
+
+TEST(BiasWanderFactors, JacobiansMatchNumericDifferences) {
+  const double sigma = 1e-4, tau = 3600.0;  // accelerometer wander, m/s^2 and s
+  const BiasWanderPriorFactor prior(sigma);
+  const BiasWanderStepFactor step(sigma, tau, 2.0);
+  const Eigen::Vector3d b0(3e-4, -2e-4, 5e-4), b1(3.1e-4, -2.2e-4, 4.9e-4), c(4e-4, 1e-4, -1e-4);
+  ExpectEuclideanJacobians(prior, {b0, c});
+  ExpectEuclideanJacobians(step, {b0, b1, c});
+}
+
+// The wander factors along a chain, with the turn-on bias c held: Cov(b_i, b_j | c) is the
+// stationary Gauss-Markov covariance sigma^2 exp(-|t_i - t_j| / tau), and c moves every b_k
+// one for one (the residuals depend on b - c only).
+TEST(BiasWanderFactors, GiveTheExactWanderAboutTheTurnOnBias) {
+  const double sigma = 2.0, tau = 50.0;
+  std::vector<double> t = {0.0};
+  for (int k = 1; k < 60; ++k) t.push_back(t.back() + (k % 5 == 0 ? 7.0 : 2.0));
+  const int n = static_cast<int>(t.size());
+  Eigen::MatrixXd info = Eigen::MatrixXd::Zero(n, n);
+  Eigen::VectorXd with_c = Eigen::VectorXd::Zero(n);  // information's column of c (x axis)
+  const Eigen::Vector3d z = Eigen::Vector3d::Zero();
+  double J0[9], J1[9], J2[9], r[3];
+  {
+    const BiasWanderPriorFactor prior(sigma);
+    const double* x[2] = {z.data(), z.data()};
+    double* j[2] = {J0, J1};
+    prior.Evaluate(x, r, j);
+    info(0, 0) += J0[0] * J0[0];
+    with_c(0) += J0[0] * J1[0];
+  }
+  for (int k = 0; k + 1 < n; ++k) {
+    const BiasWanderStepFactor step(sigma, tau, t[k + 1] - t[k]);
+    const double* x[3] = {z.data(), z.data(), z.data()};
+    double* j[3] = {J0, J1, J2};
+    step.Evaluate(x, r, j);
+    info(k, k) += J0[0] * J0[0];
+    info(k, k + 1) += J0[0] * J1[0];
+    info(k + 1, k) += J0[0] * J1[0];
+    info(k + 1, k + 1) += J1[0] * J1[0];
+    with_c(k) += J0[0] * J2[0];
+    with_c(k + 1) += J1[0] * J2[0];
+  }
+  const Eigen::MatrixXd cov = info.inverse();
+  double worst = 0.0;
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) {
+      worst = std::max(worst, std::abs(cov(i, j) - sigma * sigma * std::exp(-std::abs(t[i] - t[j]) / tau)));
+    }
+  }
+  EXPECT_LT(worst, 1e-9 * sigma * sigma);
+  // Shift invariance: the information couples c to the b_k exactly as -sum of the rows.
+  EXPECT_LT((with_c + info.rowwise().sum()).cwiseAbs().maxCoeff(), 1e-9 * info.cwiseAbs().maxCoeff());
 }
 
 }  // namespace

@@ -6,8 +6,11 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
+#include <cstdio>
 #include <cstdlib>
 #include <random>
+#include <vector>
 
 #include "smoother_test_util.h"
 #include "ldvcal/core/units.h"
@@ -85,6 +88,84 @@ TEST(ImuPreintegration, BiasJacobiansPredictReintegration) {
   EXPECT_LT((lin.CorrectedDeltaV(bg0 + dbg, ba0 + dba) - moved.delta_v_mps).norm(), 1e-2 * v_change);
   const double p_change = (moved.delta_p_m - lin.delta_p_m).norm();
   EXPECT_LT((lin.CorrectedDeltaP(bg0 + dbg, ba0 + dba) - moved.delta_p_m).norm(), 1e-2 * p_change);
+}
+
+// First-order scale-factor Jacobians (measured = (I + diag(s)) true + bias dt) against
+// re-integration of the increments corrected by the scale factors, (1 - s) * measured: per column
+// by central differences in s, and the first-order prediction at s = 1e-3 (100x a 10-ppm
+// scale-factor error) against re-integration there. What the Jacobians leave out, as the bias
+// Jacobians do, are the derivatives of the two-sample and rotation-compensation terms, relative
+// size |theta| / 2 ~ 2e-3 per sample here.
+TEST(ImuPreintegration, ScaleFactorJacobiansPredictReintegrationWithScaledIncrements) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> n01(0.0, 1.0);
+  std::vector<ImuIncrement> incs(200);
+  for (auto& inc : incs) {
+    inc.dt_s = 0.01;
+    inc.dtheta_rad = Eigen::Vector3d(0.05 + 0.02 * n01(rng), -0.1 + 0.02 * n01(rng), 0.3 + 0.05 * n01(rng)) * inc.dt_s;
+    inc.dvel_mps = Eigen::Vector3d(0.5 * n01(rng), 1.0 + 0.3 * n01(rng), 9.8 + 0.2 * n01(rng)) * inc.dt_s;
+  }
+  const Eigen::Vector3d bg0(1e-7, -2e-7, 5e-8), ba0(3e-4, -2e-4, 5e-4);
+  auto integrate = [&](const Eigen::Vector3d& sg, const Eigen::Vector3d& sa) {
+    std::vector<ImuIncrement> scaled = incs;
+    for (auto& inc : scaled) {
+      inc.dtheta_rad -= sg.cwiseProduct(inc.dtheta_rad);
+      inc.dvel_mps -= sa.cwiseProduct(inc.dvel_mps);
+    }
+    ImuPreintegrator integ(bg0, ba0, kPaperNoise);
+    for (size_t i = 0; i < scaled.size(); ++i) integ.Integrate(scaled[i], i > 0 ? &scaled[i - 1] : nullptr);
+    return integ.Result();
+  };
+  const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
+  const PreintegratedImu lin = integrate(zero, zero);
+  // Columns by central differences (the preintegration is smooth in s; h = 1e-5 leaves a
+  // truncation error ~h^2 and a rounding error ~1e-16/h, both far below the tolerance).
+  const double h = 1e-5;
+  double worst[5] = {0, 0, 0, 0, 0};
+  for (int i = 0; i < 3; ++i) {
+    const Eigen::Vector3d e = h * Eigen::Vector3d::Unit(i);
+    const PreintegratedImu gp = integrate(e, zero), gm = integrate(-e, zero);
+    const PreintegratedImu ap = integrate(zero, e), am = integrate(zero, -e);
+    const Eigen::Vector3d dR = (LogSO3(lin.delta_R.transpose() * gp.delta_R) -
+                                LogSO3(lin.delta_R.transpose() * gm.delta_R)) / (2.0 * h);
+    const Eigen::Vector3d dv_g = (gp.delta_v_mps - gm.delta_v_mps) / (2.0 * h);
+    const Eigen::Vector3d dp_g = (gp.delta_p_m - gm.delta_p_m) / (2.0 * h);
+    const Eigen::Vector3d dv_a = (ap.delta_v_mps - am.delta_v_mps) / (2.0 * h);
+    const Eigen::Vector3d dp_a = (ap.delta_p_m - am.delta_p_m) / (2.0 * h);
+    // Each column against the norm of its Jacobian.
+    worst[0] = std::max(worst[0], (lin.d_R_d_sg.col(i) - dR).norm() / lin.d_R_d_sg.norm());
+    worst[1] = std::max(worst[1], (lin.d_v_d_sg.col(i) - dv_g).norm() / lin.d_v_d_sg.norm());
+    worst[2] = std::max(worst[2], (lin.d_p_d_sg.col(i) - dp_g).norm() / lin.d_p_d_sg.norm());
+    worst[3] = std::max(worst[3], (lin.d_v_d_sa.col(i) - dv_a).norm() / lin.d_v_d_sa.norm());
+    worst[4] = std::max(worst[4], (lin.d_p_d_sa.col(i) - dp_a).norm() / lin.d_p_d_sa.norm());
+  }
+  std::printf("scale-factor Jacobians vs central differences (relative): R/sg %.2g, v/sg %.2g, p/sg %.2g, "
+              "v/sa %.2g, p/sa %.2g\n",
+              worst[0], worst[1], worst[2], worst[3], worst[4]);
+  for (int k = 0; k < 5; ++k) EXPECT_LT(worst[k], 1e-2) << "Jacobian " << k;
+  // The rotation Jacobian has no left-out term of the velocity's size: it is that of the bias
+  // (-J_r dt -> -J_r diag(theta)), to the coning term's theta / 12.
+  EXPECT_LT(worst[0], 2e-3);
+  // Not trivially zero: a yaw scale-factor error turns the attitude by diag(theta) s.
+  EXPECT_GT(lin.d_R_d_sg.norm(), 0.5);
+  EXPECT_GT(lin.d_v_d_sa.norm(), 10.0);
+
+  // The first-order prediction at s = 1e-3 against re-integration there.
+  const Eigen::Vector3d sg(1e-3, -0.7e-3, 0.4e-3), sa(0.5e-3, -0.3e-3, 1e-3);
+  const PreintegratedImu moved = integrate(sg, sa);
+  const double rot_change = LogSO3(lin.delta_R.transpose() * moved.delta_R).norm();
+  const Eigen::Matrix3d R_pred = lin.delta_R * ExpSO3(lin.d_R_d_sg * sg);
+  EXPECT_LT(LogSO3(R_pred.transpose() * moved.delta_R).norm(), 1e-2 * rot_change);
+  const Eigen::Vector3d v_pred = lin.delta_v_mps + lin.d_v_d_sg * sg + lin.d_v_d_sa * sa;
+  const Eigen::Vector3d p_pred = lin.delta_p_m + lin.d_p_d_sg * sg + lin.d_p_d_sa * sa;
+  EXPECT_LT((v_pred - moved.delta_v_mps).norm(), 1e-2 * (moved.delta_v_mps - lin.delta_v_mps).norm());
+  EXPECT_LT((p_pred - moved.delta_p_m).norm(), 1e-2 * (moved.delta_p_m - lin.delta_p_m).norm());
+
+  // Without Jacobians and covariance they are not computed.
+  ImuPreintegrator cheap(bg0, ba0, kPaperNoise, true, false);
+  for (size_t i = 0; i < incs.size(); ++i) cheap.Integrate(incs[i], i > 0 ? &incs[i - 1] : nullptr);
+  EXPECT_EQ(cheap.d_R_d_sg(), Eigen::Matrix3d::Zero());
+  EXPECT_EQ(cheap.d_v_d_sa(), Eigen::Matrix3d::Zero());
 }
 
 // The propagated covariance against the sample covariance of 1000 noisy preintegrations.

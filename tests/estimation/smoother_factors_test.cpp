@@ -250,7 +250,6 @@ TEST(LdvFactor, SpeedJacobiansMatchNumericDifferences) {
 // they agree to rounding: 1e-9 of each block's norm leaves room for the cancellations of the
 // sums and is still 1e4 below any missing chain-rule term of this test's magnitudes.
 constexpr double kAutoDiffRelativePrecision = 1e-9;
-constexpr int kLdvBlockSizes[8] = {4, 3, 3, 3, 3, 2, 3, 1};
 
 /// Evaluates `cost` with the Jacobians of the blocks in `wanted` (nullptr for the others) and
 /// returns the residuals and the Jacobians (the attitude's in the tangent space).
@@ -261,23 +260,26 @@ struct LdvEvaluation {
 LdvEvaluation EvaluateLdv(const ceres::CostFunction& cost, const std::vector<double*>& params,
                           const std::vector<bool>& wanted) {
   const int rows = cost.num_residuals();
-  std::vector<std::vector<double>> storage(8);
-  std::vector<double*> J(8, nullptr);
-  for (int b = 0; b < 8; ++b) {
+  // 8 blocks, or 10 with the scale factors (cost.parameter_block_sizes()).
+  const std::vector<int32_t>& sizes = cost.parameter_block_sizes();
+  const int blocks = static_cast<int>(sizes.size());
+  std::vector<std::vector<double>> storage(blocks);
+  std::vector<double*> J(blocks, nullptr);
+  for (int b = 0; b < blocks; ++b) {
     // NaN-filled: a wanted entry the factor does not write shows up as a mismatch.
-    storage[b].assign(rows * kLdvBlockSizes[b], std::nan(""));
+    storage[b].assign(rows * sizes[b], std::nan(""));
     if (wanted[b]) J[b] = storage[b].data();
   }
   LdvEvaluation out;
   out.residuals.resize(rows);
   EXPECT_TRUE(cost.Evaluate(params.data(), out.residuals.data(), J.data()));
-  for (int b = 0; b < 8; ++b) {
+  for (int b = 0; b < blocks; ++b) {
     if (!wanted[b]) {
       out.jacobians.emplace_back();
       continue;
     }
     Eigen::MatrixXd Jb = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
-        storage[b].data(), rows, kLdvBlockSizes[b]);
+        storage[b].data(), rows, sizes[b]);
     if (b == 0) Jb = Jb * QuaternionPlusJacobian(params[0]);
     out.jacobians.push_back(Jb);
   }
@@ -291,12 +293,16 @@ LdvEvaluation EvaluateLdv(const ceres::CostFunction& cost, const std::vector<dou
 void ExpectLdvMatchesAutoDiff(const ceres::CostFunction& analytic, const ceres::CostFunction& reference,
                               const std::vector<double*>& params, const std::vector<bool>& constant,
                               bool use_time_offset) {
-  const std::vector<bool> all(8, true);
+  const int blocks = static_cast<int>(analytic.parameter_block_sizes().size());
+  ASSERT_EQ(reference.parameter_block_sizes(), analytic.parameter_block_sizes());
+  ASSERT_EQ(params.size(), static_cast<size_t>(blocks));
+  ASSERT_EQ(constant.size(), static_cast<size_t>(blocks));
+  const std::vector<bool> all(blocks, true);
   const LdvEvaluation a = EvaluateLdv(analytic, params, all), r = EvaluateLdv(reference, params, all);
   EXPECT_GT(r.residuals.norm(), 1e-3);  // not a trivial point
   EXPECT_LE((a.residuals - r.residuals).cwiseAbs().maxCoeff(), 1e-12 * r.residuals.cwiseAbs().maxCoeff())
       << "analytic " << a.residuals.transpose() << "\nautodiff " << r.residuals.transpose();
-  for (int b = 0; b < 8; ++b) {
+  for (int b = 0; b < blocks; ++b) {
     const double scale = r.jacobians[b].norm();
     EXPECT_LE((a.jacobians[b] - r.jacobians[b]).norm(), kAutoDiffRelativePrecision * scale)
         << "block " << b << "\nanalytic\n" << a.jacobians[b] << "\nautodiff\n" << r.jacobians[b];
@@ -308,13 +314,17 @@ void ExpectLdvMatchesAutoDiff(const ceres::CostFunction& analytic, const ceres::
   } else {
     EXPECT_EQ(a.jacobians[7].norm(), 0.0);
   }
-  for (int b = 0; b < 7; ++b) EXPECT_GT(r.jacobians[b].norm(), 0.0) << "block " << b;
+  for (int b = 0; b < blocks; ++b) {
+    if (b != 7) {
+      EXPECT_GT(r.jacobians[b].norm(), 0.0) << "block " << b;
+    }
+  }
 
-  std::vector<bool> wanted(8);
-  for (int b = 0; b < 8; ++b) wanted[b] = !constant[b];
+  std::vector<bool> wanted(blocks);
+  for (int b = 0; b < blocks; ++b) wanted[b] = !constant[b];
   const LdvEvaluation partial = EvaluateLdv(analytic, params, wanted);
   EXPECT_EQ(partial.residuals, a.residuals);
-  for (int b = 0; b < 8; ++b) {
+  for (int b = 0; b < blocks; ++b) {
     if (wanted[b]) {
       EXPECT_EQ(partial.jacobians[b], a.jacobians[b]) << "block " << b;
     }
@@ -576,6 +586,385 @@ TEST(BiasFactors, JacobiansMatchNumericDifferences) {
   BiasRandomWalkFactor walk(1e-7);
   Eigen::Vector3d b0 = RandomVector(1e-6), b1 = RandomVector(1e-6);
   ExpectJacobiansCorrect(walk, {nullptr, nullptr}, {b0.data(), b1.data()});
+}
+
+// ---- IMU scale-factor errors s_g, s_a (preintegration.h; optional blocks of the factors) ----
+// These tests draw from the shared generator and put it back (RestoreRngOnExit).
+
+/// A fixed sequence of ~1 s of IMU increments of a turning, accelerating, jolting vehicle, and its
+/// preintegration with the increments corrected by scale factors s: (1 - s) * measured.
+std::vector<ImuIncrement> TurningIncrements(int samples) {
+  std::vector<ImuIncrement> incs(samples);
+  const Eigen::Vector3d w = RandomVector(0.3) + Eigen::Vector3d(0.0, 0.0, 0.3), f = Eigen::Vector3d(0, 0, 9.8) + RandomVector(2.0);
+  for (auto& inc : incs) {
+    inc.dt_s = 0.01;
+    inc.dtheta_rad = (w + RandomVector(0.05)) * inc.dt_s;
+    inc.dvel_mps = (f + RandomVector(0.5)) * inc.dt_s;
+  }
+  return incs;
+}
+
+ImuPreintegrator ScaledPreintegrator(const std::vector<ImuIncrement>& incs, int samples, const Eigen::Vector3d& sg,
+                                     const Eigen::Vector3d& sa) {
+  ImuPreintegrator integ(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(),
+                         ImuNoiseDensities{0.0005 * kDpshToRadpss, 20.0 * kUgpsHzToMpsps});
+  ImuIncrement prev;
+  for (int i = 0; i < samples; ++i) {
+    ImuIncrement inc = incs[i];
+    inc.dtheta_rad -= sg.cwiseProduct(inc.dtheta_rad);
+    inc.dvel_mps -= sa.cwiseProduct(inc.dvel_mps);
+    integ.Integrate(inc, i > 0 ? &prev : nullptr);
+    prev = inc;
+  }
+  return integ;
+}
+
+TEST(ImuFactor, ScaleFactorJacobiansMatchNumericDifferencesThroughTheManifold) {
+  const RestoreRngOnExit restore;
+  So3RightManifold so3;
+  for (int trial = 0; trial < 4; ++trial) {
+    SCOPED_TRACE(trial);
+    const Eigen::Vector3d bg_lin = RandomVector(1e-6), ba_lin = RandomVector(1e-3);
+    const PreintegratedImu pre = RandomPreintegration(100, bg_lin, ba_lin);
+    EcefNavState k;
+    k.q_e_b = RandomQuaternion();
+    k.v_e_mps = RandomVector(20.0);
+    k.r_e_m = kOrigin + RandomVector(2000.0);
+    const EcefNavState k1 = ImuFactor::Predict(k, pre, bg_lin, ba_lin);
+    const Eigen::Vector3d p_k = k.r_e_m - kOrigin;
+    const GravitationLinearization g_k = GravitationLinearization::At(kOrigin, p_k + RandomVector(5.0));
+    const GravitationLinearization g_k1 = GravitationLinearization::At(kOrigin, k1.r_e_m - kOrigin + RandomVector(5.0));
+    const ImuFactor factor(pre, kOrigin, g_k, g_k1, true), without(pre, kOrigin, g_k, g_k1);
+    ASSERT_EQ(factor.parameter_block_sizes(), (std::vector<int32_t>{4, 3, 3, 4, 3, 3, 3, 3, 3, 3}));
+    ASSERT_EQ(without.parameter_block_sizes().size(), 8u);
+
+    Eigen::Quaterniond q0 = k.q_e_b, q1 = (k1.q_e_b * ExpQuaternion(RandomVector(1e-5))).normalized();
+    Eigen::Vector3d v0 = k.v_e_mps, p0 = p_k;
+    Eigen::Vector3d v1 = k1.v_e_mps + RandomVector(1e-3), p1 = k1.r_e_m - kOrigin + RandomVector(1e-3);
+    Eigen::Vector3d bg = bg_lin + RandomVector(1e-6), ba = ba_lin + RandomVector(1e-3);
+    Eigen::Vector3d sg = RandomVector(1e-4), sa = RandomVector(1e-4);
+    std::vector<double*> params = {q0.coeffs().data(), v0.data(), p0.data(), q1.coeffs().data(), v1.data(),
+                                   p1.data(),          bg.data(), ba.data(), sg.data(),          sa.data()};
+    std::vector<const ceres::Manifold*> manifolds = {&so3,    nullptr, nullptr, &so3,    nullptr,
+                                                     nullptr, nullptr, nullptr, nullptr, nullptr};
+    ExpectJacobiansCorrect(factor, manifolds, params);
+
+    // At s = 0 the factor is the 8-block one: the same residual and the same Jacobians.
+    sg.setZero();
+    sa.setZero();
+    Eigen::Matrix<double, 9, 1> r_with, r_without;
+    std::vector<std::vector<double>> J_with(10), J_without(8);
+    std::vector<double*> pw(10), pwo(8);
+    for (int b = 0; b < 10; ++b) {
+      J_with[b].assign(9 * factor.parameter_block_sizes()[b], 0.0);
+      pw[b] = J_with[b].data();
+      if (b < 8) {
+        J_without[b].assign(9 * factor.parameter_block_sizes()[b], 0.0);
+        pwo[b] = J_without[b].data();
+      }
+    }
+    ASSERT_TRUE(factor.Evaluate(params.data(), r_with.data(), pw.data()));
+    ASSERT_TRUE(without.Evaluate(params.data(), r_without.data(), pwo.data()));
+    EXPECT_EQ(r_with, r_without);
+    for (int b = 0; b < 8; ++b) EXPECT_EQ(J_with[b], J_without[b]) << "block " << b;
+    const Eigen::Map<const Eigen::Matrix<double, 9, 3, Eigen::RowMajor>> J_sg(J_with[8].data());
+    EXPECT_GT(J_sg.norm(), 0.0);
+  }
+}
+
+/// As RandomSums, with the scale-factor Jacobians of the epochs (those of a ~1-s preintegration
+/// scaled by tau, as RandomSums does for the bias Jacobians).
+LdvBeamSums RandomSumsWithScaleFactors(int n) {
+  LdvBeamSums s;
+  const PreintegratedImu pre = RandomPreintegration(100, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+  for (int j = 0; j < n; ++j) {
+    const double tau = 0.01 * (j + 1);
+    LdvEpoch e;
+    e.tau_s = tau;
+    e.delta_R = ExpSO3(RandomVector(0.05));
+    e.delta_v_mps = pre.delta_v_mps * tau;
+    e.delta_p_m = pre.delta_p_m * tau * tau;
+    e.d_R_d_bg = pre.d_R_d_bg * tau;
+    e.d_v_d_bg = pre.d_v_d_bg * tau;
+    e.d_v_d_ba = pre.d_v_d_ba * tau;
+    e.omega_ib_radps = RandomVector(0.1);
+    e.d_R_d_sg = pre.d_R_d_sg * tau;
+    e.d_v_d_sg = pre.d_v_d_sg * tau;
+    e.d_v_d_sa = pre.d_v_d_sa * tau;
+    s.Add(2.5e7 + Uniform(-1e5, 1e5), LdvEpochTerms(e), j != n / 3 && j > 0);
+  }
+  s.Finish();
+  return s;
+}
+
+struct LdvScalePoint : LdvPoint {
+  Eigen::Vector3d sg = RandomVector(1e-3), sa = RandomVector(1e-3);
+  std::vector<double*> Params() {
+    std::vector<double*> p = LdvPoint::Params();
+    p.push_back(sg.data());
+    p.push_back(sa.data());
+    return p;
+  }
+};
+
+const std::vector<const ceres::Manifold*> LdvManifolds(const ceres::Manifold* so3) {
+  return {so3, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr};
+}
+
+/// The flag on at s = 0 against the flag off: the same residuals and the same 8 Jacobians.
+void ExpectLdvScaleFreeAtZero(const ceres::CostFunction& with, const ceres::CostFunction& without,
+                              LdvScalePoint x) {
+  x.sg.setZero();
+  x.sa.setZero();
+  const LdvEvaluation a = EvaluateLdv(with, x.Params(), std::vector<bool>(10, true));
+  const LdvEvaluation b = EvaluateLdv(without, x.LdvPoint::Params(), std::vector<bool>(8, true));
+  EXPECT_EQ(a.residuals, b.residuals);
+  for (int k = 0; k < 8; ++k) EXPECT_EQ(a.jacobians[k], b.jacobians[k]) << "block " << k;
+}
+
+TEST(LdvFactor, FrequencyScaleFactorJacobiansMatchNumericDifferencesAndAutoDiff) {
+  const RestoreRngOnExit restore;
+  So3RightManifold so3;
+  for (int trial = 0; trial < 4; ++trial) {
+    SCOPED_TRACE(trial);
+    LdvFrequencyResidual r;
+    r.beam[0] = RandomSumsWithScaleFactors(100);
+    r.beam[1] = RandomSumsWithScaleFactors(trial == 3 ? 0 : 97);  // trial 3: beam 2 without signal
+    r.context = RandomContext();
+    r.sigma_f_hz[0] = 1.6e5;
+    r.sigma_f_hz[1] = 1.9e5;
+    r.use_time_offset = trial != 2;
+    LdvFrequencyResidual r_off = r;
+    r.with_scale_factors = true;
+    std::unique_ptr<ceres::CostFunction> analytic(LdvFrequencyResidual::Create(r));
+    std::unique_ptr<ceres::CostFunction> reference(LdvFrequencyResidual::CreateAutoDiff(r));
+    std::unique_ptr<ceres::CostFunction> without(LdvFrequencyResidual::Create(r_off));
+    ASSERT_EQ(analytic->parameter_block_sizes(), (std::vector<int32_t>{4, 3, 3, 3, 3, 2, 3, 1, 3, 3}));
+    LdvScalePoint x;
+    std::vector<bool> constant = {false, false, false, false, false, false, true, true, false, false};
+    if (trial == 1) constant = {true, false, true, false, true, false, false, false, true, false};
+    if (trial == 3) constant = {false, true, false, true, false, true, false, false, false, true};
+    ExpectLdvMatchesAutoDiff(*analytic, *reference, x.Params(), constant, r.use_time_offset);
+    // Affine in s_g and s_a (and in the biases): wide steps there.
+    ExpectJacobiansCorrect(*analytic, LdvManifolds(&so3), x.Params(), {1, 1, 1, 1, 1, 1, 1, 1, 1e3, 1e3});
+    ExpectLdvScaleFreeAtZero(*analytic, *without, x);
+  }
+}
+
+TEST(LdvFactor, SpeedScaleFactorJacobiansMatchNumericDifferencesAndAutoDiff) {
+  const RestoreRngOnExit restore;
+  So3RightManifold so3;
+  for (int trial = 0; trial < 3; ++trial) {
+    SCOPED_TRACE(trial);
+    LdvSpeedResidual r;
+    r.sums = RandomSumsWithScaleFactors(100);
+    r.sums.sum_measured = 100 * 19.5;
+    r.context = RandomContext();
+    r.use_time_offset = trial != 1;
+    LdvSpeedResidual r_off = r;
+    r.with_scale_factors = true;
+    std::unique_ptr<ceres::CostFunction> analytic(LdvSpeedResidual::Create(r));
+    std::unique_ptr<ceres::CostFunction> reference(LdvSpeedResidual::CreateAutoDiff(r));
+    std::unique_ptr<ceres::CostFunction> without(LdvSpeedResidual::Create(r_off));
+    LdvScalePoint x;
+    x.mis[2] = 0.0;
+    x.tilt[1] = 0.0;
+    std::vector<bool> constant = {false, false, false, false, false, false, true, true, false, false};
+    if (trial == 2) constant = {true, true, false, false, false, true, false, true, false, true};
+    ExpectLdvMatchesAutoDiff(*analytic, *reference, x.Params(), constant, r.use_time_offset);
+    ExpectJacobiansCorrect(*analytic, LdvManifolds(&so3), x.Params(), {1, 1, 1, 1, 1, 1, 1, 1, 1e3, 1e3});
+    ExpectLdvScaleFreeAtZero(*analytic, *without, x);
+  }
+}
+
+// The scale-factor model of the LDV sums (ldv_factor.h) against the physics: the mean velocities
+// from sums of epochs preintegrated with (1 - s) * measured increments (and the gyro rate of the
+// lever-arm term scaled likewise), at s = 0, against the first-order model from the unscaled sums
+// at s. 2 s of a 17 deg/s turn with pitch jolts at 15 m/s: the model must take out > 99 % of the
+// scale factors' effect; without the turn of Delta R^T on the node terms (the bilinear part) it
+// would take out much less.
+TEST(LdvFactor, ScaleFactorModelMatchesSumsOfScaledIncrements) {
+  const RestoreRngOnExit restore;
+  const double dt = 0.01;
+  const int n = 200;
+  const Eigen::Vector3d sg(1e-3, -2e-3, 3e-3), sa(2e-3, 1e-3, -1e-3);  // 100x a 10-30 ppm error
+  std::vector<ImuIncrement> incs(n);
+  std::vector<Eigen::Vector3d> rates(n);
+  for (int i = 0; i < n; ++i) {
+    const double t = (i + 0.5) * dt;
+    const double jolt = std::sin(2.0 * kPi * 2.0 * t);
+    rates[i] = Eigen::Vector3d(0.05 * jolt, 0.01, 0.3);
+    incs[i].dt_s = dt;
+    incs[i].dtheta_rad = rates[i] * dt;
+    incs[i].dvel_mps = Eigen::Vector3d(0.05, 1.0 + 0.3 * jolt, 9.8 + 0.5 * jolt) * dt;
+  }
+  auto sums = [&](const Eigen::Vector3d& s_g, const Eigen::Vector3d& s_a) {
+    ImuPreintegrator integ(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), ImuNoiseDensities{}, true, true);
+    LdvBeamSums out;
+    ImuIncrement prev;
+    for (int i = 0; i < n; ++i) {
+      ImuIncrement inc = incs[i];
+      inc.dtheta_rad -= s_g.cwiseProduct(inc.dtheta_rad);
+      inc.dvel_mps -= s_a.cwiseProduct(inc.dvel_mps);
+      integ.Integrate(inc, i > 0 ? &prev : nullptr);
+      prev = inc;
+      LdvEpoch e;
+      e.tau_s = (i + 1) * dt;
+      e.delta_R = integ.delta_R();
+      e.delta_v_mps = integ.delta_v_mps();
+      e.delta_p_m = integ.delta_p_m();
+      e.d_R_d_bg = integ.d_R_d_bg();
+      e.d_v_d_bg = integ.d_v_d_bg();
+      e.d_v_d_ba = integ.d_v_d_ba();
+      e.d_R_d_sg = integ.d_R_d_sg();
+      e.d_v_d_sg = integ.d_v_d_sg();
+      e.d_v_d_sa = integ.d_v_d_sa();
+      e.omega_ib_radps = rates[i];  // the raw rate; the model applies s_g to it
+      if (s_g != Eigen::Vector3d::Zero()) e.omega_ib_radps -= s_g.cwiseProduct(rates[i]);
+      out.Add(0.0, LdvEpochTerms(e), i > 0);
+    }
+    out.Finish();
+    return out;
+  };
+  LdvIntervalContext c = RandomContext();
+  c.gravitation_change_e_mps2.setZero();
+  c.interval_s = n * dt;
+  c.gyro_bias_lin_radps.setZero();
+  c.accel_bias_lin_mps2.setZero();
+  const Eigen::Matrix3d C_k = ExpSO3(RandomVector(1.0));
+  c.gravity_e_mps2 = C_k * Eigen::Vector3d(0.0, 0.0, -9.8);
+  const Eigen::Vector3d v_k = C_k * Eigen::Vector3d(0.1, 15.0, 0.0), zero = Eigen::Vector3d::Zero();
+  const Eigen::Vector3d lever(0.1, 0.8, -0.3);
+  const LdvBeamSums unscaled = sums(zero, zero), scaled = sums(sg, sa);
+  const LdvNodeTerms<double> plain(c, C_k.transpose(), v_k, zero, zero);
+  const LdvNodeTerms<double> with_s(c, C_k.transpose(), v_k, zero, zero, sg.data(), sa.data());
+  // Without the bilinear part: the scale factors' constant terms only.
+  LdvBeamSums constant_only = unscaled;
+  for (LdvAffineSums* a : {&constant_only.mean, &constant_only.rate}) {
+    for (int i = 0; i < 3; ++i) a->d_dRt_d_sg[i].setZero(), a->d_tau_dRt_d_sg[i].setZero();
+  }
+  const double tau_l = 0.02;
+  Eigen::Vector3d imu_truth, imu_model, imu_zero, imu_constant;
+  const Eigen::Vector3d truth = MeanLdvOriginVelocity_b<double>(scaled, c, plain, lever, &tau_l, &imu_truth);
+  const Eigen::Vector3d model = MeanLdvOriginVelocity_b<double>(unscaled, c, with_s, lever, &tau_l, &imu_model);
+  const Eigen::Vector3d at_zero = MeanLdvOriginVelocity_b<double>(unscaled, c, plain, lever, &tau_l, &imu_zero);
+  const Eigen::Vector3d constant =
+      MeanLdvOriginVelocity_b<double>(constant_only, c, with_s, lever, &tau_l, &imu_constant);
+  const double effect = (truth - at_zero).norm(), error = (model - truth).norm();
+  std::printf("LDV scale-factor model: effect %.3g m/s, first-order error %.3g m/s, without the bilinear part %.3g m/s; "
+              "IMU origin %.3g / %.3g m/s\n",
+              effect, error, (constant - truth).norm(), (imu_truth - imu_zero).norm(), (imu_model - imu_truth).norm());
+  EXPECT_GT(effect, 1e-2);
+  EXPECT_LT(error, 1e-2 * effect);
+  EXPECT_LT((imu_model - imu_truth).norm(), 1e-2 * (imu_truth - imu_zero).norm());
+  EXPECT_GT((constant - truth).norm(), 10.0 * error);
+}
+
+TEST(GnssNodeFactor, ScaleFactorJacobiansMatchNumericDifferencesAndAutoDiff) {
+  const RestoreRngOnExit restore;
+  So3RightManifold so3;
+  ceres::HuberLoss huber(3.0);
+  for (int error_blocks = 0; error_blocks <= 2; ++error_blocks) {
+    SCOPED_TRACE(error_blocks);
+    std::vector<GnssResidual> fixes;
+    const Eigen::Vector3d base = RandomVector(100.0);
+    for (int i = 0; i < 3; ++i) {
+      const PreintegratedImu at = RandomPreintegration(10 * i + 5, RandomVector(1e-7), RandomVector(1e-4));
+      const Eigen::Vector3d fix = kOrigin + base + RandomVector(5.0 * (i + 1));
+      GnssResidual r = GnssResidual::Make(at, Eigen::Vector3d(0.1, 0.5, 1.2), kOrigin, fix,
+                                          Eigen::Vector3d(0.5, 0.4, 0.9), GravitationEcef(kOrigin), RandomVector(1e-4),
+                                          1.0);
+      EXPECT_GT(r.B_sg.norm(), 0.0);
+      EXPECT_GT(r.B_sa.norm(), 0.0);
+      r.error_inv_sigma_enu = Eigen::Vector3d(2.0, 2.5, 1.1);
+      const GaussMarkovBridge bridge = GaussMarkovBridge::At(0.1 * i + 0.05, 2.0, 30.0);
+      r.error_weight_k = bridge.w0;
+      r.error_weight_k1 = bridge.w1;
+      fixes.push_back(r);
+    }
+    const GnssNodeFactor factor(fixes, &huber, error_blocks, true), without(fixes, &huber, error_blocks);
+    ASSERT_EQ(factor.parameter_block_sizes().size(), static_cast<size_t>(7 + error_blocks));
+    Eigen::Quaterniond q = RandomQuaternion();
+    Eigen::Vector3d v = RandomVector(20.0), p = base + RandomVector(3.0);
+    Eigen::Vector3d bg = RandomVector(1e-6), ba = RandomVector(1e-3), e0 = RandomVector(0.5), e1 = RandomVector(0.5);
+    // Scale factors of 1000 ppm: a displacement change of a few mm, the residual's mm..m scale.
+    Eigen::Vector3d sg = RandomVector(1e-3), sa = RandomVector(1e-3);
+    std::vector<double*> params = {q.coeffs().data(), v.data(), p.data(), bg.data(), ba.data()};
+    std::vector<const ceres::Manifold*> manifolds = {&so3, nullptr, nullptr, nullptr, nullptr};
+    std::vector<double> steps = {1.0, 1.0, 1.0, 1e3, 1e3};
+    if (error_blocks >= 1) params.push_back(e0.data());
+    if (error_blocks >= 2) params.push_back(e1.data());
+    for (int b = 0; b < error_blocks; ++b) {
+      manifolds.push_back(nullptr);
+      steps.push_back(1e3);
+    }
+    std::vector<double*> params_without = params;
+    params.push_back(sg.data());
+    params.push_back(sa.data());
+    for (int b = 0; b < 2; ++b) {
+      manifolds.push_back(nullptr);
+      steps.push_back(1e3);  // affine in the scale factors
+    }
+    ExpectJacobiansCorrect(factor, manifolds, params, steps);
+
+    // Per fix, without loss and error states, against the templated model differentiated
+    // automatically: x_b = x_b0 + B_g b_g + B_a b_a + B_sg s_g + B_sa s_a.
+    std::vector<double*> node_params = {q.coeffs().data(), v.data(), p.data(), bg.data(), ba.data(), sg.data(), sa.data()};
+    for (const GnssResidual& fix : fixes) {
+      const GnssNodeFactor single({fix}, nullptr, 0, true);
+      std::unique_ptr<ceres::CostFunction> reference(GnssResidual::CreateAutoDiffWithScaleFactors(fix));
+      Eigen::Vector3d r_a, r_r;
+      std::vector<Eigen::Matrix<double, 3, 4, Eigen::RowMajor>> Jq(2);
+      std::vector<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> J3(12);
+      double* Ja[7] = {Jq[0].data(), J3[0].data(), J3[1].data(), J3[2].data(), J3[3].data(), J3[4].data(), J3[5].data()};
+      double* Jr[7] = {Jq[1].data(), J3[6].data(), J3[7].data(), J3[8].data(), J3[9].data(), J3[10].data(), J3[11].data()};
+      ASSERT_TRUE(single.Evaluate(node_params.data(), r_a.data(), Ja));
+      ASSERT_TRUE(reference->Evaluate(node_params.data(), r_r.data(), Jr));
+      EXPECT_LT((r_a - r_r).norm(), 1e-9 * r_r.norm());
+      const Eigen::Matrix<double, 4, 3> P = QuaternionPlusJacobian(q.coeffs().data());
+      EXPECT_LT((Jq[0] * P - Jq[1] * P).norm(), 1e-9 * (Jq[1] * P).norm());
+      for (int b = 0; b < 6; ++b) EXPECT_LT((J3[b] - J3[6 + b]).norm(), 1e-9 * J3[6 + b].norm()) << "block " << b + 1;
+    }
+
+    // At s = 0 the factor is the one without the scale-factor blocks.
+    sg.setZero();
+    sa.setZero();
+    const int rows = factor.num_residuals();
+    Eigen::VectorXd r_with(rows), r_without(rows);
+    ASSERT_TRUE(factor.Evaluate(params.data(), r_with.data(), nullptr));
+    ASSERT_TRUE(without.Evaluate(params_without.data(), r_without.data(), nullptr));
+    EXPECT_EQ(r_with, r_without);
+    for (size_t i = 0; i < fixes.size(); ++i) {
+      EXPECT_EQ(factor.RawResidual(i, params.data()), without.RawResidual(i, params_without.data()));
+    }
+  }
+}
+
+// B_sg, B_sa against the physics: the displacement x_b = Delta p + Delta R l of a preintegration
+// of (1 - s) * measured increments, against x_b0 + B_sg s_g + B_sa s_a of the unscaled one.
+TEST(GnssResidual, ScaleFactorTermsMatchReintegrationWithScaledIncrements) {
+  const RestoreRngOnExit restore;
+  const std::vector<ImuIncrement> incs = TurningIncrements(100);
+  const Eigen::Vector3d lever(0.1, 0.5, 1.2), zero = Eigen::Vector3d::Zero();
+  const Eigen::Vector3d sg(1e-3, -2e-3, 3e-3), sa(2e-3, 1e-3, -1e-3);
+  for (int samples : {1, 37, 100}) {
+    SCOPED_TRACE(samples);
+    const PreintegratedImu lin = ScaledPreintegrator(incs, samples, zero, zero).Result();
+    const PreintegratedImu moved = ScaledPreintegrator(incs, samples, sg, sa).Result();
+    const GnssResidual r = GnssResidual::Make(lin, lever, kOrigin, kOrigin, Eigen::Vector3d::Ones(),
+                                              GravitationEcef(kOrigin), zero, 1.0);
+    const GnssResidual m = GnssResidual::Make(moved, lever, kOrigin, kOrigin, Eigen::Vector3d::Ones(),
+                                              GravitationEcef(kOrigin), zero, 1.0);
+    const Eigen::Vector3d predicted = r.x_b0 + r.B_sg * sg + r.B_sa * sa;
+    EXPECT_GT((m.x_b0 - r.x_b0).norm(), 1e-6);
+    EXPECT_LT((predicted - m.x_b0).norm(), 1e-2 * (m.x_b0 - r.x_b0).norm());
+  }
+  // The default arguments of Displacement: no scale-factor terms.
+  const PreintegratedImu at = ScaledPreintegrator(incs, 50, zero, zero).Result();
+  const GnssResidual d = GnssResidual::Displacement(at.dt_s, at.delta_R, at.delta_p_m, at.d_R_d_bg, at.d_p_d_bg,
+                                                    at.d_p_d_ba, at.gyro_bias_lin_radps, at.accel_bias_lin_mps2, lever);
+  EXPECT_EQ(d.B_sg, Eigen::Matrix3d::Zero());
+  EXPECT_EQ(d.B_sa, Eigen::Matrix3d::Zero());
 }
 
 }  // namespace

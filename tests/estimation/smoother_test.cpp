@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -36,6 +37,12 @@ double Value(const SmootherRun& run, const std::string& name) {
   const CalibrationParameter* p = run.result.Find(name);
   EXPECT_NE(p, nullptr) << name;
   return p != nullptr ? p->value : std::nan("");
+}
+
+double Sigma(const SmootherRun& run, const std::string& name) {
+  const CalibrationParameter* p = run.result.Find(name);
+  EXPECT_NE(p, nullptr) << name;
+  return p != nullptr ? p->sigma : std::nan("");
 }
 
 const CalibrationParameter& Param(const SmootherRun& run, const std::string& name) {
@@ -463,6 +470,172 @@ TEST(Smoother, SkipsLostAndMissingLdvSamples) {
   EXPECT_NEAR(Value(run, "heading_misalignment_deg"), 1.0, 1e-4);
   EXPECT_NEAR(Value(run, "tilt_error_deg"), 1.0, 1e-5);
   EXPECT_LT(Stats(run, "ldv").rms_normalised, 0.02);
+}
+
+}  // namespace
+}  // namespace ldvcal
+
+namespace ldvcal {
+
+// ---- The correlated DGPS error (docs/smoother.md §5.3) ----
+
+namespace {
+
+using smoother::testing::PerfectWithCalibration;
+using smoother::testing::ShortPaperSim;
+using smoother::testing::TruthTrajectory;
+
+// A short paper-sim drive (~25 min) whose DGPS error is white 0.3/0.3/0.5 m plus a Gauss-Markov
+// part 0.3/0.3/0.5 m with tau = 60 s (gnss.csv's sigma is the total), nothing else changed.
+sim::Scenario CorrelatedDgpsDrive() {
+  sim::Scenario s = ShortPaperSim(120.0, 500.0);
+  s.gnss.sigma_enu_m = Eigen::Vector3d(0.3, 0.3, 0.5);
+  s.gnss.markov_sigma_enu_m = Eigen::Vector3d(0.3, 0.3, 0.5);
+  s.gnss.markov_tau_s = 60.0;
+  return s;
+}
+
+double NoiseValue(const SmootherRun& run, const std::string& name, std::string* source = nullptr) {
+  for (const auto& v : run.result.noise_model) {
+    if (v.name != name) continue;
+    if (source != nullptr) *source = v.source;
+    return v.value;
+  }
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+}  // namespace
+
+// kAuto: a white-noise drive keeps the white model (its residuals pass the whiteness test); a
+// drive with a correlated DGPS error switches to the error states, estimates sigma and tau
+// near the truth, and its DGPS residuals are then white.
+TEST(SmootherGnssModel, AutoKeepsWhiteDrivesWhiteAndModelsCorrelatedOnes) {
+  const SmootherRun white = RunSmoother(sim::Simulate(ShortPaperSim(120.0, 500.0), 5));
+  EXPECT_EQ(white.summary.gnss_markov, false);
+  std::string source;
+  EXPECT_EQ(NoiseValue(white, "gnss_markov_sigma_e_m", &source), 0.0);
+  EXPECT_NE(source.find("whiteness test"), std::string::npos) << source;
+
+  const Dataset d = sim::Simulate(CorrelatedDgpsDrive(), 5);
+  const SmootherRun run = RunSmoother(d);
+  ASSERT_TRUE(run.summary.gnss_markov);
+  EXPECT_GE(run.summary.gnss_model_rounds, 2);
+  NoiseValue(run, "gnss_markov_tau_s", &source);
+  EXPECT_EQ(source, "estimated");
+  // One 25-min drive: tau within a factor 1.6, sigmas within 35 % (a single realisation; the
+  // estimator's bias and spread over seeds are tested in gauss_markov_test.cpp).
+  const double tau = NoiseValue(run, "gnss_markov_tau_s");
+  EXPECT_GT(tau, 60.0 / 1.6);
+  EXPECT_LT(tau, 60.0 * 1.6);
+  EXPECT_NEAR(NoiseValue(run, "gnss_markov_sigma_e_m"), 0.3, 0.35 * 0.3);
+  EXPECT_NEAR(NoiseValue(run, "gnss_markov_sigma_u_m"), 0.5, 0.35 * 0.5);
+  EXPECT_NEAR(NoiseValue(run, "gnss_white_sigma_e_m"), 0.3, 0.1 * 0.3);
+  for (const ResidualWhiteness& w : run.result.whiteness) {
+    if (w.series.rfind("gnss", 0) == 0) {
+      EXPECT_TRUE(w.white) << w.series << " " << w.sigma_optimism_factor;
+    }
+  }
+  // The white model on the same data: its DGPS residuals fail the test and say so.
+  SmootherOptions white_model;
+  white_model.gnss_model = SmootherGnssModel::kWhite;
+  const SmootherRun forced = RunSmoother(d, white_model);
+  EXPECT_FALSE(forced.summary.gnss_markov);
+  bool warned = false;
+  for (const std::string& w : forced.result.warnings) warned |= w.find("residuals are correlated") != std::string::npos;
+  EXPECT_TRUE(warned);
+  EXPECT_GT(forced.result.summary.at("max_sigma_optimism_factor"), 2.0);
+}
+
+// Declared values are used as they are (no estimation round), and noise-free data with the error
+// states in the model still give the truth: the states take no spurious error.
+TEST(SmootherGnssModel, DeclaredValuesAreUsedAndPerfectDataGiveTheTruth) {
+  Dataset d = sim::Simulate(PerfectWithCalibration(ShortPaperSim(120.0, 300.0), 1.0 * kDegToRad, 0.5 * kDegToRad,
+                                                   1.0 * kDegToRad),
+                            1);
+  d.config.gnss.markov_sigma_enu_m = Eigen::Vector3d(0.2, 0.2, 0.3);
+  d.config.gnss.markov_tau_s = 45.0;
+  SmootherInitialGuess guess;
+  guess.trajectory = TruthTrajectory(d);
+  guess.calibration.heading_misalignment_rad = 1.0 * kDegToRad;
+  guess.calibration.pitch_misalignment_rad = 0.5 * kDegToRad;
+  guess.calibration.tilt_error_beam1_rad = guess.calibration.tilt_error_beam2_rad = 1.0 * kDegToRad;
+  const SmootherRun run = RunSmoother(d, SmootherOptions{}, guess);
+  ASSERT_TRUE(run.summary.gnss_markov);
+  EXPECT_EQ(run.summary.gnss_model_rounds, 1);
+  std::string source;
+  EXPECT_EQ(NoiseValue(run, "gnss_markov_tau_s", &source), 45.0);
+  EXPECT_EQ(source, "dataset.yaml");
+  EXPECT_NEAR(Value(run, "heading_misalignment_deg"), 1.0, 1e-4);
+  EXPECT_NEAR(Value(run, "tilt_error_deg"), 1.0, 1e-6);
+  EXPECT_NEAR(Value(run, "pitch_misalignment_deg"), 0.5, 1e-4);
+  // Its sigmas are larger than the white model's with the same total sigma: the correlated part
+  // no longer averages down with the number of fixes.
+  SmootherOptions white_model;
+  white_model.gnss_model = SmootherGnssModel::kWhite;
+  const SmootherRun white = RunSmoother(d, white_model, guess);
+  EXPECT_GT(Sigma(run, "heading_misalignment_deg"), Sigma(white, "heading_misalignment_deg"));
+}
+
+// Declared bias instability: the biases wander about the turn-on bias (bias_factor.h); the
+// reported bias is the turn-on one, with a sigma, and the chain covariance still applies.
+TEST(SmootherBiasModel, DeclaredInstabilityGivesAWanderAboutTheTurnOnBias) {
+  Dataset d = sim::Simulate(ShortPaperSim(120.0, 300.0), 2);
+  const SmootherRun constant = RunSmoother(d);
+  d.config.imu.gyro_bias_instability_radps = 0.002 * kDphToRadps;
+  d.config.imu.accel_bias_instability_mps2 = 10.0 * kMicroGToMps2;
+  d.config.imu.bias_correlation_s = 3600.0;
+  const SmootherRun wander = RunSmoother(d);
+  EXPECT_TRUE(wander.summary.converged);
+  for (const char* name : {"gyro_bias_z_dph", "accel_bias_x_ug", "heading_misalignment_deg", "tilt_error_deg"}) {
+    EXPECT_TRUE(std::isfinite(Sigma(wander, name))) << name;
+    // The wander is a freedom more: no sigma falls.
+    EXPECT_GE(Sigma(wander, name), Sigma(constant, name) * (1.0 - 1e-6)) << name;
+  }
+  bool chain = true;
+  for (const std::string& w : wander.result.warnings) chain &= w.find("ceres::Covariance") == std::string::npos;
+  EXPECT_TRUE(chain) << "the wander must keep the problem a chain";
+}
+
+}  // namespace ldvcal
+
+namespace ldvcal {
+namespace {
+
+using smoother::testing::PerfectWithCalibration;
+using smoother::testing::ShortPaperSim;
+
+// Declared IMU scale-factor sigmas make the scale factors parameters (smoother.h
+// estimate_scale_factors): on noise-free data with true scale factors the calibration is then
+// that of the truth, where leaving them out biases it; their estimates come back in ppm.
+TEST(SmootherScaleFactors, DeclaredScaleFactorsAreEstimatedAndRemoveTheirBias) {
+  sim::Scenario s = PerfectWithCalibration(ShortPaperSim(120.0, 300.0), 1.0 * kDegToRad, 0.5 * kDegToRad,
+                                           1.0 * kDegToRad);
+  Dataset d = sim::Simulate(s, 1);
+  // The scale factors put into the noise-free increments exactly as the model has them
+  // (measured = (I + diag(s)) true; perfect_sensors switches the simulator's own off).
+  const Eigen::Vector3d s_g(0.0, 0.0, 200e-6), s_a(0.0, 500e-6, 0.0);
+  for (ImuSample& m : d.imu) {
+    m.dtheta_b_rad = m.dtheta_b_rad.cwiseProduct(Eigen::Vector3d::Ones() + s_g);
+    m.dvel_b_mps = m.dvel_b_mps.cwiseProduct(Eigen::Vector3d::Ones() + s_a);
+  }
+  const SmootherRun plain = RunSmoother(d);
+  EXPECT_EQ(plain.result.Find("gyro_scale_factor_z_ppm"), nullptr);
+  d.config.imu.gyro_scale_factor = 300e-6;
+  d.config.imu.accel_scale_factor = 600e-6;
+  const SmootherRun modelled = RunSmoother(d);
+  ASSERT_NE(modelled.result.Find("accel_scale_factor_y_ppm"), nullptr);
+  const double tilt_plain = std::abs(Value(plain, "tilt_error_deg") - 1.0);
+  const double tilt_modelled = std::abs(Value(modelled, "tilt_error_deg") - 1.0);
+  const double heading_plain = std::abs(Value(plain, "heading_misalignment_deg") - 1.0);
+  const double heading_modelled = std::abs(Value(modelled, "heading_misalignment_deg") - 1.0);
+  std::printf("tilt error %.3g -> %.3g deg, heading error %.3g -> %.3g deg, s_a,y %.1f ppm, s_g,z %.1f ppm\n",
+              tilt_plain, tilt_modelled, heading_plain, heading_modelled, Value(modelled, "accel_scale_factor_y_ppm"),
+              Value(modelled, "gyro_scale_factor_z_ppm"));
+  EXPECT_LT(tilt_modelled, 0.2 * tilt_plain);
+  EXPECT_LT(heading_modelled, 0.1 * heading_plain);
+  // Measured: tilt error 3.8e-5 -> 4.8e-7 deg, heading 4.1e-3 -> 3.1e-5 deg; s 494 / 199.8 ppm.
+  EXPECT_NEAR(Value(modelled, "gyro_scale_factor_z_ppm"), 200.0, 20.0);
+  EXPECT_NEAR(Value(modelled, "accel_scale_factor_y_ppm"), 500.0, 50.0);
 }
 
 }  // namespace

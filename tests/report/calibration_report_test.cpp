@@ -16,6 +16,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <regex>
 #include <sstream>
@@ -33,6 +34,7 @@ namespace ldvcal::report {
 namespace {
 
 using ::testing::HasSubstr;
+using ::testing::Not;
 using ::testing::StartsWith;
 
 namespace fs = std::filesystem;
@@ -115,8 +117,8 @@ TEST_F(ReportOnShortDrive, ReportMdHasEverySection) {
   EXPECT_THAT(md, StartsWith("# ldvcal calibration report\n"));
   for (const char* heading : {"## 1. Summary", "## 2. Configuration",
                               "## 3. Calibration estimates", "## 4. Observability", "## 5. Correlation matrix",
-                              "## 6. Residuals per sensor", "## 7. Dead reckoning", "## 8. Comparison of methods",
-                              "## 9. Files"}) {
+                              "## 6. Residuals per sensor", "## 7. Dead reckoning", "## 8. Noise model",
+                              "## 9. Residual whiteness", "## 10. Comparison of methods", "## 11. Files"}) {
     EXPECT_THAT(md, HasSubstr(std::string("\n") + heading + "\n")) << heading;
   }
   // Estimates with sigma, units and sign conventions; the verdict; the sensors; the config echo.
@@ -127,13 +129,21 @@ TEST_F(ReportOnShortDrive, ReportMdHasEverySection) {
   for (const char* sensor : {"| imu_rotation |", "| ldv |", "| gnss |"}) EXPECT_THAT(md, HasSubstr(sensor));
   EXPECT_THAT(md, HasSubstr("smoother.node_interval_s = 2 s"));
   EXPECT_THAT(md, HasSubstr("1 `heading_misalignment_deg` | +1.000 |"));  // the correlation diagonal
+  // The smoother's noise model and whiteness tests, and the assumptions of the verdict.
+  EXPECT_THAT(md, HasSubstr("| `gnss_markov_sigma_e_m` |"));
+  EXPECT_THAT(md, HasSubstr("The DGPS error was modelled as **"));
+  for (const char* series : {"| gnss_east |", "| gnss_north |", "| gnss_up |"}) EXPECT_THAT(md, HasSubstr(series));
+  EXPECT_THAT(md, HasSubstr("σ optimism factor"));
+  EXPECT_THAT(md, HasSubstr("Assumptions of these σ and verdicts"));
+  EXPECT_THAT(md, HasSubstr("Scale factors of the gyros, accelerometers and LDV: not modelled"));
   // The drive's excitation: two 90 deg turns (the Earth rate, 0.14 deg/min here, removed).
   std::smatch turning;
   ASSERT_TRUE(std::regex_search(md, turning, std::regex("total turning ([0-9]+) deg")));
   EXPECT_NEAR(std::stod(turning[1].str()), 180.0, 2.0);
   // Each figure referenced with its caption and its paper figure.
   if (outcome_->figure_error.empty()) {
-    for (const char* png : {"(track.png)", "(convergence.png)", "(ldv_speed.png)", "(dead_reckoning_error.png)"}) {
+    for (const char* png : {"(track.png)", "(convergence.png)", "(ldv_speed.png)", "(dead_reckoning_error.png)",
+                            "(residual-autocorrelation.png)"}) {
       EXPECT_THAT(md, HasSubstr(png));
     }
   }
@@ -169,12 +179,14 @@ uintmax_t EmptyPlotBytes(const fs::path& dir, int panels) {
 TEST_F(ReportOnShortDrive, EveryFigureIsANonEmptyPng) {
   if (!HaveGnuplot()) GTEST_SKIP() << "gnuplot is not installed (CI installs gnuplot-nox)";
   ASSERT_TRUE(outcome_->figure_error.empty()) << outcome_->figure_error;
-  ASSERT_EQ(outcome_->figures.size(), 4u);
+  ASSERT_EQ(outcome_->figures.size(), 5u);
   const fs::path scratch = shared_->root / "empty";
   fs::create_directories(scratch);
-  const int panels[] = {2, 6, 2, 4};  // track, convergence, ldv_speed, dead_reckoning_error
-  const char* names[] = {"track.png", "convergence.png", "ldv_speed.png", "dead_reckoning_error.png"};
-  for (size_t i = 0; i < 4; ++i) {
+  // track, convergence, ldv_speed, dead_reckoning_error, residual-autocorrelation (DGPS, LDV)
+  const int panels[] = {2, 6, 2, 4, 2};
+  const char* names[] = {"track.png", "convergence.png", "ldv_speed.png", "dead_reckoning_error.png",
+                         "residual-autocorrelation.png"};
+  for (size_t i = 0; i < 5; ++i) {
     const ReportFigure& f = outcome_->figures[i];
     EXPECT_EQ(f.png, names[i]);
     EXPECT_TRUE(f.drawn) << f.png;
@@ -208,6 +220,7 @@ TEST_F(ReportOnShortDrive, DataFilesHoldTheirColumns) {
       {"dr_before.csv", "time_s,distance_m,error_e_m,error_n_m,horizontal_error_m,east_m,north_m"},
       {"dr_after.csv", "time_s,distance_m,error_e_m,error_n_m,horizontal_error_m,east_m,north_m"},
       {"dr_single_beam.csv", "time_s,distance_m,error_e_m,error_n_m,horizontal_error_m,east_m,north_m"},
+      {"residual-autocorrelation.csv", "series,lag_s,autocorrelation,band_2_over_sqrt_n,count"},
   };
   for (const auto& e : expected) {
     const Csv csv = ReadCsv(Dir() / e.file);
@@ -269,7 +282,7 @@ TEST_F(ReportOnShortDrive, MissingGnuplotIsAClearErrorNotACrash) {
   }
   const std::string md = ReadText(dir / "report.md");
   EXPECT_THAT(md, HasSubstr("Figure 2 was not drawn: gnuplot not found"));
-  EXPECT_THAT(md, HasSubstr("## 9. Files"));
+  EXPECT_THAT(md, HasSubstr("## 11. Files"));
 }
 
 TEST_F(ReportOnShortDrive, FailingGnuplotIsReported) {
@@ -292,6 +305,159 @@ TEST_F(ReportOnShortDrive, PoorlyObservableParametersAreTheVerdict) {
   EXPECT_THAT(md, HasSubstr("**Verdict: POORLY OBSERVABLE parameters"));
   EXPECT_THAT(md, HasSubstr("heading_misalignment_deg is poorly observable on this drive (smoother)"));
   EXPECT_THAT(md, HasSubstr("**poorly observable**"));
+}
+
+// A residual series of the whiteness test, built directly.
+ResidualWhiteness Series(const std::string& name, int count, double rho1, double factor) {
+  ResidualWhiteness w;
+  w.series = name;
+  w.count = count;
+  w.sample_interval_s = 1.0;
+  w.lags_s = {1.0, 10.0, 30.0, 60.0};
+  w.autocorrelation = {rho1, 0.5 * rho1, 0.2 * rho1, 0.0};
+  w.effective_sample_size = count / (factor * factor);
+  w.sigma_optimism_factor = factor;
+  w.white = factor <= 1.2;
+  return w;
+}
+
+// The shared smoother result with the given whiteness tests (and all LDV parameters observable).
+CalibrationReportInputs WithWhiteness(const CalibrationReportInputs& shared, std::vector<ResidualWhiteness> tests) {
+  CalibrationReportInputs inputs = shared;
+  for (CalibrationParameter& p : inputs.result.parameters) p.observable = true;
+  inputs.result.whiteness = std::move(tests);
+  double worst = 1.0;
+  for (const ResidualWhiteness& w : inputs.result.whiteness) worst = std::max(worst, w.sigma_optimism_factor);
+  inputs.result.summary["max_sigma_optimism_factor"] = worst;
+  return inputs;
+}
+
+std::string ReportText(const fs::path& dir, const CalibrationReportInputs& inputs, bool draw = false) {
+  ReportOptions options;
+  options.draw_figures = draw;
+  const ReportOutcome outcome = WriteCalibrationReport(dir.string(), inputs, options);
+  EXPECT_TRUE(outcome.figure_error.empty()) << outcome.figure_error;
+  return ReadText(fs::path(outcome.report_path));
+}
+
+TEST_F(ReportOnShortDrive, TheVerdictIsQualifiedWhenAResidualSeriesIsCorrelated) {
+  const CalibrationReportInputs inputs =
+      WithWhiteness(shared_->inputs, {Series("gnss_east", 600, 0.02, 1.0), Series("gnss_north", 600, 0.01, 1.0),
+                                      Series("gnss_up", 600, 0.85, 2.3), Series("ldv_beam1", 300, 0.0, 1.0)});
+  const bool draw = HaveGnuplot();
+  const fs::path dir = shared_->root / "correlated";
+  const std::string md = ReportText(dir, inputs, draw);
+  EXPECT_THAT(md, HasSubstr("**Verdict: every estimated LDV parameter is observable on this drive under the stated "
+                            "noise model (§8); the gnss_up residuals are correlated: σ likely optimistic by ~2.3× "
+                            "(§9).**"));
+  EXPECT_THAT(md, Not(HasSubstr("**Verdict: every estimated LDV parameter is observable on this drive.**")));
+  // §4: no bare "observable" in the verdict column, and the qualification beside the table.
+  EXPECT_THAT(md, HasSubstr("| observable under the stated noise model (σ likely optimistic, §9) |"));
+  EXPECT_THAT(md, Not(HasSubstr("| deg | observable |")));
+  EXPECT_THAT(md, HasSubstr("**Qualified:** the gnss_up residuals are correlated"));
+  // §9: the row of the failed series, its autocorrelation outside 2/sqrt(600) = 0.082 in bold.
+  EXPECT_THAT(md, HasSubstr("| gnss_up | 600 | 1 | **+0.850** | **+0.425** | **+0.170** | +0.000 | 113 | 2.30 | "
+                            "**no** |"));
+  EXPECT_THAT(md, HasSubstr("| gnss_east | 600 | 1 | +0.020 | +0.010 | +0.004 | +0.000 | 600 | 1.00 | yes |"));
+  EXPECT_THAT(md, HasSubstr("Largest σ optimism factor: 2.30."));
+  // The figure's data: every series at each lag, with its band.
+  const Csv csv = ReadCsv(dir / "residual-autocorrelation.csv");
+  ASSERT_EQ(csv.rows.size(), 16u);
+  EXPECT_NEAR(csv.rows[8][2], 0.85, 1e-9);                    // gnss_up at 1 s
+  EXPECT_NEAR(csv.rows[8][3], 2.0 / std::sqrt(600.0), 1e-6);  // its ±2/sqrt(n)
+  const std::string gp = ReadText(dir / "residual-autocorrelation.gp");
+  EXPECT_THAT(gp, HasSubstr("strcol(1) eq 'gnss_up'"));
+  EXPECT_THAT(gp, HasSubstr("NOT white"));
+  if (draw) {
+    const std::string png = ReadText(dir / "residual-autocorrelation.png");
+    ASSERT_GT(png.size(), 1000u);
+    EXPECT_EQ(png.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
+    EXPECT_THAT(md, HasSubstr("![Figure 5](residual-autocorrelation.png)"));
+  }
+}
+
+TEST_F(ReportOnShortDrive, TheVerdictIsPlainWhenEveryResidualSeriesIsWhite) {
+  const CalibrationReportInputs inputs =
+      WithWhiteness(shared_->inputs, {Series("gnss_east", 600, 0.02, 1.0), Series("gnss_north", 600, 0.01, 1.05),
+                                      Series("gnss_up", 600, -0.03, 1.0), Series("ldv_beam1", 300, 0.0, 1.0)});
+  const std::string md = ReportText(shared_->root / "white", inputs);
+  EXPECT_THAT(md, HasSubstr("**Verdict: every estimated LDV parameter is observable on this drive.**"));
+  EXPECT_THAT(md, Not(HasSubstr("under the stated noise model (§8);")));
+  EXPECT_THAT(md, Not(HasSubstr("**Qualified:**")));
+  EXPECT_THAT(md, HasSubstr("| deg | observable |"));  // §4, unqualified
+  EXPECT_THAT(md, HasSubstr("Every series passed"));
+}
+
+TEST_F(ReportOnShortDrive, APoorlyObservableVerdictIsQualifiedToo) {
+  CalibrationReportInputs inputs =
+      WithWhiteness(shared_->inputs, {Series("gnss_east", 600, 0.9, 3.1), Series("gnss_up", 600, 0.02, 1.0)});
+  for (CalibrationParameter& p : inputs.result.parameters) {
+    if (p.name == "heading_misalignment_deg") p.observable = false;
+  }
+  const std::string md = ReportText(shared_->root / "poor_correlated", inputs);
+  EXPECT_THAT(md, HasSubstr("**Verdict: POORLY OBSERVABLE parameters"));
+  EXPECT_THAT(md, HasSubstr("The other parameters are observable under the stated noise model (§8) only; the "
+                            "gnss_east residuals are correlated: σ likely optimistic by ~3.1× (§9)."));
+}
+
+TEST_F(ReportOnShortDrive, TheNoiseModelSectionSaysWhatWasAssumedAndWhy) {
+  // Estimated Gauss-Markov values (the white model's residuals failed the test).
+  CalibrationReportInputs inputs = shared_->inputs;
+  const double given = std::numeric_limits<double>::quiet_NaN();
+  inputs.result.noise_model = {{"gnss_markov_sigma_e_m", 0.271, 0.013, "estimated"},
+                               {"gnss_markov_sigma_n_m", 0.296, 0.014, "estimated"},
+                               {"gnss_markov_sigma_u_m", 0.529, 0.026, "estimated"},
+                               {"gnss_markov_tau_s", 55.89, 5.19, "estimated"},
+                               {"gnss_white_sigma_e_m", 0.3028, 0.0010, "estimated"}};
+  inputs.result.summary["gnss_markov"] = 1.0;
+  std::string md = ReportText(shared_->root / "noise_estimated", inputs);
+  EXPECT_THAT(md, HasSubstr("| `gnss_markov_tau_s` | 55.9 | 5.2 | s | estimated |"));
+  EXPECT_THAT(md, HasSubstr("| `gnss_markov_sigma_u_m` | 0.529 | 0.026 | m | estimated |"));
+  EXPECT_THAT(md, HasSubstr("| `gnss_white_sigma_e_m` | 0.3028 | 0.001 | m | estimated |"));
+  EXPECT_THAT(md, HasSubstr("modelled as **white + first-order Gauss–Markov** per ENU axis with its σ and τ"));
+  EXPECT_THAT(md, HasSubstr("failed the whiteness test"));
+  EXPECT_THAT(md, HasSubstr("- DGPS error: white + first-order Gauss–Markov per ENU axis, σ E / N / U = 0.271 / "
+                            "0.296 / 0.529 m, τ = 55.9 s (estimated; §8)."));
+  EXPECT_THAT(md, HasSubstr("- IMU biases: "));
+  inputs.configuration_text = "configuration (test)\n  smoother.bias_model = constant   -   (default)\n";
+  EXPECT_THAT(ReportText(shared_->root / "bias_constant", inputs),
+              HasSubstr("- IMU biases: constant over the drive (turn-on biases; smoother.bias_model = constant)."));
+
+  // Declared in dataset.yaml: given values, no sigma.
+  inputs.result.noise_model = {{"gnss_markov_sigma_e_m", 0.3, given, "dataset.yaml"},
+                               {"gnss_markov_tau_s", 60.0, given, "dataset.yaml"}};
+  md = ReportText(shared_->root / "noise_declared", inputs);
+  EXPECT_THAT(md, HasSubstr("| `gnss_markov_tau_s` | 60 | – | s | dataset.yaml |"));
+  EXPECT_THAT(md, HasSubstr("declared in dataset.yaml (gnss.markov_sigma_enu_m, gnss.markov_tau_s): declared, not "
+                            "estimated."));
+
+  // White because the white model's residuals passed the test.
+  const std::string passed = "white model: the DGPS residuals pass the whiteness test";
+  inputs.result.noise_model = {{"gnss_markov_sigma_e_m", 0.0, given, passed},
+                               {"gnss_markov_sigma_n_m", 0.0, given, passed},
+                               {"gnss_markov_sigma_u_m", 0.0, given, passed}};
+  inputs.result.summary["gnss_markov"] = 0.0;
+  md = ReportText(shared_->root / "noise_white", inputs);
+  EXPECT_THAT(md, HasSubstr("| `gnss_markov_sigma_e_m` | 0 | – | m | " + passed + " |"));
+  EXPECT_THAT(md, HasSubstr("modelled as **white**"));
+  EXPECT_THAT(md, HasSubstr("white model's DGPS residuals passed the whiteness test"));
+  EXPECT_THAT(md, HasSubstr("- DGPS error: white, independent from fix to fix"));
+}
+
+TEST_F(ReportOnShortDrive, AMethodWithoutWhitenessTestsSaysSo) {
+  CalibrationReportInputs inputs = shared_->inputs;
+  inputs.result.method = "kf";
+  inputs.result.noise_model.clear();
+  inputs.result.whiteness.clear();
+  inputs.residuals.clear();
+  ReportOptions options;
+  options.draw_figures = false;
+  const ReportOutcome outcome = WriteCalibrationReport((shared_->root / "kf").string(), inputs, options);
+  EXPECT_EQ(outcome.figures.size(), 4u);  // no autocorrelation figure
+  const std::string md = ReadText(fs::path(outcome.report_path));
+  EXPECT_THAT(md, HasSubstr("## 9. Residual whiteness\n\nThe kf method tests no residual whiteness"));
+  EXPECT_THAT(md, HasSubstr("The kf method reports no noise-model values"));
+  EXPECT_FALSE(fs::exists(shared_->root / "kf" / "residual-autocorrelation.gp"));
 }
 
 TEST(ReportOptions, RejectsUnusableSettings) {

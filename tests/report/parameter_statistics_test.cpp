@@ -84,5 +84,39 @@ TEST(PoorlyObservableWarnings, NameEachUnobservableLdvParameterWithItsSigma) {
   EXPECT_THAT(both[1], HasSubstr("no σ"));
 }
 
+ResidualWhiteness Series(const std::string& name, double factor, bool white) {
+  ResidualWhiteness w;
+  w.series = name;
+  w.count = 1000;
+  w.sample_interval_s = 1.0;
+  w.lags_s = {1.0, 10.0};
+  w.autocorrelation = {white ? 0.01 : 0.9, white ? 0.0 : 0.5};
+  w.effective_sample_size = w.count / (factor * factor);
+  w.sigma_optimism_factor = factor;
+  w.white = white;
+  return w;
+}
+
+TEST(WhitenessQualification, IsEmptyWhenEverySeriesIsWhiteOrNoneWasTested) {
+  CalibrationResult r = TwoParameters();
+  EXPECT_EQ(WhitenessQualification(r), "");  // the filters test none
+  r.whiteness = {Series("gnss_east", 1.0, true), Series("ldv_beam1", 1.1, true)};
+  EXPECT_EQ(WhitenessQualification(r), "");
+  EXPECT_TRUE(CorrelatedResiduals(r).empty());
+}
+
+TEST(WhitenessQualification, NamesEachCorrelatedSeriesWithItsOptimismFactor) {
+  CalibrationResult r = TwoParameters();
+  r.whiteness = {Series("gnss_east", 1.0, true), Series("gnss_up", 2.3, false)};
+  EXPECT_EQ(WhitenessQualification(r), "the gnss_up residuals are correlated: σ likely optimistic by ~2.3×");
+  r.whiteness.push_back(Series("ldv_beam1", 1.46, false));
+  ASSERT_EQ(CorrelatedResiduals(r).size(), 2u);
+  EXPECT_EQ(WhitenessQualification(r),
+            "the gnss_up and ldv_beam1 residuals are correlated: σ likely optimistic by ~2.3× (gnss_up), ~1.5× "
+            "(ldv_beam1)");
+  r.whiteness[0].white = false;
+  EXPECT_THAT(WhitenessQualification(r), HasSubstr("the gnss_east, gnss_up and ldv_beam1 residuals"));
+}
+
 }  // namespace
 }  // namespace ldvcal::report

@@ -21,6 +21,8 @@ inline constexpr double kMicroGToMps2 = 1e-6 * kStandardGravity_mps2;
 inline constexpr double kDphToRadps = kDegToRad / kSecondsPerHour;
 /// deg/sqrt(h) -> rad/sqrt(s) (angle random walk): 1 deg/sqrt(h) = (pi/180)/60 rad/sqrt(s).
 inline constexpr double kDpshToRadpss = kDegToRad / 60.0;
+/// parts per million -> dimensionless (scale factors).
+inline constexpr double kPpm = 1e-6;
 /// micro-g/sqrt(Hz) -> (m/s^2)/sqrt(Hz) = m/s/sqrt(s) (velocity random walk).
 inline constexpr double kUgpsHzToMpsps = kMicroGToMps2;
 

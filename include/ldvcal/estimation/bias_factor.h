@@ -1,8 +1,11 @@
 #pragma once
 /// \file
 /// IMU bias factors of the smoother: a prior from the sensor's 1-sigma turn-on bias
-/// (dataset.yaml imu.gyro_bias_dph / accel_bias_ug) and, for the random-walk bias model, the
-/// random walk between consecutive nodes, (b_k+1 - b_k) / (q sqrt(T)) (Groves 2013 §14.2.6).
+/// (dataset.yaml imu.gyro_bias_dph / accel_bias_ug); for the random-walk bias model, the
+/// random walk between consecutive nodes, (b_k+1 - b_k) / (q sqrt(T)) (Groves 2013 §14.2.6);
+/// for the Gauss-Markov model (bias instability, SPEC §3 imu.*_bias_instability_*), the exact
+/// discrete first-order Gauss-Markov wander of the per-node bias b_k about the turn-on bias c
+/// (gauss_markov.h): b_0 - c ~ N(0, sigma^2), (b_k+1 - c) - phi (b_k - c) ~ N(0, sigma^2 (1 - phi^2)).
 
 #include <ceres/sized_cost_function.h>
 
@@ -28,6 +31,28 @@ class BiasRandomWalkFactor final : public ceres::SizedCostFunction<3, 3, 3> {
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
 
  private:
+  double inv_sigma_;
+};
+
+/// r = (b_0 - c) / sigma: the stationary start of the wander. Blocks: b_0 [3], c [3].
+class BiasWanderPriorFactor final : public ceres::SizedCostFunction<3, 3, 3> {
+ public:
+  explicit BiasWanderPriorFactor(double sigma) : inv_sigma_(1.0 / sigma) {}
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  double inv_sigma_;
+};
+
+/// r = ((b_k+1 - c) - phi (b_k - c)) / (sigma sqrt(1 - phi^2)), phi = exp(-T / tau).
+/// Blocks: b_k [3], b_k+1 [3], c [3].
+class BiasWanderStepFactor final : public ceres::SizedCostFunction<3, 3, 3, 3> {
+ public:
+  BiasWanderStepFactor(double sigma, double tau_s, double interval_s);
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  double phi_;
   double inv_sigma_;
 };
 

@@ -9,7 +9,7 @@
 /// the lever arm is taken to first order (|d_R_d_bg db_g| < 1e-7 rad, times |l_b| of metres).
 ///
 /// Blocks: q_e_b,k [4], v_k [3], p_k [3] (offset from the smoother's origin), gyro bias [3],
-/// accel bias [3].
+/// accel bias [3]; GnssNodeFactor optionally appends the IMU scale-factor errors s_g [3], s_a [3].
 
 #include <ceres/ceres.h>
 
@@ -27,6 +27,9 @@ namespace ldvcal::smoother {
 /// Delta R(b_g) l = Delta R (l + (d_R_d_bg db_g) x l)),
 ///   x_b = Delta p + Delta R l_b + B_g (b_g - b_g,lin) + B_a (b_a - b_a,lin) = x_b0 + B_g b_g + B_a b_a,
 ///   B_g = d_p_d_bg - Delta R [l_b]x d_R_d_bg,  B_a = d_p_d_ba,
+/// and, with the IMU scale-factor errors (preintegration.h, first order at s = 0),
+///   x_b += B_sg s_g + B_sa s_a,  B_sg = d_p_d_sg - Delta R [l_b]x d_R_d_sg,  B_sa = d_p_d_sa
+/// (used only by a GnssNodeFactor built with_scale_factors),
 /// the whitened residual is  SC (p_k + (v_k + omega_ie x p_k) tau + C_e_b,k x_b) + offset  with
 /// SC = diag(1/sigma_enu) C_n_e C_e_i(tau) and `offset` every constant term (origin, gravity,
 /// the fix). 34 numbers per fix instead of the whole preintegration: the 48 700 fixes of
@@ -38,6 +41,8 @@ struct GnssResidual {
   Eigen::Vector3d x_b0 = Eigen::Vector3d::Zero();       ///< x_b at zero biases, m
   Eigen::Matrix3d B_g = Eigen::Matrix3d::Zero();        ///< d x_b / d b_g, m per rad/s
   Eigen::Matrix3d B_a = Eigen::Matrix3d::Zero();        ///< d x_b / d b_a, m per m/s^2
+  Eigen::Matrix3d B_sg = Eigen::Matrix3d::Zero();       ///< d x_b / d s_g, m per unit scale factor
+  Eigen::Matrix3d B_sa = Eigen::Matrix3d::Zero();       ///< d x_b / d s_a, m per unit scale factor
   /// The correlated DGPS error at the fix (gauss_markov.h), ENU: fix = truth + e(t) + white, with
   /// e(t) = w_k e_k + w_k1 e_k+1 from the error states of nodes k, k + 1 (GaussMarkovBridge), so
   /// the whitened residual gains + diag(error_inv_sigma) (w_k e_k + w_k1 e_k+1). Unused (zero
@@ -56,23 +61,37 @@ struct GnssResidual {
   /// diag(1/sigma_enu) C_n_e at the fix's latitude and longitude (rad): ECEF to whitened ENU.
   static Eigen::Matrix3d Whitening(double lat_rad, double lon_rad, const Eigen::Vector3d& sigma_enu_m);
 
-  /// The displacement part (tau, x_b0, B_g, B_a) depends only on the
+  /// The displacement part (tau, x_b0, B_g, B_a, B_sg, B_sa) depends only on the
   /// preintegration to the epoch and the lever arm, so the smoother computes it while it
-  /// preintegrates and keeps these 28 numbers, not the preintegration; SetFix adds what depends
-  /// on the fix and on the build (origin, gravitation at the node). Arguments as PreintegratedImu.
+  /// preintegrates and keeps these numbers, not the preintegration; SetFix adds what depends
+  /// on the fix and on the build (origin, gravitation at the node). Arguments as PreintegratedImu;
+  /// the scale-factor Jacobians default to zero (B_sg = B_sa = 0: no scale-factor blocks).
   static GnssResidual Displacement(double tau_s, const Eigen::Matrix3d& delta_R, const Eigen::Vector3d& delta_p_m,
                                    const Eigen::Matrix3d& d_R_d_bg, const Eigen::Matrix3d& d_p_d_bg,
                                    const Eigen::Matrix3d& d_p_d_ba, const Eigen::Vector3d& gyro_bias_lin_radps,
-                                   const Eigen::Vector3d& accel_bias_lin_mps2, const Eigen::Vector3d& lever_arm_b_m);
+                                   const Eigen::Vector3d& accel_bias_lin_mps2, const Eigen::Vector3d& lever_arm_b_m,
+                                   const Eigen::Matrix3d& d_R_d_sg = Eigen::Matrix3d::Zero(),
+                                   const Eigen::Matrix3d& d_p_d_sg = Eigen::Matrix3d::Zero(),
+                                   const Eigen::Matrix3d& d_p_d_sa = Eigen::Matrix3d::Zero());
   /// Sets SC and offset on a Displacement: what depends on the fix and on the build.
   void SetFix(const Eigen::Vector3d& origin_e_m, const Eigen::Vector3d& fix_e_m, const Eigen::Matrix3d& whitening,
               const Eigen::Vector3d& gravitation_k_e, const Eigen::Vector3d& gravitation_change_e, double interval_s);
 
   template <typename T>
   bool operator()(const T* q, const T* v, const T* p, const T* bg, const T* ba, T* residual) const {
+    return operator()(q, v, p, bg, ba, static_cast<const T*>(nullptr), static_cast<const T*>(nullptr), residual);
+  }
+  /// With the scale-factor errors s_g, s_a (nullptr: zero).
+  template <typename T>
+  bool operator()(const T* q, const T* v, const T* p, const T* bg, const T* ba, const T* sg, const T* sa,
+                  T* residual) const {
     const Eigen::Map<const Eigen::Quaternion<T>> q_e_b(q);
     const Eigen::Map<const Eigen::Matrix<T, 3, 1>> v_k(v), p_k(p), b_g(bg), b_a(ba);
-    const Eigen::Matrix<T, 3, 1> x_b = x_b0.cast<T>() + B_g.cast<T>() * b_g + B_a.cast<T>() * b_a;
+    Eigen::Matrix<T, 3, 1> x_b = x_b0.cast<T>() + B_g.cast<T>() * b_g + B_a.cast<T>() * b_a;
+    if (sg != nullptr && sa != nullptr) {
+      x_b += B_sg.cast<T>() * Eigen::Map<const Eigen::Matrix<T, 3, 1>>(sg) +
+             B_sa.cast<T>() * Eigen::Map<const Eigen::Matrix<T, 3, 1>>(sa);
+    }
     const Eigen::Matrix<T, 3, 1> w(T(0), T(0), T(geodesy::kEarthRate_radps));
     const T tau = T(tau_s);
     const Eigen::Matrix<T, 3, 1> inner = p_k + (v_k + w.cross(p_k)) * tau + q_e_b.toRotationMatrix() * x_b;
@@ -86,6 +105,10 @@ struct GnssResidual {
   /// The same residual with automatic differentiation (tests).
   static ceres::CostFunction* CreateAutoDiff(const GnssResidual& r) {
     return new ceres::AutoDiffCostFunction<GnssResidual, 3, 4, 3, 3, 3, 3>(new GnssResidual(r));
+  }
+  /// The same with the blocks s_g [3], s_a [3] appended (tests).
+  static ceres::CostFunction* CreateAutoDiffWithScaleFactors(const GnssResidual& r) {
+    return new ceres::AutoDiffCostFunction<GnssResidual, 3, 4, 3, 3, 3, 3, 3, 3>(new GnssResidual(r));
   }
 };
 
@@ -104,7 +127,8 @@ class GnssFactor final : public ceres::SizedCostFunction<3, 4, 3, 3, 3, 3> {
 
 /// All DGPS fixes of one node interval as one residual block, 3 whitened rows per fix, blocks
 /// as GnssResidual, then (with the correlated error modelled) the error states e_k [3] and, but
-/// at the last node, e_k+1 [3]. One block per node instead of one per fix: at 10 Hz and 2-s nodes 20x fewer
+/// at the last node, e_k+1 [3], then (with_scale_factors) the IMU scale-factor errors s_g [3],
+/// s_a [3] (blocks 5 + num_error_blocks and 6 + num_error_blocks). One block per node instead of one per fix: at 10 Hz and 2-s nodes 20x fewer
 /// residual blocks for Ceres' per-block work (evaluation, J^T J assembly), the same cost.
 ///
 /// The robust loss stays per fix: each fix's whitened residual r (s = |r|^2) is returned as
@@ -114,17 +138,22 @@ class GnssFactor final : public ceres::SizedCostFunction<3, 4, 3, 3, 3, 3> {
 class GnssNodeFactor final : public ceres::CostFunction {
  public:
   /// `loss` (nullptr: none) is applied per fix and must outlive the factor (not owned).
-  GnssNodeFactor(std::vector<GnssResidual> fixes, const ceres::LossFunction* loss, int num_error_blocks = 0);
+  /// `with_scale_factors`: x_b gains B_sg s_g + B_sa s_a (GnssResidual), two blocks appended.
+  GnssNodeFactor(std::vector<GnssResidual> fixes, const ceres::LossFunction* loss, int num_error_blocks = 0,
+                 bool with_scale_factors = false);
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
   /// The whitened residual of fix i without the loss (outlier test, statistics).
   Eigen::Vector3d RawResidual(size_t i, double const* const* parameters) const;
   size_t num_fixes() const { return fixes_.size(); }
   const std::vector<GnssResidual>& fixes() const { return fixes_; }
+  int num_error_blocks() const { return num_error_blocks_; }
+  bool with_scale_factors() const { return with_scale_factors_; }
 
  private:
   std::vector<GnssResidual> fixes_;
   const ceres::LossFunction* loss_;
   int num_error_blocks_;
+  bool with_scale_factors_;
 };
 
 }  // namespace ldvcal::smoother

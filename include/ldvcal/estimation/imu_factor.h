@@ -14,10 +14,13 @@
 /// The neglected second-order gravity term (omega T)^2 g T / 6 is < 1e-8 m/s for T <= 2 s.
 ///
 /// Parameter blocks: q_e_b,k [4, So3RightManifold], v_k [3], p_k [3] (ECEF offset from the
-/// smoother's origin), q_e_b,k+1, v_k+1, p_k+1, gyro bias [3], accel bias [3]. Analytic
-/// Jacobians (Forster et al. 2017 appendix B with the Earth terms added).
+/// smoother's origin), q_e_b,k+1, v_k+1, p_k+1, gyro bias [3], accel bias [3], and with
+/// `with_scale_factors` the gyro and accelerometer scale-factor errors s_g [3], s_a [3]
+/// (dimensionless; preintegration.h), which correct Delta R, v, p to first order exactly as the
+/// biases do: Delta R Exp(d_R_d_bg db_g + d_R_d_sg s_g), Delta v + ... + d_v_d_sg s_g + d_v_d_sa s_a.
+/// Analytic Jacobians (Forster et al. 2017 appendix B with the Earth terms added).
 
-#include <ceres/sized_cost_function.h>
+#include <ceres/cost_function.h>
 
 #include <Eigen/Core>
 
@@ -27,13 +30,20 @@
 
 namespace ldvcal::smoother {
 
-class ImuFactor final : public ceres::SizedCostFunction<9, 4, 3, 3, 4, 3, 3, 3, 3> {
+class ImuFactor final : public ceres::CostFunction {
  public:
+  static constexpr int kNumResiduals = 9;
+  static constexpr int kNumBlocks = 8;                     ///< without the scale factors
+  static constexpr int kNumBlocksWithScaleFactors = 10;    ///< ... s_g [3] (block 8), s_a [3] (block 9)
+
   /// `origin_e_m` is the ECEF point the position blocks are offsets from; gravitation is
   /// linearised at each node; the smoother rebuilds the problem when a node moved more than
   /// SmootherOptions::relinearize_position_m from where it was linearised (a DGPS outage).
+  /// `with_scale_factors` appends the blocks s_g, s_a (the preintegration must have been computed
+  /// with_jacobians_and_covariance); off, the factor is the 8-block one, operation for operation.
   ImuFactor(const PreintegratedImu& preintegrated, const Eigen::Vector3d& origin_e_m,
-            const GravitationLinearization& gravitation_k, const GravitationLinearization& gravitation_k1);
+            const GravitationLinearization& gravitation_k, const GravitationLinearization& gravitation_k1,
+            bool with_scale_factors = false);
 
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
 
@@ -47,9 +57,11 @@ class ImuFactor final : public ceres::SizedCostFunction<9, 4, 3, 3, 4, 3, 3, 3, 
 
   const PreintegratedImu& preintegrated() const { return pre_; }
   const Eigen::Matrix<double, 9, 9>& sqrt_information() const { return sqrt_info_; }
+  bool with_scale_factors() const { return with_scale_factors_; }
 
  private:
   PreintegratedImu pre_;
+  bool with_scale_factors_;
   Eigen::Vector3d origin_e_m_;
   GravitationLinearization grav_k_, grav_k1_;
   Eigen::Matrix<double, 9, 9> sqrt_info_;  // L^-1, covariance = L L^T

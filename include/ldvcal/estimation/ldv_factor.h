@@ -42,6 +42,18 @@
 /// (Forster et al. 2017, eq. 9 and its first-order expansion), and a gradient row p on x_b adds
 /// (p x x_b)^T to the tangent-space attitude row; v_k's row is p^T C_k^T for p on v_bk. The
 /// tangent rows go to Ceres' 4 ambient coordinates through AmbientFromTangentJacobian.
+///
+/// Optional IMU scale-factor errors s_g, s_a (with_scale_factors; preintegration.h, first order at
+/// s = 0): Delta R(s) = Delta R Exp(J_sg s_g) turns the whole bracket, so to first order
+///   d v_b = [v_b]x J_sg s_g + Delta R^T (d_v_d_sg s_g + d_v_d_sa s_a),
+/// and with v_b = Delta R^T (v_bk + tau g_bk + Delta v + ...) this is the constant
+/// D_sg s_g + D_sa s_a (D_sg = sum [Delta R^T Delta v]x J_sg + Delta R^T d_v_d_sg, as D_g) plus the
+/// bilinear sum_i s_g,i (A_i v_bk + B_i g_b), A_i = sum dDelta R^T/ds_g,i = -sum [J_sg e_i]x Delta R^T,
+/// B_i the same weighted by tau. Left out: the turn of the Earth-rate and gravitation-change
+/// terms (< |omega_ie| T |v| |J_sg s_g| ~ 1e-8 m/s). The gyro rate of the lever-arm term is
+/// omega_ib - diag(omega_ib) s_g (sum: -diag(sum omega_ib) s_g, exact to first order; its size is
+/// |omega| |s_g| |l_b| ~ 0.3 rad/s * 1e-5 * 1 m = 3e-6 m/s). Blocks s_g [3], s_a [3] follow the
+/// time offset.
 
 #include <ceres/ceres.h>
 
@@ -65,6 +77,10 @@ struct LdvEpoch {
   Eigen::Matrix3d d_v_d_bg = Eigen::Matrix3d::Zero();
   Eigen::Matrix3d d_v_d_ba = Eigen::Matrix3d::Zero();
   Eigen::Vector3d omega_ib_radps = Eigen::Vector3d::Zero();
+  /// Scale-factor Jacobians of Delta R, Delta v there (PreintegratedImu; zero: none).
+  Eigen::Matrix3d d_R_d_sg = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d d_v_d_sg = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d d_v_d_sa = Eigen::Matrix3d::Zero();
 };
 
 /// The products of one epoch that the sums add up (computed once, shared by both beams).
@@ -76,6 +92,10 @@ struct LdvEpochTerms {
   Eigen::Matrix3d d_dRtdv_d_bg = Eigen::Matrix3d::Zero();  ///< d(Delta R^T Delta v)/d b_g
   Eigen::Matrix3d d_dRtdv_d_ba = Eigen::Matrix3d::Zero();  ///< d(Delta R^T Delta v)/d b_a
   Eigen::Vector3d omega_ib = Eigen::Vector3d::Zero();      ///< raw gyro rate, rad/s
+  Eigen::Matrix3d d_dRtdv_d_sg = Eigen::Matrix3d::Zero();  ///< d(Delta R^T Delta v)/d s_g, m/s
+  Eigen::Matrix3d d_dRtdv_d_sa = Eigen::Matrix3d::Zero();  ///< d(Delta R^T Delta v)/d s_a, m/s
+  Eigen::Matrix3d d_dRt_d_sg[3] = {Eigen::Matrix3d::Zero(), Eigen::Matrix3d::Zero(),
+                                   Eigen::Matrix3d::Zero()};  ///< d(Delta R^T)/d s_g,i
   LdvEpochTerms() = default;
   explicit LdvEpochTerms(const LdvEpoch& e);
 };
@@ -94,6 +114,11 @@ struct LdvAffineSums {
   Eigen::Matrix3d d_dRtdv_d_bg = Eigen::Matrix3d::Zero();       ///< d(sum w Delta R^T Delta v)/d b_g
   Eigen::Matrix3d d_dRtdv_d_ba = Eigen::Matrix3d::Zero();       ///< d(sum w Delta R^T Delta v)/d b_a
   Eigen::Vector3d omega_ib = Eigen::Vector3d::Zero();           ///< sum w raw gyro rate, rad/s
+  Eigen::Matrix3d d_dRtdv_d_sg = Eigen::Matrix3d::Zero();       ///< d(sum w Delta R^T Delta v)/d s_g, m/s
+  Eigen::Matrix3d d_dRtdv_d_sa = Eigen::Matrix3d::Zero();       ///< d(sum w Delta R^T Delta v)/d s_a, m/s
+  /// d(sum w Delta R^T)/d s_g,i and d(sum w tau Delta R^T)/d s_g,i (s), i = 0, 1, 2.
+  Eigen::Matrix3d d_dRt_d_sg[3] = {Eigen::Matrix3d::Zero(), Eigen::Matrix3d::Zero(), Eigen::Matrix3d::Zero()};
+  Eigen::Matrix3d d_tau_dRt_d_sg[3] = {Eigen::Matrix3d::Zero(), Eigen::Matrix3d::Zero(), Eigen::Matrix3d::Zero()};
 
   /// Adds epoch e with weight w.
   void Add(double w, const LdvEpochTerms& e);
@@ -158,8 +183,12 @@ Eigen::Matrix<T, 3, 3> MisalignmentDcm(const T& heading, const T& pitch, const T
 template <typename T>
 struct LdvNodeTerms {
   Eigen::Matrix<T, 3, 1> v_bk, w_b, g_b, dG_b, dbg, dba, bg;
+  Eigen::Matrix<T, 3, 1> sg, sa;    ///< scale-factor errors (zero without them)
+  bool with_scale_factors = false;
+  /// `s_g`, `s_a`: the scale-factor blocks, nullptr without them.
   LdvNodeTerms(const LdvIntervalContext& c, const Eigen::Matrix<T, 3, 3>& C_k_T, const Eigen::Matrix<T, 3, 1>& v_k,
-               const Eigen::Matrix<T, 3, 1>& b_g, const Eigen::Matrix<T, 3, 1>& b_a) {
+               const Eigen::Matrix<T, 3, 1>& b_g, const Eigen::Matrix<T, 3, 1>& b_a, const T* s_g = nullptr,
+               const T* s_a = nullptr) {
     // Constant vectors multiply the Jets as doubles (Ceres' ScalarBinaryOpTraits).
     v_bk = C_k_T * v_k;
     w_b = C_k_T * Eigen::Vector3d(0.0, 0.0, geodesy::kEarthRate_radps);
@@ -168,6 +197,14 @@ struct LdvNodeTerms {
     dbg = b_g - c.gyro_bias_lin_radps;
     dba = b_a - c.accel_bias_lin_mps2;
     bg = b_g;
+    with_scale_factors = s_g != nullptr && s_a != nullptr;
+    if (with_scale_factors) {
+      sg = Eigen::Map<const Eigen::Matrix<T, 3, 1>>(s_g);
+      sa = Eigen::Map<const Eigen::Matrix<T, 3, 1>>(s_a);
+    } else {
+      sg.setZero();
+      sa.setZero();
+    }
   }
 };
 
@@ -180,14 +217,25 @@ struct LdvBlockValues {
   Eigen::Matrix<T, 3, 3> C_b_m;
   T th1, th2;
   LdvBlockValues(const LdvIntervalContext& context, const T* q, const T* v, const T* bg, const T* ba, const T* mis,
-                 const T* tilt)
+                 const T* tilt, const T* sg = nullptr, const T* sa = nullptr)
       : terms(context, Eigen::Map<const Eigen::Quaternion<T>>(q).toRotationMatrix().transpose(),
               Eigen::Map<const Eigen::Matrix<T, 3, 1>>(v), Eigen::Map<const Eigen::Matrix<T, 3, 1>>(bg),
-              Eigen::Map<const Eigen::Matrix<T, 3, 1>>(ba)),
+              Eigen::Map<const Eigen::Matrix<T, 3, 1>>(ba), sg, sa),
         C_b_m(MisalignmentDcm(mis[0], mis[1], mis[2])),
         th1(T(context.design_tilt_rad) + tilt[0] + tilt[1]),
         th2(T(context.design_tilt_rad) + tilt[0] - tilt[1]) {}
 };
+
+/// The IMU scale-factor terms of AffineOriginVelocitySum_b (file comment): added to the IMU-origin
+/// sum *sum, and the gyro-rate correction -diag(sum omega_ib) s_g to *omega_eb. Out of line, so
+/// that the factors without the scale factors keep their inlined hot path.
+template <typename T>
+[[gnu::noinline]] void AddScaleFactorVelocityTerms(const LdvAffineSums& s, const LdvNodeTerms<T>& n,
+                                                   Eigen::Matrix<T, 3, 1>* sum, Eigen::Matrix<T, 3, 1>* omega_eb) {
+  *sum += s.d_dRtdv_d_sg * n.sg + s.d_dRtdv_d_sa * n.sa;
+  for (int i = 0; i < 3; ++i) *sum += n.sg[i] * (s.d_dRt_d_sg[i] * n.v_bk + s.d_tau_dRt_d_sg[i] * n.g_b);
+  *omega_eb -= n.sg.cwiseProduct(s.omega_ib.cast<T>());
+}
 
 /// sum_j w_j of the body velocities at the epochs of `s` (m/s, resolved in b): of the IMU
 /// origin in *imu_origin, and the return value, of the LDV origin at lever_b.
@@ -195,11 +243,14 @@ template <typename T>
 Eigen::Matrix<T, 3, 1> AffineOriginVelocitySum_b(const LdvAffineSums& s, const LdvIntervalContext& c,
                                                  const LdvNodeTerms<T>& n, const Eigen::Matrix<T, 3, 1>& lever_b,
                                                  Eigen::Matrix<T, 3, 1>* imu_origin) {
-  const Eigen::Matrix<T, 3, 1> sum = s.dRt * n.v_bk - s.tau_dRt * n.w_b.cross(n.v_bk) + s.tau_dRt * n.g_b +
-                                     (0.5 / c.interval_s) * (s.tau2_dRt * n.dG_b) + s.d_dRtdv_d_bg * n.dbg +
-                                     s.d_dRtdv_d_ba * n.dba + s.dRt_skew_dp * n.w_b + s.dRt_dv;
+  Eigen::Matrix<T, 3, 1> sum = s.dRt * n.v_bk - s.tau_dRt * n.w_b.cross(n.v_bk) + s.tau_dRt * n.g_b +
+                               (0.5 / c.interval_s) * (s.tau2_dRt * n.dG_b) + s.d_dRtdv_d_bg * n.dbg +
+                               s.d_dRtdv_d_ba * n.dba + s.dRt_skew_dp * n.w_b + s.dRt_dv;
   // omega_eb_b = omega_ib_b - b_g - C_b_e omega_ie, and C_b_e(t) omega_ie = Delta R^T w_b.
-  const Eigen::Matrix<T, 3, 1> omega_eb = s.omega_ib - s.weight * n.bg - s.dRt * n.w_b;
+  Eigen::Matrix<T, 3, 1> omega_eb = s.omega_ib - s.weight * n.bg - s.dRt * n.w_b;
+  // First order in s (file comment): the turn of Delta R^T on v_bk and tau g_b, the Delta v
+  // terms, and the scale factor of the gyro rate, omega_ib -> omega_ib - diag(omega_ib) s_g.
+  if (n.with_scale_factors) AddScaleFactorVelocityTerms<T>(s, n, &sum, &omega_eb);
   *imu_origin = sum;
   return sum + omega_eb.cross(lever_b);
 }
@@ -226,7 +277,9 @@ Eigen::Matrix<T, 3, 1> MeanLdvOriginVelocity_b(const LdvBeamSums& s, const LdvIn
 /// giving 0; the lateral one -v_x,m / (side_slip_sigma / sqrt(N_1)) over beam 1's epochs.
 /// Blocks: q_e_b,k [4], v_k [3], gyro bias [3], accel bias [3], misalignment [heading, pitch,
 /// roll] (rad) [3], tilt [mean error, half difference] (rad) [2], LDV lever arm in b (m) [3],
-/// LDV time offset tau_L (s) [1] (ignored unless use_time_offset).
+/// LDV time offset tau_L (s) [1] (ignored unless use_time_offset), and with with_scale_factors the
+/// IMU scale-factor errors s_g [3], s_a [3] (dimensionless; the sums must carry their Jacobians,
+/// LdvEpoch::d_R_d_sg, ...).
 struct LdvFrequencyResidual {
   LdvBeamSums beam[2];
   LdvIntervalContext context;
@@ -236,13 +289,22 @@ struct LdvFrequencyResidual {
   double side_slip_sigma_mps = 0.02;  ///< per-sample 1-sigma of the lateral velocity in m
   /// Apply the time-offset block (off: the prediction is that of tau_L = 0 and costs nothing).
   bool use_time_offset = false;
+  /// Append the blocks s_g [3], s_a [3] (Create and CreateAutoDiff; off: the 8-block factor).
+  bool with_scale_factors = false;
 
   template <typename T>
   bool operator()(const T* q, const T* v, const T* bg, const T* ba, const T* mis, const T* tilt, const T* lever,
                   const T* time_offset, T* residual) const {
+    return operator()(q, v, bg, ba, mis, tilt, lever, time_offset, static_cast<const T*>(nullptr),
+                      static_cast<const T*>(nullptr), residual);
+  }
+  /// With the scale-factor blocks (nullptr: without them).
+  template <typename T>
+  bool operator()(const T* q, const T* v, const T* bg, const T* ba, const T* mis, const T* tilt, const T* lever,
+                  const T* time_offset, const T* sg, const T* sa, T* residual) const {
     using std::cos;
     using std::sin;
-    const LdvBlockValues<T> b(context, q, v, bg, ba, mis, tilt);
+    const LdvBlockValues<T> b(context, q, v, bg, ba, mis, tilt, sg, sa);
     const Eigen::Map<const Eigen::Matrix<T, 3, 1>> l_b(lever);
     const T k = T(2.0 / context.wavelength_m);
     residual[2] = T(0);
@@ -270,6 +332,10 @@ struct LdvFrequencyResidual {
   static ceres::CostFunction* Create(const LdvFrequencyResidual& r);
   /// The same residual with automatic differentiation (tests, benchmark).
   static ceres::CostFunction* CreateAutoDiff(const LdvFrequencyResidual& r) {
+    if (r.with_scale_factors) {
+      return new ceres::AutoDiffCostFunction<LdvFrequencyResidual, 3, 4, 3, 3, 3, 3, 2, 3, 1, 3, 3>(
+          new LdvFrequencyResidual(r));
+    }
     return new ceres::AutoDiffCostFunction<LdvFrequencyResidual, 3, 4, 3, 3, 3, 3, 2, 3, 1>(
         new LdvFrequencyResidual(r));
   }
@@ -286,13 +352,21 @@ struct LdvSpeedResidual {
   double sigma_speed_mps = 0.02;  ///< per-sample 1-sigma
   double side_slip_sigma_mps = 0.02;  ///< per-sample 1-sigma of the lateral velocity in m
   bool use_time_offset = false;  ///< as LdvFrequencyResidual::use_time_offset
+  bool with_scale_factors = false;  ///< as LdvFrequencyResidual::with_scale_factors
 
   template <typename T>
   bool operator()(const T* q, const T* v, const T* bg, const T* ba, const T* mis, const T* tilt, const T* lever,
                   const T* time_offset, T* residual) const {
+    return operator()(q, v, bg, ba, mis, tilt, lever, time_offset, static_cast<const T*>(nullptr),
+                      static_cast<const T*>(nullptr), residual);
+  }
+  /// With the scale-factor blocks (nullptr: without them).
+  template <typename T>
+  bool operator()(const T* q, const T* v, const T* bg, const T* ba, const T* mis, const T* tilt, const T* lever,
+                  const T* time_offset, const T* sg, const T* sa, T* residual) const {
     using std::cos;
     using std::sin;
-    const LdvBlockValues<T> b(context, q, v, bg, ba, mis, tilt);
+    const LdvBlockValues<T> b(context, q, v, bg, ba, mis, tilt, sg, sa);
     const Eigen::Map<const Eigen::Matrix<T, 3, 1>> l_b(lever);
     Eigen::Matrix<T, 3, 1> v_imu_b;
     const Eigen::Matrix<T, 3, 1> v_m =
@@ -311,6 +385,10 @@ struct LdvSpeedResidual {
   static ceres::CostFunction* Create(const LdvSpeedResidual& r);
   /// The same residual with automatic differentiation (tests, benchmark).
   static ceres::CostFunction* CreateAutoDiff(const LdvSpeedResidual& r) {
+    if (r.with_scale_factors) {
+      return new ceres::AutoDiffCostFunction<LdvSpeedResidual, 2, 4, 3, 3, 3, 3, 2, 3, 1, 3, 3>(
+          new LdvSpeedResidual(r));
+    }
     return new ceres::AutoDiffCostFunction<LdvSpeedResidual, 2, 4, 3, 3, 3, 3, 2, 3, 1>(new LdvSpeedResidual(r));
   }
 };
@@ -319,10 +397,11 @@ struct LdvSpeedResidual {
 /// perturbation of the attitude, So3RightManifold). Residual values are those of the templated
 /// operator() in double (the same formulas in the same order). A nullptr jacobians[i] (a
 /// constant block: usually the lever arm and the time offset) is skipped; without
-/// use_time_offset the time-offset Jacobian is zero.
-class LdvFrequencyFactor final : public ceres::SizedCostFunction<3, 4, 3, 3, 3, 3, 2, 3, 1> {
+/// use_time_offset the time-offset Jacobian is zero. Blocks as LdvFrequencyResidual (8, or 10
+/// with_scale_factors).
+class LdvFrequencyFactor final : public ceres::CostFunction {
  public:
-  explicit LdvFrequencyFactor(const LdvFrequencyResidual& r) : r_(r) {}
+  explicit LdvFrequencyFactor(const LdvFrequencyResidual& r);
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
 
  private:
@@ -330,9 +409,9 @@ class LdvFrequencyFactor final : public ceres::SizedCostFunction<3, 4, 3, 3, 3, 
 };
 
 /// LdvSpeedResidual with analytic Jacobians, as LdvFrequencyFactor.
-class LdvSpeedFactor final : public ceres::SizedCostFunction<2, 4, 3, 3, 3, 3, 2, 3, 1> {
+class LdvSpeedFactor final : public ceres::CostFunction {
  public:
-  explicit LdvSpeedFactor(const LdvSpeedResidual& r) : r_(r) {}
+  explicit LdvSpeedFactor(const LdvSpeedResidual& r);
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
 
  private:

@@ -12,8 +12,10 @@
 /// Coriolis and centrifugal terms of the e-frame equations become exact frame rotations in the
 /// factor instead of approximations inside the integral. Per sample the increments carry Savage's
 /// two-sample coning and sculling corrections (Savage 1998, eqs. 7.1.1.1-11 and 7.2.2.2-22) as the
-/// strapdown mechanization does, the first-order bias Jacobians (Forster 2017 appendix A) and the
-/// covariance from angle and velocity random walk (Forster 2017 eq. 63).
+/// strapdown mechanization does, the first-order bias Jacobians (Forster 2017 appendix A), the
+/// first-order scale-factor Jacobians (the same recursion with d theta_j / d s_g = -diag(theta_j)
+/// for d theta_j / d b_g = -I dt_j, likewise for the accelerometers) and the covariance from angle
+/// and velocity random walk (Forster 2017 eq. 63).
 
 #include <Eigen/Core>
 
@@ -46,6 +48,15 @@ struct PreintegratedImu {
   Eigen::Matrix3d d_v_d_ba = Eigen::Matrix3d::Zero();  ///< m/s per m/s^2
   Eigen::Matrix3d d_p_d_bg = Eigen::Matrix3d::Zero();  ///< m per rad/s
   Eigen::Matrix3d d_p_d_ba = Eigen::Matrix3d::Zero();  ///< m per m/s^2
+  /// First-order scale-factor Jacobians at s = 0 (measured increment = (I + diag(s)) true
+  /// increment + bias dt + noise, s_g, s_a dimensionless per body axis): Delta R(s) = Delta R
+  /// Exp(d_R_d_bg db_g + d_R_d_sg s_g), Delta v(s) = Delta v(b) + d_v_d_sg s_g + d_v_d_sa s_a,
+  /// likewise Delta p. Zero unless computed with_jacobians_and_covariance.
+  Eigen::Matrix3d d_R_d_sg = Eigen::Matrix3d::Zero();  ///< rad per unit scale factor
+  Eigen::Matrix3d d_v_d_sg = Eigen::Matrix3d::Zero();  ///< m/s per unit scale factor
+  Eigen::Matrix3d d_v_d_sa = Eigen::Matrix3d::Zero();  ///< m/s per unit scale factor
+  Eigen::Matrix3d d_p_d_sg = Eigen::Matrix3d::Zero();  ///< m per unit scale factor
+  Eigen::Matrix3d d_p_d_sa = Eigen::Matrix3d::Zero();  ///< m per unit scale factor
   /// Covariance of [delta phi (right perturbation of Delta R), delta v, delta p], SI.
   Eigen::Matrix<double, 9, 9> covariance = Eigen::Matrix<double, 9, 9>::Zero();
   Eigen::Vector3d gyro_bias_lin_radps = Eigen::Vector3d::Zero();
@@ -73,8 +84,8 @@ class ImuPreintegrator {
 
   /// Delta R, Delta v, Delta p as they are a fraction alpha in [0, 1] into `current` (constant
   /// rates within one IMU interval; without the two-sample terms, which are ~1e-5 m/s and
-  /// ~1e-10 rad here). The bias Jacobians there are those at the start of `current` (the
-  /// accessors below).
+  /// ~1e-10 rad here). The bias and scale-factor Jacobians there are those at the start of
+  /// `current` (the accessors below).
   void PartialDeltas(const ImuIncrement& current, double alpha, Eigen::Matrix3d* delta_R,
                      Eigen::Vector3d* delta_v_mps, Eigen::Vector3d* delta_p_m) const;
 
@@ -89,6 +100,11 @@ class ImuPreintegrator {
   const Eigen::Matrix3d& d_v_d_ba() const { return r_.d_v_d_ba; }
   const Eigen::Matrix3d& d_p_d_bg() const { return r_.d_p_d_bg; }
   const Eigen::Matrix3d& d_p_d_ba() const { return r_.d_p_d_ba; }
+  const Eigen::Matrix3d& d_R_d_sg() const { return r_.d_R_d_sg; }
+  const Eigen::Matrix3d& d_v_d_sg() const { return r_.d_v_d_sg; }
+  const Eigen::Matrix3d& d_v_d_sa() const { return r_.d_v_d_sa; }
+  const Eigen::Matrix3d& d_p_d_sg() const { return r_.d_p_d_sg; }
+  const Eigen::Matrix3d& d_p_d_sa() const { return r_.d_p_d_sa; }
   const Eigen::Vector3d& gyro_bias_lin_radps() const { return r_.gyro_bias_lin_radps; }
   const Eigen::Vector3d& accel_bias_lin_mps2() const { return r_.accel_bias_lin_mps2; }
 

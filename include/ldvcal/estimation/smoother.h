@@ -23,6 +23,13 @@ namespace ldvcal {
 enum class SmootherBiasModel {
   kConstant,    ///< one gyro and one accelerometer bias for the whole drive (turn-on bias)
   kRandomWalk,  ///< a bias per node, tied by a random walk between nodes
+  /// the turn-on bias plus a first-order Gauss-Markov wander per node (bias instability), with
+  /// dataset.yaml's imu.gyro_bias_instability_dph / accel_bias_instability_ug and
+  /// imu.bias_correlation_s; a sensor whose instability is not declared keeps a constant bias
+  kGaussMarkov,
+  /// kGaussMarkov for the sensors whose bias instability dataset.yaml declares (> 0, with the
+  /// correlation time), a constant bias for the others
+  kAuto,
 };
 
 /// Robust loss on the DGPS residuals (normalised by their sigma).
@@ -72,6 +79,11 @@ struct SmootherOptions {
   bool estimate_beam_tilts = false;
   /// Estimate the LDV lever arm (starts from dataset.yaml ldv.lever_arm_b_m).
   bool estimate_lever_arm = false;
+  /// Estimate the IMU scale-factor errors (gyro and accelerometer, per axis) as static
+  /// parameters with a zero-mean prior of dataset.yaml's imu.gyro_scale_factor_ppm /
+  /// accel_scale_factor_ppm, where it declares them (> 0); reported as gyro_scale_factor_*_ppm,
+  /// accel_scale_factor_*_ppm. Undeclared: not modelled (noise_model says so).
+  bool estimate_scale_factors = true;
   /// Estimate the LDV time offset tau_L (s; the sample stamped t measures the velocity at
   /// t - tau_L, as sim::LdvScenario::time_offset_s), reported as ldv_time_offset_s. It is seen
   /// only through the vehicle's accelerations (docs/smoother.md §4.4); starts at 0. Off by
@@ -83,7 +95,7 @@ struct SmootherOptions {
   /// component of V_L^m the LDV's own velocity noise; so does this default (m/s).
   double side_slip_sigma_mps = 0.02;
 
-  SmootherBiasModel bias_model = SmootherBiasModel::kConstant;
+  SmootherBiasModel bias_model = SmootherBiasModel::kAuto;
   /// Random-walk densities for kRandomWalk: rad/s/sqrt(s) and m/s^2/sqrt(s). The defaults let a
   /// navigation-grade bias wander ~0.001 deg/h and ~1 micro-g over an hour.
   double gyro_bias_random_walk_radpsps = 1e-10;

@@ -20,15 +20,16 @@
 /// docs/smoother.md), the point is the solution, and ceres::Covariance returns the inverse
 /// information at it.
 ///
-/// Where the scenario has a time-correlated DGPS error or a proportional LDV noise, the bound is
-/// that of the model that includes them at their true values (the coloured-noise bound): the
-/// Gauss-Markov error states and their exact prior (docs/smoother.md §5.3), the white part of
-/// the DGPS error as the total less the correlated part, and the heteroscedastic LDV beams,
+/// Where the scenario has a time-correlated DGPS error, bias instability or a proportional LDV
+/// noise, the bound is that of the model that includes them at their true values (the
+/// coloured-noise bound): the Gauss-Markov DGPS error states and their exact prior
+/// (docs/smoother.md §5.3), the white part of the DGPS error as the total less the correlated
+/// part, the Gauss-Markov bias wander about the turn-on bias, and the heteroscedastic LDV beams,
 /// whatever noise model the method under test assumed.
 ///
 /// What it is not: a bound for errors the model lacks (the LDV's roll misalignment, which the
-/// smoother does not estimate; side slip beyond its sigma; bias instability, scale factors and
-/// the LDV scale wander, which the smoother does not model yet). An
+/// smoother does not estimate; side slip beyond its sigma; the LDV scale wander, which the
+/// smoother does not model). An
 /// estimator using a different model (the paper's filter) is compared with it only as a
 /// reference: where that model misses an effect its errors can exceed the bound by a bias.
 

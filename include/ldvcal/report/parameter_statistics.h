@@ -2,7 +2,7 @@
 /// \file
 /// Numbers the report derives from a CalibrationResult: the correlation matrix of the estimated
 /// parameters, the unit and sign convention of each parameter name, and the observability
-/// verdict.
+/// verdict with its qualification by the residuals' whiteness.
 
 #include <Eigen/Core>
 #include <string>
@@ -32,5 +32,17 @@ bool IsLdvParameter(const std::string& name);
 /// e.g. "heading_misalignment_deg is poorly observable on this drive: 0.93 ± 0.41 deg (1σ); do
 /// not use it without a drive with turns". Empty when every LDV parameter is observable.
 std::vector<std::string> PoorlyObservableWarnings(const CalibrationResult& result);
+
+/// The residual series of result.whiteness that failed the whiteness test (white == false), in
+/// the result's order.
+std::vector<ResidualWhiteness> CorrelatedResiduals(const CalibrationResult& result);
+
+/// What an "observable" verdict must say when residual series failed the whiteness test: the
+/// σ hold only under the stated noise model, and those the correlated series feed are likely
+/// optimistic by about sigma_optimism_factor, e.g. "the gnss_up residuals are correlated: σ
+/// likely optimistic by ~2.3×" or "the gnss_east and gnss_up residuals are correlated: σ likely
+/// optimistic by ~2.3× (gnss_east), ~1.5× (gnss_up)". Empty when every tested series is white or
+/// none was tested (only the smoother tests its residuals).
+std::string WhitenessQualification(const CalibrationResult& result);
 
 }  // namespace ldvcal::report
