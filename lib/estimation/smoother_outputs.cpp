@@ -21,6 +21,76 @@ void AddParameter(CalibrationResult* r, const std::string& name, double value) {
   r->parameters.push_back(p);
 }
 
+/// The observability verdicts (no covariance, sigma above the threshold, or an LDV pair
+/// correlated to ~1; an IMU scale factor left at its prior), each warning naming the parameter,
+/// the reason and its sigma, for the CLI to print as it is.
+void MarkObservability(const SmootherOptions& o, const std::vector<std::string>& kinds,
+                       const std::vector<double>& prior_ppm, size_t num_ldv_params, bool have_cov,
+                       bool optional_dropped, CalibrationResult* result) {
+  CalibrationResult& res = *result;
+  const size_t m = res.parameters.size();
+  auto unit_of = [](const std::string& kind) {
+    return kind == "angle" ? std::string("deg") : kind == "length" ? std::string("m") : kind == "time" ? std::string("s") : std::string();
+  };
+  char buf[256];
+  // An IMU scale factor whose sigma stays above this share of its prior's is not determined by
+  // the drive (a nuisance parameter: flagged, one summary line, not a warning each).
+  constexpr double kScaleDeterminedFraction = 0.9;
+  std::string undetermined_scales;
+  for (size_t i = 0; i < m; ++i) {
+    CalibrationParameter& p = res.parameters[i];
+    if (kinds[i] == "scale") {
+      p.observable = have_cov && std::isfinite(p.sigma) && p.sigma < kScaleDeterminedFraction * prior_ppm[i];
+      if (!p.observable) undetermined_scales += (undetermined_scales.empty() ? "" : ", ") + p.name;
+      continue;
+    }
+    const bool optional = p.name != "heading_misalignment_deg" && p.name != "tilt_error_deg" && kinds[i] != "bias";
+    std::string reason;
+    if (have_cov && optional && optional_dropped) {
+      reason = "the covariance is rank deficient with it: no sigma";
+    } else if (!have_cov || !std::isfinite(p.sigma)) {
+      reason = "no covariance (rank deficient)";
+    } else if (kinds[i] == "angle" && p.sigma > o.max_observable_sigma_deg) {
+      std::snprintf(buf, sizeof(buf), "sigma %.3g deg > max_observable_sigma_deg %.3g", p.sigma, o.max_observable_sigma_deg);
+      reason = buf;
+    } else if (kinds[i] == "length" && p.sigma > o.max_observable_sigma_m) {
+      std::snprintf(buf, sizeof(buf), "sigma %.3g m > max_observable_sigma_m %.3g", p.sigma, o.max_observable_sigma_m);
+      reason = buf;
+    } else if (kinds[i] == "time" && p.sigma > o.max_observable_sigma_s) {
+      std::snprintf(buf, sizeof(buf), "sigma %.3g s > max_observable_sigma_s %.3g", p.sigma, o.max_observable_sigma_s);
+      reason = buf;
+    }
+    if (reason.empty() && i < num_ldv_params) {
+      for (size_t j = 0; j < num_ldv_params; ++j) {
+        if (j == i) continue;
+        // beam1/beam2 share the mean tilt by construction; compare only independent parameters.
+        const bool beams = (p.name.rfind("tilt_error", 0) == 0) && (res.parameters[j].name.rfind("tilt_error", 0) == 0);
+        if (beams) continue;
+        const double rho = res.covariance(i, j) / (p.sigma * res.parameters[j].sigma);
+        if (std::abs(rho) > o.max_abs_correlation) {
+          std::snprintf(buf, sizeof(buf), "correlation %.5f with %s beyond max_abs_correlation %.4g", rho,
+                        res.parameters[j].name.c_str(), o.max_abs_correlation);
+          reason = buf;
+          break;
+        }
+      }
+    }
+    if (!reason.empty()) {
+      p.observable = false;
+      std::snprintf(buf, sizeof(buf), "; sigma %.3g %s", p.sigma, unit_of(kinds[i]).c_str());
+      res.warnings.push_back("smoother: " + p.name + " is not observable from this drive (" + reason +
+                             (std::isfinite(p.sigma) && reason.rfind("sigma", 0) != 0 ? std::string(buf) : std::string()) +
+                             ")");
+    }
+  }
+
+  if (!undetermined_scales.empty()) {
+    res.warnings.push_back("smoother: the drive does not determine these IMU scale factors beyond their prior "
+                           "(sigma >= 90 % of the declared one): " + undetermined_scales);
+  }
+
+}
+
 }  // namespace
 
 void WriteParameters(const Parameters& x, const SmootherOptions& o, const StaticCovariance& sc, CalibrationResult* res_out) {
@@ -126,67 +196,7 @@ void WriteParameters(const Parameters& x, const SmootherOptions& o, const Static
     res.covariance = Eigen::MatrixXd::Constant(m, m, std::numeric_limits<double>::quiet_NaN());
     res.warnings.push_back("smoother: the covariance is rank deficient (" + covariance_message + "); no sigma is reported");
   }
-  // Observability: no covariance, sigma above the threshold, or an LDV pair correlated to ~1.
-  // The warning names the parameter, the reason and its sigma, for the CLI to print as it is.
-  auto unit_of = [](const std::string& kind) {
-    return kind == "angle" ? std::string("deg") : kind == "length" ? std::string("m") : kind == "time" ? std::string("s") : std::string();
-  };
-  char buf[256];
-  // An IMU scale factor whose sigma stays above this share of its prior's is not determined by
-  // the drive (a nuisance parameter: flagged, one summary line, not a warning each).
-  constexpr double kScaleDeterminedFraction = 0.9;
-  std::string undetermined_scales;
-  for (size_t i = 0; i < m; ++i) {
-    CalibrationParameter& p = res.parameters[i];
-    if (kinds[i] == "scale") {
-      p.observable = have_cov && std::isfinite(p.sigma) && p.sigma < kScaleDeterminedFraction * prior_ppm[i];
-      if (!p.observable) undetermined_scales += (undetermined_scales.empty() ? "" : ", ") + p.name;
-      continue;
-    }
-    const bool optional = p.name != "heading_misalignment_deg" && p.name != "tilt_error_deg" && kinds[i] != "bias";
-    std::string reason;
-    if (have_cov && optional && optional_dropped) {
-      reason = "the covariance is rank deficient with it: no sigma";
-    } else if (!have_cov || !std::isfinite(p.sigma)) {
-      reason = "no covariance (rank deficient)";
-    } else if (kinds[i] == "angle" && p.sigma > o.max_observable_sigma_deg) {
-      std::snprintf(buf, sizeof(buf), "sigma %.3g deg > max_observable_sigma_deg %.3g", p.sigma, o.max_observable_sigma_deg);
-      reason = buf;
-    } else if (kinds[i] == "length" && p.sigma > o.max_observable_sigma_m) {
-      std::snprintf(buf, sizeof(buf), "sigma %.3g m > max_observable_sigma_m %.3g", p.sigma, o.max_observable_sigma_m);
-      reason = buf;
-    } else if (kinds[i] == "time" && p.sigma > o.max_observable_sigma_s) {
-      std::snprintf(buf, sizeof(buf), "sigma %.3g s > max_observable_sigma_s %.3g", p.sigma, o.max_observable_sigma_s);
-      reason = buf;
-    }
-    if (reason.empty() && i < num_ldv_params) {
-      for (size_t j = 0; j < num_ldv_params; ++j) {
-        if (j == i) continue;
-        // beam1/beam2 share the mean tilt by construction; compare only independent parameters.
-        const bool beams = (p.name.rfind("tilt_error", 0) == 0) && (res.parameters[j].name.rfind("tilt_error", 0) == 0);
-        if (beams) continue;
-        const double rho = res.covariance(i, j) / (p.sigma * res.parameters[j].sigma);
-        if (std::abs(rho) > o.max_abs_correlation) {
-          std::snprintf(buf, sizeof(buf), "correlation %.5f with %s beyond max_abs_correlation %.4g", rho,
-                        res.parameters[j].name.c_str(), o.max_abs_correlation);
-          reason = buf;
-          break;
-        }
-      }
-    }
-    if (!reason.empty()) {
-      p.observable = false;
-      std::snprintf(buf, sizeof(buf), "; sigma %.3g %s", p.sigma, unit_of(kinds[i]).c_str());
-      res.warnings.push_back("smoother: " + p.name + " is not observable from this drive (" + reason +
-                             (std::isfinite(p.sigma) && reason.rfind("sigma", 0) != 0 ? std::string(buf) : std::string()) +
-                             ")");
-    }
-  }
-
-  if (!undetermined_scales.empty()) {
-    res.warnings.push_back("smoother: the drive does not determine these IMU scale factors beyond their prior "
-                           "(sigma >= 90 % of the declared one): " + undetermined_scales);
-  }
+  MarkObservability(o, kinds, prior_ppm, num_ldv_params, have_cov, optional_dropped, &res);
 
   res.calibration.heading_misalignment_rad = x.misalignment[0];
   res.calibration.pitch_misalignment_rad = x.misalignment[1];

@@ -303,6 +303,171 @@ void SetGnssWhitening(Context* c) {
   }
 }
 
+namespace {
+
+/// The static parameter blocks (calibration, turn-on biases, scale factors) with their
+/// manifolds and priors, and the correlated-error and bias-wander chains.
+void AddStaticBlocks(const Context& c, Parameters* x, ceres::Problem* problem,
+                     std::vector<std::unique_ptr<ceres::Manifold>>* manifolds) {
+  const SmootherOptions& o = c.options;
+  ceres::Problem& P = *problem;
+  // Calibration blocks; roll is never observable from beams in the Y-Z plane (SPEC §2).
+  P.AddParameterBlock(x->misalignment.data(), 3);
+  std::vector<int> fixed_mis = {2};
+  if (!o.estimate_pitch_misalignment) fixed_mis.push_back(1);
+  manifolds->push_back(std::make_unique<ceres::SubsetManifold>(3, fixed_mis));
+  P.SetManifold(x->misalignment.data(), manifolds->back().get());
+  P.AddParameterBlock(x->tilt.data(), 2);
+  if (!o.estimate_beam_tilts) {
+    manifolds->push_back(std::make_unique<ceres::SubsetManifold>(2, std::vector<int>{1}));
+    P.SetManifold(x->tilt.data(), manifolds->back().get());
+  }
+  P.AddParameterBlock(x->lever.data(), 3);
+  if (!o.estimate_lever_arm) P.SetParameterBlockConstant(x->lever.data());
+  P.AddParameterBlock(x->time_offset.data(), 1);
+  if (!o.estimate_ldv_time_offset) P.SetParameterBlockConstant(x->time_offset.data());
+  AddGnssErrorPriors(c, x, &P);
+  if (x->scale_factors) {
+    // Zero-mean priors of the declared 1-sigma; a sensor without one keeps s = 0.
+    P.AddParameterBlock(x->sg.data(), 3);
+    P.AddParameterBlock(x->sa.data(), 3);
+    const double sigma[2] = {x->sg_prior_sigma, x->sa_prior_sigma};
+    double* const block[2] = {x->sg.data(), x->sa.data()};
+    for (int i = 0; i < 2; ++i) {
+      if (sigma[i] > 0.0) {
+        P.AddResidualBlock(new BiasPriorFactor(Eigen::Vector3d::Zero(), sigma[i]), nullptr, block[i]);
+      } else {
+        P.SetParameterBlockConstant(block[i]);
+      }
+    }
+  }
+  const ImuConfig& imu_cfg = c.d.config.imu;
+  if (x->gyro_wander) P.AddParameterBlock(x->bg_turn_on.data(), 3);
+  if (x->accel_wander) P.AddParameterBlock(x->ba_turn_on.data(), 3);
+  if (o.use_bias_prior) {
+    // On the turn-on bias: the only bias, the wander's turn-on, or the first node's under the
+    // random walk.
+    P.AddResidualBlock(new BiasPriorFactor(Eigen::Vector3d::Zero(), imu_cfg.gyro_bias_radps), nullptr,
+                       x->gyro_wander ? x->bg_turn_on.data() : x->Bg(0));
+    P.AddResidualBlock(new BiasPriorFactor(Eigen::Vector3d::Zero(), imu_cfg.accel_bias_mps2), nullptr,
+                       x->accel_wander ? x->ba_turn_on.data() : x->Ba(0));
+  }
+  AddBiasWander(c, x, &P);
+}
+
+/// The LDV factor of interval k (interval means; none without a valid sample), into *b.
+void AddLdvFactor(const Context& c, const IntervalData& iv, size_t k, const std::vector<GravitationLinearization>& grav,
+                  Parameters* x, BuiltProblem* b) {
+  const SmootherOptions& o = c.options;
+  ceres::Problem& P = *b->problem;
+  const Eigen::Vector3d w = EarthRate_e();
+  const Eigen::Vector3d r_k = c.origin + Vec(x->p[k]);
+  LdvIntervalContext ctx;
+  ctx.interval_s = iv.imu.dt_s;
+  ctx.gravity_e_mps2 = grav[k].G_lin_e_mps2 - w.cross(w.cross(r_k));
+  ctx.gravitation_change_e_mps2 = grav[k + 1].G_lin_e_mps2 - grav[k].G_lin_e_mps2;
+  ctx.gyro_bias_lin_radps = iv.imu.gyro_bias_lin_radps;
+  ctx.accel_bias_lin_mps2 = iv.imu.accel_bias_lin_mps2;
+  ctx.wavelength_m = c.d.config.ldv.wavelength_m;
+  ctx.design_tilt_rad = c.d.config.ldv.design_tilt_rad;
+  std::vector<double*> blocks = {x->q[k].data(),         x->v[k].data(),    x->Bg(k),
+                                 x->Ba(k),               x->misalignment.data(), x->tilt.data(),
+                                 x->lever.data(),        x->time_offset.data()};
+  const bool sf = x->scale_factors;
+  if (sf) {
+    blocks.push_back(x->sg.data());
+    blocks.push_back(x->sa.data());
+  }
+  const double rel = c.d.config.ldv.velocity_noise_rel.value_or(0.0);
+  if (c.d.ldv.mode == LdvMode::kFrequencies && (iv.beam[0].count > 0 || iv.beam[1].count > 0)) {
+    LdvFrequencyResidual r;
+    r.beam[0] = iv.beam[0];
+    r.beam[1] = iv.beam[1];
+    r.context = ctx;
+    // Heteroscedastic beams (SPEC §3 ldv.velocity_noise_rel): sqrt(sigma_f^2 + (rel f)^2) at
+    // the beam's mean frequency over the interval (the noise of a mean of N samples of
+    // slowly varying sigma is that of the mean sigma to second order in its variation).
+    for (int i = 0; i < 2; ++i) {
+      const double f_mean = iv.beam[i].count > 0 ? iv.beam[i].sum_measured / iv.beam[i].count : 0.0;
+      r.sigma_f_hz[i] = std::hypot(c.sigma_f_hz, rel * f_mean);
+    }
+    r.side_slip_sigma_mps = o.side_slip_sigma_mps;
+    r.use_time_offset = o.estimate_ldv_time_offset;
+    r.with_scale_factors = sf;
+    BuiltProblem::Ldv entry{P.AddResidualBlock(LdvFrequencyResidual::Create(r), nullptr, blocks), {0.0, 0.0, 0.0}, 3,
+                            k};
+    for (int i = 0; i < 2; ++i) {
+      entry.sigma_mean[i] = iv.beam[i].count > 0 ? r.sigma_f_hz[i] / std::sqrt(double(iv.beam[i].count)) : 0.0;
+    }
+    entry.sigma_mean[2] = iv.beam[0].count > 0 ? o.side_slip_sigma_mps / std::sqrt(double(iv.beam[0].count)) : 0.0;
+    b->ldv.push_back(entry);
+    b->ldv_epochs += std::max(iv.beam[0].count, iv.beam[1].count);
+  } else if (c.d.ldv.mode == LdvMode::kCombinedSpeed && iv.beam[0].count > 0) {
+    LdvSpeedResidual r;
+    r.sums = iv.beam[0];
+    r.context = ctx;
+    // Each beam's proportional noise rel f gives the combined speed rel v / sqrt(2).
+    r.sigma_speed_mps = std::hypot(c.d.config.ldv.velocity_noise_mps,
+                                   rel * (iv.beam[0].sum_measured / iv.beam[0].count) / std::sqrt(2.0));
+    r.side_slip_sigma_mps = o.side_slip_sigma_mps;
+    r.use_time_offset = o.estimate_ldv_time_offset;
+    r.with_scale_factors = sf;
+    const double sqrt_n = std::sqrt(double(iv.beam[0].count));
+    b->ldv.push_back({P.AddResidualBlock(LdvSpeedResidual::Create(r), nullptr, blocks),
+                      {r.sigma_speed_mps / sqrt_n, o.side_slip_sigma_mps / sqrt_n, 0.0}, 2, k});
+    b->ldv_epochs += iv.beam[0].count;
+  }
+}
+
+/// The DGPS block of node k: its fixes (the rejected left out), with the correlated error
+/// between the error states of k and k + 1 (GaussMarkovBridge) where modelled, into *b.
+void AddGnssNodeFactor(const Context& c, const IntervalData& iv, size_t k,
+                       const std::vector<GravitationLinearization>& grav, const std::vector<bool>& rejected,
+                       ceres::LossFunction* gnss_loss, Parameters* x, BuiltProblem* b) {
+  const size_t n = c.layout.time_s.size();
+  const Eigen::Vector3d G_k = grav[k].G_lin_e_mps2;
+  const Eigen::Vector3d dG = k + 1 < n ? Eigen::Vector3d(grav[k + 1].G_lin_e_mps2 - G_k) : Eigen::Vector3d::Zero();
+  const double T = k + 1 < n ? iv.imu.dt_s : 1.0;
+  BuiltProblem::Gnss node{nullptr, nullptr, {x->q[k].data(), x->v[k].data(), x->p[k].data(), x->Bg(k), x->Ba(k)},
+                          {}, {}};
+  const bool markov = c.gnss_model.markov;
+  if (markov) {
+    node.blocks.push_back(x->gnss_error[k].data());
+    if (k + 1 < n) node.blocks.push_back(x->gnss_error[k + 1].data());
+  }
+  std::vector<GnssResidual> residuals;
+  residuals.reserve(iv.gnss.size());
+  node.fixes.reserve(iv.gnss.size());
+  node.sigma_enu.reserve(iv.gnss.size());
+  for (const auto& [fix, displacement] : iv.gnss) {
+    if (rejected[fix]) continue;
+    residuals.push_back(displacement);
+    residuals.back().SetFix(c.origin, c.fixes_e[fix], c.gnss_whitening[fix], G_k, dG, T);
+    if (markov) {
+      const GaussMarkovBridge bridge =
+          GaussMarkovBridge::At(displacement.tau_s, k + 1 < n ? T : 0.0, c.gnss_model.markov_tau_s);
+      residuals.back().error_inv_sigma_enu = c.gnss_model.white_sigma_enu_m[fix].cwiseInverse();
+      residuals.back().error_weight_k = bridge.w0;
+      residuals.back().error_weight_k1 = bridge.w1;
+    }
+    node.fixes.push_back(fix);
+    node.sigma_enu.push_back(markov ? c.gnss_model.white_sigma_enu_m[fix] : c.d.gnss[fix].sigma_enu_m);
+  }
+  if (residuals.empty()) return;
+  const int error_blocks = static_cast<int>(node.blocks.size()) - 5;
+  if (x->scale_factors) {
+    node.blocks.push_back(x->sg.data());
+    node.blocks.push_back(x->sa.data());
+  }
+  auto* factor = new GnssNodeFactor(std::move(residuals), gnss_loss, error_blocks, x->scale_factors);
+  node.factor = factor;
+  node.id = b->problem->AddResidualBlock(factor, nullptr, node.blocks);
+  b->gnss_fixes += static_cast<int>(node.fixes.size());
+  b->gnss.push_back(std::move(node));
+}
+
+}  // namespace
+
 BuiltProblem BuildProblem(const Context& c, const std::vector<IntervalData>& intervals,
                           const std::vector<bool>& rejected, Parameters* x, ceres::Manifold* so3,
                           ceres::LossFunction* gnss_loss, std::vector<std::unique_ptr<ceres::Manifold>>* manifolds) {
@@ -325,63 +490,18 @@ BuiltProblem BuildProblem(const Context& c, const std::vector<IntervalData>& int
     P.AddParameterBlock(x->v[k].data(), 3);
     P.AddParameterBlock(x->p[k].data(), 3);
   }
-  // Calibration blocks; roll is never observable from beams in the Y-Z plane (SPEC §2).
-  P.AddParameterBlock(x->misalignment.data(), 3);
-  std::vector<int> fixed_mis = {2};
-  if (!o.estimate_pitch_misalignment) fixed_mis.push_back(1);
-  manifolds->push_back(std::make_unique<ceres::SubsetManifold>(3, fixed_mis));
-  P.SetManifold(x->misalignment.data(), manifolds->back().get());
-  P.AddParameterBlock(x->tilt.data(), 2);
-  if (!o.estimate_beam_tilts) {
-    manifolds->push_back(std::make_unique<ceres::SubsetManifold>(2, std::vector<int>{1}));
-    P.SetManifold(x->tilt.data(), manifolds->back().get());
-  }
-  P.AddParameterBlock(x->lever.data(), 3);
-  if (!o.estimate_lever_arm) P.SetParameterBlockConstant(x->lever.data());
-  P.AddParameterBlock(x->time_offset.data(), 1);
-  if (!o.estimate_ldv_time_offset) P.SetParameterBlockConstant(x->time_offset.data());
-  AddGnssErrorPriors(c, x, &P);
-  const bool sf = x->scale_factors;
-  double* const sg = x->sg.data();
-  double* const sa = x->sa.data();
-  if (sf) {
-    // Zero-mean priors of the declared 1-sigma; a sensor without one keeps s = 0.
-    P.AddParameterBlock(sg, 3);
-    P.AddParameterBlock(sa, 3);
-    const double sigma[2] = {x->sg_prior_sigma, x->sa_prior_sigma};
-    double* const block[2] = {sg, sa};
-    for (int i = 0; i < 2; ++i) {
-      if (sigma[i] > 0.0) {
-        P.AddResidualBlock(new BiasPriorFactor(Eigen::Vector3d::Zero(), sigma[i]), nullptr, block[i]);
-      } else {
-        P.SetParameterBlockConstant(block[i]);
-      }
-    }
-  }
-
-  const ImuConfig& imu_cfg = c.d.config.imu;
-  if (x->gyro_wander) P.AddParameterBlock(x->bg_turn_on.data(), 3);
-  if (x->accel_wander) P.AddParameterBlock(x->ba_turn_on.data(), 3);
-  if (o.use_bias_prior) {
-    // On the turn-on bias: the only bias, the wander's turn-on, or the first node's under the
-    // random walk.
-    P.AddResidualBlock(new BiasPriorFactor(Eigen::Vector3d::Zero(), imu_cfg.gyro_bias_radps), nullptr,
-                       x->gyro_wander ? x->bg_turn_on.data() : x->Bg(0));
-    P.AddResidualBlock(new BiasPriorFactor(Eigen::Vector3d::Zero(), imu_cfg.accel_bias_mps2), nullptr,
-                       x->accel_wander ? x->ba_turn_on.data() : x->Ba(0));
-  }
-  AddBiasWander(c, x, &P);
+  AddStaticBlocks(c, x, &P, manifolds);
 
   for (size_t k = 0; k < n; ++k) {
     const IntervalData& iv = intervals[k];
     const double t_k = c.layout.time_s[k];
     if (k + 1 < n) {
-      auto* f = new ImuFactor(iv.imu, c.origin, grav[k], grav[k + 1], sf);
+      auto* f = new ImuFactor(iv.imu, c.origin, grav[k], grav[k + 1], x->scale_factors);
       std::vector<double*> blocks = {x->q[k].data(),     x->v[k].data(),     x->p[k].data(), x->q[k + 1].data(),
                                      x->v[k + 1].data(), x->p[k + 1].data(), x->Bg(k),       x->Ba(k)};
-      if (sf) {
-        blocks.push_back(sg);
-        blocks.push_back(sa);
+      if (x->scale_factors) {
+        blocks.push_back(x->sg.data());
+        blocks.push_back(x->sa.data());
       }
       b.imu.push_back({P.AddResidualBlock(f, nullptr, blocks), f, blocks});
       if (x->bg.size() > 1 && !x->gyro_wander && !x->accel_wander) {
@@ -396,109 +516,12 @@ BuiltProblem BuildProblem(const Context& c, const std::vector<IntervalData>& int
         P.AddResidualBlock(new ZeroRotationFactor(o.zero_rotation_sigma_rad), nullptr, x->q[k].data(),
                            x->q[k + 1].data());
       }
-      // LDV: interval means.
-      const Eigen::Vector3d w = EarthRate_e();
-      const Eigen::Vector3d r_k = c.origin + Vec(x->p[k]);
-      LdvIntervalContext ctx;
-      ctx.interval_s = iv.imu.dt_s;
-      ctx.gravity_e_mps2 = grav[k].G_lin_e_mps2 - w.cross(w.cross(r_k));
-      ctx.gravitation_change_e_mps2 = grav[k + 1].G_lin_e_mps2 - grav[k].G_lin_e_mps2;
-      ctx.gyro_bias_lin_radps = iv.imu.gyro_bias_lin_radps;
-      ctx.accel_bias_lin_mps2 = iv.imu.accel_bias_lin_mps2;
-      ctx.wavelength_m = c.d.config.ldv.wavelength_m;
-      ctx.design_tilt_rad = c.d.config.ldv.design_tilt_rad;
-      std::vector<double*> ldv_blocks = {x->q[k].data(),         x->v[k].data(),    x->Bg(k),
-                                         x->Ba(k),               x->misalignment.data(), x->tilt.data(),
-                                         x->lever.data(),        x->time_offset.data()};
-      if (sf) {
-        ldv_blocks.push_back(sg);
-        ldv_blocks.push_back(sa);
-      }
-      if (c.d.ldv.mode == LdvMode::kFrequencies && (iv.beam[0].count > 0 || iv.beam[1].count > 0)) {
-        LdvFrequencyResidual r;
-        r.beam[0] = iv.beam[0];
-        r.beam[1] = iv.beam[1];
-        r.context = ctx;
-        // Heteroscedastic beams (SPEC §3 ldv.velocity_noise_rel): sqrt(sigma_f^2 + (rel f)^2) at
-        // the beam's mean frequency over the interval (the noise of a mean of N samples of
-        // slowly varying sigma is that of the mean sigma to second order in its variation).
-        const double rel = c.d.config.ldv.velocity_noise_rel.value_or(0.0);
-        for (int i = 0; i < 2; ++i) {
-          const double f_mean = iv.beam[i].count > 0 ? iv.beam[i].sum_measured / iv.beam[i].count : 0.0;
-          r.sigma_f_hz[i] = std::hypot(c.sigma_f_hz, rel * f_mean);
-        }
-        r.side_slip_sigma_mps = o.side_slip_sigma_mps;
-        r.use_time_offset = o.estimate_ldv_time_offset;
-        r.with_scale_factors = sf;
-        BuiltProblem::Ldv entry{P.AddResidualBlock(LdvFrequencyResidual::Create(r), nullptr, ldv_blocks),
-                                {0.0, 0.0, 0.0}, 3, k};
-        for (int i = 0; i < 2; ++i) {
-          entry.sigma_mean[i] = iv.beam[i].count > 0 ? r.sigma_f_hz[i] / std::sqrt(double(iv.beam[i].count)) : 0.0;
-        }
-        entry.sigma_mean[2] = iv.beam[0].count > 0 ? o.side_slip_sigma_mps / std::sqrt(double(iv.beam[0].count)) : 0.0;
-        b.ldv.push_back(entry);
-        b.ldv_epochs += std::max(iv.beam[0].count, iv.beam[1].count);
-      } else if (c.d.ldv.mode == LdvMode::kCombinedSpeed && iv.beam[0].count > 0) {
-        LdvSpeedResidual r;
-        r.sums = iv.beam[0];
-        r.context = ctx;
-        // Each beam's proportional noise rel f gives the combined speed rel v / sqrt(2).
-        const double rel = c.d.config.ldv.velocity_noise_rel.value_or(0.0);
-        r.sigma_speed_mps = std::hypot(c.d.config.ldv.velocity_noise_mps,
-                                       rel * (iv.beam[0].sum_measured / iv.beam[0].count) / std::sqrt(2.0));
-        r.side_slip_sigma_mps = o.side_slip_sigma_mps;
-        r.use_time_offset = o.estimate_ldv_time_offset;
-        r.with_scale_factors = sf;
-        const double sqrt_n = std::sqrt(double(iv.beam[0].count));
-        b.ldv.push_back({P.AddResidualBlock(LdvSpeedResidual::Create(r), nullptr, ldv_blocks),
-                         {r.sigma_speed_mps / sqrt_n, o.side_slip_sigma_mps / sqrt_n, 0.0}, 2, k});
-        b.ldv_epochs += iv.beam[0].count;
-      }
+      AddLdvFactor(c, iv, k, grav, x, &b);
     }
     if (InStatic(c.d.config.alignment, t_k)) {
       P.AddResidualBlock(new ZeroVelocityFactor(o.zero_velocity_sigma_mps), nullptr, x->v[k].data());
     }
-    // DGPS.
-    const Eigen::Vector3d G_k = grav[k].G_lin_e_mps2;
-    const Eigen::Vector3d dG = k + 1 < n ? Eigen::Vector3d(grav[k + 1].G_lin_e_mps2 - G_k) : Eigen::Vector3d::Zero();
-    const double T = k + 1 < n ? iv.imu.dt_s : 1.0;
-    BuiltProblem::Gnss node{nullptr, nullptr, {x->q[k].data(), x->v[k].data(), x->p[k].data(), x->Bg(k), x->Ba(k)},
-                            {}, {}};
-    const bool markov = c.gnss_model.markov;
-    if (markov) {
-      node.blocks.push_back(x->gnss_error[k].data());
-      if (k + 1 < n) node.blocks.push_back(x->gnss_error[k + 1].data());
-    }
-    std::vector<GnssResidual> residuals;
-    residuals.reserve(iv.gnss.size());
-    node.fixes.reserve(iv.gnss.size());
-    node.sigma_enu.reserve(iv.gnss.size());
-    for (const auto& [fix, displacement] : iv.gnss) {
-      if (rejected[fix]) continue;
-      const GnssSample& g = c.d.gnss[fix];
-      residuals.push_back(displacement);
-      residuals.back().SetFix(c.origin, c.fixes_e[fix], c.gnss_whitening[fix], G_k, dG, T);
-      if (markov) {
-        const GaussMarkovBridge bridge =
-            GaussMarkovBridge::At(displacement.tau_s, k + 1 < n ? T : 0.0, c.gnss_model.markov_tau_s);
-        residuals.back().error_inv_sigma_enu = c.gnss_model.white_sigma_enu_m[fix].cwiseInverse();
-        residuals.back().error_weight_k = bridge.w0;
-        residuals.back().error_weight_k1 = bridge.w1;
-      }
-      node.fixes.push_back(fix);
-      node.sigma_enu.push_back(markov ? c.gnss_model.white_sigma_enu_m[fix] : g.sigma_enu_m);
-    }
-    if (residuals.empty()) continue;
-    const int error_blocks = static_cast<int>(node.blocks.size()) - 5;
-    if (sf) {
-      node.blocks.push_back(sg);
-      node.blocks.push_back(sa);
-    }
-    auto* factor = new GnssNodeFactor(std::move(residuals), gnss_loss, error_blocks, sf);
-    node.factor = factor;
-    node.id = P.AddResidualBlock(factor, nullptr, node.blocks);
-    b.gnss_fixes += static_cast<int>(node.fixes.size());
-    b.gnss.push_back(std::move(node));
+    AddGnssNodeFactor(c, iv, k, grav, rejected, gnss_loss, x, &b);
   }
   return b;
 }

@@ -42,6 +42,10 @@ CrlbResult ComputeCrlb(const sim::Scenario& scenario, const SmootherOptions& opt
     data.config.gnss.markov_tau_s = scenario.gnss.markov_tau_s;
   }
   if (scenario.ldv.velocity_noise_rel > 0.0) data.config.ldv.velocity_noise_rel = scenario.ldv.velocity_noise_rel;
+  if (scenario.imu.gyro_scale_factor_sigma > 0.0) data.config.imu.gyro_scale_factor = scenario.imu.gyro_scale_factor_sigma;
+  if (scenario.imu.accel_scale_factor_sigma > 0.0) {
+    data.config.imu.accel_scale_factor = scenario.imu.accel_scale_factor_sigma;
+  }
   if (scenario.imu.bias_correlation_s > 0.0 &&
       (scenario.imu.gyro_bias_instability_radps > 0.0 || scenario.imu.accel_bias_instability_mps2 > 0.0)) {
     data.config.imu.gyro_bias_instability_radps = scenario.imu.gyro_bias_instability_radps;
@@ -72,6 +76,7 @@ CrlbResult ComputeCrlb(const sim::Scenario& scenario, const SmootherOptions& opt
   o.max_iterations = 0;  // evaluate the information at the truth, do not move
   o.gnss_model = SmootherGnssModel::kAuto;  // the true model above, whatever the method assumed
   o.bias_model = SmootherBiasModel::kAuto;
+  o.estimate_scale_factors = true;
   if (guess.trajectory.empty()) throw InputError("crlb: the simulation produced no truth trajectory");
   const SmootherRun run = RunSmoother(data, o, guess, sub(0.5));
 

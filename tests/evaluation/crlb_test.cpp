@@ -110,5 +110,35 @@ TEST(Crlb, BoundScalesWithTheNoise) {
   EXPECT_GT(tilt_ratio, ldv_only.Sigma("heading_misalignment_deg") / base.Sigma("heading_misalignment_deg"));
 }
 
+// The coloured-noise bound (crlb.h): with the same total DGPS sigma, putting half of its
+// variance into a Gauss-Markov part (tau 60 s) raises the bound of every LDV parameter (the
+// correlated part no longer averages down over the fixes), and the bias wander and the scale
+// factors raise it further; each is the model's own sigma at the truth (no estimation).
+TEST(Crlb, ColouredNoiseRaisesTheBound) {
+  const sim::Scenario s = ShortPaperSim();
+  SmootherOptions o;
+  o.num_threads = 1;
+  const CrlbResult white = ComputeCrlb(s, o);
+  sim::Scenario coloured = s;
+  coloured.gnss.markov_sigma_enu_m = s.gnss.sigma_enu_m / std::sqrt(2.0);
+  coloured.gnss.sigma_enu_m = s.gnss.sigma_enu_m / std::sqrt(2.0);  // the same total
+  coloured.gnss.markov_tau_s = 60.0;
+  const CrlbResult gm = ComputeCrlb(coloured, o);
+  EXPECT_TRUE(gm.summary.gnss_markov);
+  sim::Scenario more = coloured;
+  more.imu.gyro_bias_instability_radps = 0.002 * kDphToRadps;
+  more.imu.accel_bias_instability_mps2 = 10.0 * kMicroGToMps2;
+  more.imu.bias_correlation_s = 3600.0;
+  more.imu.gyro_scale_factor_sigma = 7e-6;
+  more.imu.accel_scale_factor_sigma = 45e-6;
+  const CrlbResult all = ComputeCrlb(more, o);
+  for (const std::string& name : kParameters) {
+    std::printf("%s: white %.3g, + Gauss-Markov DGPS %.3g, + bias wander and scale factors %.3g\n", name.c_str(),
+                white.Sigma(name), gm.Sigma(name), all.Sigma(name));
+    EXPECT_GT(gm.Sigma(name), white.Sigma(name)) << name;
+    EXPECT_GE(all.Sigma(name), gm.Sigma(name) * (1.0 - 1e-9)) << name;
+  }
+}
+
 }  // namespace
 }  // namespace ldvcal::evaluation

@@ -24,8 +24,9 @@
 /// noise, the bound is that of the model that includes them at their true values (the
 /// coloured-noise bound): the Gauss-Markov DGPS error states and their exact prior
 /// (docs/smoother.md §5.3), the white part of the DGPS error as the total less the correlated
-/// part, the Gauss-Markov bias wander about the turn-on bias, and the heteroscedastic LDV beams,
-/// whatever noise model the method under test assumed.
+/// part, the Gauss-Markov bias wander about the turn-on bias, the heteroscedastic LDV beams and
+/// the IMU scale factors with their 1-sigma as prior, whatever noise model the method under test
+/// assumed.
 ///
 /// What it is not: a bound for errors the model lacks (the LDV's roll misalignment, which the
 /// smoother does not estimate; side slip beyond its sigma; the LDV scale wander, which the
