@@ -408,7 +408,8 @@ void SolveWithGnssModel(const SensorTimes& times, Context* c, PassState* s, Para
   };
   const double kNaN = std::numeric_limits<double>::quiet_NaN();
   const char* axes[3] = {"e", "n", "u"};
-  bool markov = o.gnss_model == SmootherGnssModel::kGaussMarkov ||
+  // A declared zero correlated part is the white model, whatever the options ask.
+  bool markov = (o.gnss_model == SmootherGnssModel::kGaussMarkov && (!declared || declared_markov)) ||
                 (o.gnss_model == SmootherGnssModel::kAuto && declared_markov);
   if (!markov) {
     SetGnssWhitening(c);
@@ -433,7 +434,10 @@ void SolveWithGnssModel(const SensorTimes& times, Context* c, PassState* s, Para
   m.markov = true;
   m.median_total_sigma_enu_m = MedianTotalSigma(c->d);
   if (declared) {
-    m.markov_sigma_enu_m = *gc.markov_sigma_enu_m;
+    // An axis declared without a correlated part keeps a negligible one (the prior needs a
+    // sigma > 0): 1e-3 of its total.
+    constexpr double kMinMarkovFraction = 1e-3;
+    m.markov_sigma_enu_m = gc.markov_sigma_enu_m->cwiseMax(kMinMarkovFraction * m.median_total_sigma_enu_m);
     m.markov_tau_s = *gc.markov_tau_s;
   } else {
     m.markov_sigma_enu_m = std::sqrt(o.gnss_markov_initial_variance_share) * m.median_total_sigma_enu_m;
@@ -458,10 +462,11 @@ void SolveWithGnssModel(const SensorTimes& times, Context* c, PassState* s, Para
         ((fit.markov_sigma - m.markov_sigma_enu_m).cwiseAbs().array() / m.markov_sigma_enu_m.array().max(1e-9))
             .maxCoeff();
     settled = d_tau < o.gnss_model_tolerance && d_sigma < o.gnss_model_tolerance;
+    if (settled && !s->pending_rejections) break;  // m holds the values the solution used
     m.markov_sigma_enu_m = fit.markov_sigma;
     m.markov_tau_s = fit.tau_s;
     m.white_sigma_at_median_enu_m = fit.white_sigma;
-    if (settled) break;
+    if (settled) break;  // solved once more below, without the rejected fixes
   }
   if (s->pending_rejections) {
     SetGnssWhitening(c);
@@ -474,9 +479,10 @@ void SolveWithGnssModel(const SensorTimes& times, Context* c, PassState* s, Para
          declared ? kNaN : fit.markov_sigma_sigma(a), source);
   }
   note("gnss_markov_tau_s", m.markov_tau_s, declared ? kNaN : fit.tau_sigma_s, source);
-  if (!declared && fit.samples > 0) {
+  if (!declared && m.white_sigma_at_median_enu_m) {
     for (int a = 0; a < 3; ++a) {
-      note(std::string("gnss_white_sigma_") + axes[a] + "_m", fit.white_sigma(a), fit.white_sigma_sigma(a), source);
+      note(std::string("gnss_white_sigma_") + axes[a] + "_m", (*m.white_sigma_at_median_enu_m)(a),
+           fit.white_sigma_sigma(a), source);
     }
   }
   if (!settled && o.max_iterations > 0) {
