@@ -416,10 +416,13 @@ void SolveWithGnssModel(const SensorTimes& times, Context* c, PassState* s, Para
     SolvePasses(*c, times, s, x, run, report);
     double worst = 1.0;
     if (o.gnss_model == SmootherGnssModel::kAuto && !declared && o.max_iterations > 0) {
-      for (const ResidualWhiteness& w : ResidualWhitenessTests(s->built, c->layout, c->d)) {
+      // Kept as the run's output if the white model stands (the solution does not change).
+      run->result.whiteness = ResidualWhitenessTests(s->built, c->layout, c->d);
+      for (const ResidualWhiteness& w : run->result.whiteness) {
         if (w.series.rfind("gnss", 0) == 0) worst = std::max(worst, w.sigma_optimism_factor);
       }
       markov = worst > o.gnss_whiteness_threshold;
+      if (markov) run->result.whiteness.clear();
     }
     if (!markov) {
       const std::string source = declared ? "dataset.yaml"
@@ -584,7 +587,7 @@ SmootherRun RunSmootherImpl(const Dataset& d, const SmootherOptions& o, const Sm
   run.trajectory.reserve(n);
   for (size_t k = 0; k < n; ++k) run.trajectory.push_back(NavFromEcef(NodeState(x, c.origin, k, layout.time_s[k])));
   run.residuals = ResidualStatistics(s.built, d);
-  run.result.whiteness = ResidualWhitenessTests(s.built, layout, d);
+  if (run.result.whiteness.empty()) run.result.whiteness = ResidualWhitenessTests(s.built, layout, d);
   WarnOfCorrelatedResiduals(&run);
 
   run.summary.time_total_s = SecondsSince(t_start);
