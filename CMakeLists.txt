@@ -54,7 +54,7 @@ install(FILES scenarios/paper-sim.yaml scenarios/paper-drive.yaml
   scenarios/realistic.yaml scenarios/realistic-declared.yaml
   scenarios/stress-gnss-markov-short.yaml scenarios/stress-gnss-markov-long.yaml
   scenarios/stress-gnss-rtk.yaml scenarios/stress-bias-instability.yaml
-  scenarios/stress-ldv-scale-wander.yaml
+  scenarios/stress-ldv-scale-wander.yaml scenarios/stress-stops.yaml scenarios/stress-unequal-tilts.yaml
   DESTINATION "${CMAKE_INSTALL_DATADIR}/ldvcal/scenarios")
 
 if(LDVCAL_BUILD_TESTS)

@@ -8,6 +8,7 @@ endfunction()
 
 add_subdirectory(io)
 add_subdirectory(ins)
+add_subdirectory(inspection)
 add_subdirectory(sim)
 add_subdirectory(estimation)
 add_subdirectory(evaluation)

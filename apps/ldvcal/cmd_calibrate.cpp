@@ -21,6 +21,7 @@
 #include "ldvcal/estimation/fixed_point_calibrator.h"
 #include "ldvcal/estimation/kalman_calibrator.h"
 #include "ldvcal/estimation/smoother.h"
+#include "ldvcal/inspection/inspect.h"
 #include "ldvcal/math/rotation.h"
 #include "ldvcal/io/atomic_file.h"
 #include "ldvcal/io/calibration_json.h"
@@ -40,6 +41,7 @@ struct CalibrateOptions {
   std::string config;   // empty: the defaults
   std::string report;   // empty: no report
   bool quiet = false;
+  bool no_inspect = false;  // skip the plausibility checks (docs/inspect.md)
 };
 
 std::string Number(double value);
@@ -138,11 +140,30 @@ int RunCalibrate(const CalibrateOptions& options) {
   for (const std::string& w : dataset.warnings) {
     if (!options.quiet) std::fprintf(stderr, "ldvcal calibrate: warning: %s\n", w.c_str());
   }
+  // The plausibility checks first (issue #14, docs/inspect.md): an error stops the calibration
+  // with its one line before anything is written; warnings go to stderr (always, as the
+  // poor-observability ones, once the calibration has succeeded: a failure is one line) and into
+  // calibration.json's warnings and the report.
+  std::vector<std::string> inspection_warnings;
+  if (!options.no_inspect) {
+    InspectionOptions inspection_options;
+    inspection_options.files = FilesOf(options.directory);
+    const InspectionReport inspection = InspectDataset(dataset, inspection_options);
+    const std::vector<const CheckResult*> errors = inspection.WithStatus(CheckStatus::kError);
+    if (!errors.empty()) {
+      std::string more;
+      if (errors.size() > 1) more = " (and " + std::to_string(errors.size() - 1) + " more: ldvcal inspect " + options.directory + ")";
+      throw InputError(errors.front()->message + more);
+    }
+    for (const CheckResult* w : inspection.WithStatus(CheckStatus::kWarning)) inspection_warnings.push_back(w->message);
+  }
   // The echo shows the dataset's own noise figures where the configuration overrides none.
-  const std::string echo = FormatConfigEcho(config, DescribeCalibrateConfig(config, dataset.config));
+  // ... and where the DGPS sigma keys apply on this dataset's fixes (issue #14 item 5).
+  const std::string echo = FormatConfigEcho(config, DescribeCalibrateConfig(config, dataset));
   if (!options.quiet) std::fprintf(stderr, "%s", echo.c_str());
+  for (const std::string& w : NotAppliedConfigKeys(config, dataset)) inspection_warnings.push_back(w);
   dataset.config = ApplySensorOverrides(config.overrides, dataset.config);
-  ApplyDataOverrides(config.overrides, &dataset.gnss);
+  ApplyDataOverrides(config.overrides, &dataset);
 
   CalibrationResult result;
   std::string history_csv;
@@ -167,6 +188,8 @@ int RunCalibrate(const CalibrateOptions& options) {
     bar.Finish();
     result = smoother_run.result;
   }
+
+  result.warnings.insert(result.warnings.begin(), inspection_warnings.begin(), inspection_warnings.end());
 
   // Everything is computed: write both files, committing only when both are complete.
   AtomicFile json(options.out);
@@ -194,6 +217,9 @@ int RunCalibrate(const CalibrateOptions& options) {
     if (options.method == "smoother") PrintResiduals(smoother_run);
     std::printf("wrote %s%s%s\n", options.out.c_str(), history ? (" and " + history_path).c_str() : "",
                 trajectory ? (" and " + trajectory_path).c_str() : "");
+  }
+  if (options.quiet) {  // the data and configuration warnings, printed even with --quiet
+    for (const std::string& w : inspection_warnings) std::fprintf(stderr, "ldvcal calibrate: warning: %s\n", w.c_str());
   }
   // Issue #8: never a silent number. Printed even with --quiet.
   for (const std::string& w : report::PoorlyObservableWarnings(result)) {
@@ -253,6 +279,9 @@ void AddCalibrateCommand(CLI::App& app, int* exit_code) {
   sub->add_option("--report", options->report,
                   "write the calibration report to this directory: report.md, PNG figures, their data and "
                   "gnuplot scripts (docs/report.md; needs gnuplot)");
+  sub->add_flag("--no-inspect", options->no_inspect,
+                "skip the plausibility checks of `ldvcal inspect` that run first (docs/inspect.md); an "
+                "implausible dataset is then calibrated as it is");
   sub->add_flag("--quiet", options->quiet,
                 "no progress bar, no configuration echo, no summary (poor-observability warnings still)");
   sub->callback([options, exit_code] { *exit_code = RunCalibrate(*options); });

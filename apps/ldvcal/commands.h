@@ -11,6 +11,9 @@ void AddCalibrateCommand(CLI::App& app, int* exit_code);
 void AddDeadreckonCommand(CLI::App& app, int* exit_code);
 void AddDemoCommand(CLI::App& app, int* exit_code);
 void AddMonteCarloCommand(CLI::App& app, int* exit_code);
+void AddValidateCommand(CLI::App& app, int* exit_code);
+void AddTabulateCommand(CLI::App& app, int* exit_code);
+void AddInspectCommand(CLI::App& app, int* exit_code);
 
 /// Exit status for a subcommand that is not built yet.
 inline constexpr int kNotImplemented = 3;

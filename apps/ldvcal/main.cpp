@@ -5,9 +5,12 @@
 #include <iostream>
 
 #include "commands.h"
+#include "ldvcal/core/allocator_tuning.h"
 #include "ldvcal/core/error.h"
 
 int main(int argc, char** argv) {
+  ldvcal::UseTransparentHugePages(argv);  // re-executes itself once (allocator_tuning.h)
+  ldvcal::TuneAllocatorForLargeBatches();
   CLI::App app{"ldvcal: calibrate a Janus laser Doppler velocimeter against a strapdown INS "
                "with DGPS as the reference (batch least squares, and the paper's filters)"};
   app.require_subcommand(1);
@@ -17,6 +20,9 @@ int main(int argc, char** argv) {
   ldvcal::cli::AddDeadreckonCommand(app, &exit_code);
   ldvcal::cli::AddDemoCommand(app, &exit_code);
   ldvcal::cli::AddMonteCarloCommand(app, &exit_code);
+  ldvcal::cli::AddValidateCommand(app, &exit_code);
+  ldvcal::cli::AddTabulateCommand(app, &exit_code);
+  ldvcal::cli::AddInspectCommand(app, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -26,6 +26,7 @@
 #include <filesystem>
 #include <string>
 
+#include "ldvcal/core/allocator_tuning.h"
 #include "ldvcal/core/units.h"
 #include "ldvcal/estimation/kalman_calibrator.h"
 #include "ldvcal/estimation/smoother.h"
@@ -54,6 +55,8 @@ double TruthOr(const ldvcal::Dataset& d, const std::string& key, double fallback
 }  // namespace
 
 int main(int argc, char** argv) {
+  ldvcal::UseTransparentHugePages(argv);  // as the ldvcal CLI does (allocator_tuning.h)
+  ldvcal::TuneAllocatorForLargeBatches();
   std::string dir;
   std::uint64_t seed = 1;
   bool perfect = false;

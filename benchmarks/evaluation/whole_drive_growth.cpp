@@ -33,6 +33,7 @@
 #include <string>
 #include <vector>
 
+#include "ldvcal/core/allocator_tuning.h"
 #include "ldvcal/estimation/kalman_calibrator.h"
 #include "ldvcal/estimation/smoother.h"
 #include "ldvcal/io/atomic_file.h"
@@ -160,6 +161,8 @@ int Child(const std::string& job, double hours, const std::string& dir, int thre
 }  // namespace
 
 int main(int argc, char** argv) {
+  ldvcal::UseTransparentHugePages(argv);  // as the ldvcal CLI does (allocator_tuning.h)
+  ldvcal::TuneAllocatorForLargeBatches();
   if (argc == 7 && std::string(argv[1]) == "--child") {
     return Child(argv[2], std::stod(argv[3]), argv[4], std::stoi(argv[5]), std::string(argv[6]) == "realistic");
   }

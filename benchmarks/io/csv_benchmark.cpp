@@ -1,6 +1,7 @@
 // imu.csv throughput: parse (ReadImuCsv) and write (WriteImuCsv, atomic, fsync included) of an
 // 80-minute drive at 100 Hz, 480,000 rows of full-precision increments as the simulator writes
-// them. Reported as bytes_per_second of the file.
+// them. Reported as bytes_per_second of the file. BM_ReadImuCsv/N parses on N threads
+// (CsvReadOptions::num_threads; 1 is the one-thread reader), timed on the wall clock.
 //
 //   ./build/benchmarks/io/ldvcal_bench_io_csv --benchmark_repetitions=3
 
@@ -62,15 +63,17 @@ Fixture& Data() {
 
 void BM_ReadImuCsv(benchmark::State& state) {
   Fixture& data = Data();
+  ldvcal::CsvReadOptions options;
+  options.num_threads = static_cast<int>(state.range(0));
   for (auto _ : state) {
-    std::vector<ldvcal::ImuSample> imu = ldvcal::ReadImuCsv(data.path, ldvcal::ImuAxes::kRFU);
+    std::vector<ldvcal::ImuSample> imu = ldvcal::ReadImuCsv(data.path, ldvcal::ImuAxes::kRFU, options);
     benchmark::DoNotOptimize(imu.data());
   }
   state.SetBytesProcessed(state.iterations() * data.bytes);
   state.SetItemsProcessed(state.iterations() * kRows);
   state.counters["file_MB"] = static_cast<double>(data.bytes) / 1e6;
 }
-BENCHMARK(BM_ReadImuCsv)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ReadImuCsv)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_WriteImuCsv(benchmark::State& state) {
   Fixture& data = Data();

@@ -50,6 +50,8 @@ constexpr double kMaxNodeIntervalS = 10.0;
 constexpr double kPpmToFraction = 1e-6;
 // The echo of an optional error process that neither the dataset nor the file gives.
 constexpr const char* kUnknown = "unknown";
+// The echo of an optional bound that is not set (noise.gnss_sigma_floor_enu_m).
+constexpr const char* kNone = "none";
 
 std::string FormatNumber(double value) {
   char buffer[32];
@@ -276,6 +278,7 @@ const std::vector<KeySpec>& Specs() {
                     HUGE_VAL);
     smoother_number("smoother.zero_rotation_sigma_rad", "rad", &SmootherOptions::zero_rotation_sigma_rad, 1.0,
                     HUGE_VAL);
+    flag("smoother.use_detected_stops", &SmootherOptions::use_detected_stops);
     smoother_integer("smoother.max_iterations", &SmootherOptions::max_iterations, 0);
     smoother_integer("smoother.threads", &SmootherOptions::num_threads, 1);
     smoother_number("smoother.max_observable_sigma_deg", "deg", &SmootherOptions::max_observable_sigma_deg, 1.0,
@@ -315,6 +318,14 @@ const std::vector<KeySpec>& Specs() {
                  [](const CalibrateConfig& c, const SensorConfig&) { return FormatBool(c.kalman.veldiff_use_dgps_position); },
                  nullptr});
     kf_number("kf.history_interval_s", "s", &KalmanOptions::history_interval_s, 1.0, true);
+    // Not the paper's method: ZUPTs in the stops found in the data (KalmanOptions).
+    s.push_back({"kf.zupt_at_detected_stops", "-",
+                 [](const Reader& r, const YAML::Node& v, const std::string& k, CalibrateConfig* c) {
+                   c->kalman.zupt_at_detected_stops = r.Flag(v, k);
+                 },
+                 [](const CalibrateConfig& c, const SensorConfig&) { return FormatBool(c.kalman.zupt_at_detected_stops); },
+                 nullptr});
+    kf_number("kf.zupt_sigma_mps", "m/s", &KalmanOptions::zupt_sigma_mps, 1.0, false);
 
     // noise: overrides of dataset.yaml, same keys and units as there (SPEC §3).
     auto noise = [&s](const char* key, const char* unit, std::optional<double> SensorOverrides::*field, double scale,
@@ -359,6 +370,15 @@ const std::vector<KeySpec>& Specs() {
                    return FormatNumber(c.overrides.gnss_sigma_scale.value_or(1.0));
                  },
                  [](const CalibrateConfig& c) { return c.overrides.gnss_sigma_scale.has_value(); }});
+    s.push_back({"noise.gnss_sigma_floor_enu_m", "m",
+                 [](const Reader& r, const YAML::Node& v, const std::string& k, CalibrateConfig* c) {
+                   c->overrides.gnss_sigma_floor_enu_m = r.Vector3(v, k, /*positive=*/true);
+                 },
+                 [](const CalibrateConfig& c, const SensorConfig&) {
+                   return c.overrides.gnss_sigma_floor_enu_m ? FormatVector(*c.overrides.gnss_sigma_floor_enu_m)
+                                                             : std::string(kNone);
+                 },
+                 nullptr});
     // The optional error processes (SPEC §3): the dataset's value may be unknown, echoed so.
     // `positive`: a correlation time (> 0); otherwise a sigma or scale factor (>= 0).
     auto optional_noise = [&s](const char* key, const char* unit, std::optional<double> SensorOverrides::*field,
@@ -515,8 +535,32 @@ CalibrateConfig ParseCalibrateConfig(std::string_view text, const std::string& s
 }
 
 void ApplyDataOverrides(const SensorOverrides& o, std::vector<GnssSample>* gnss) {
-  if (!o.gnss_sigma_scale) return;
-  for (GnssSample& g : *gnss) g.sigma_enu_m *= *o.gnss_sigma_scale;
+  for (GnssSample& g : *gnss) {
+    if (o.gnss_sigma_scale) g.sigma_enu_m *= *o.gnss_sigma_scale;
+    if (o.gnss_sigma_floor_enu_m) g.sigma_enu_m = g.sigma_enu_m.cwiseMax(*o.gnss_sigma_floor_enu_m);
+  }
+}
+
+void ApplyDataOverrides(const SensorOverrides& o, Dataset* dataset) {
+  // noise.gnss_sigma_enu_m means "the sigma where the file gives none" (SPEC §3 gnss.sigma_enu_m),
+  // and the reader put dataset.yaml's there: replace it. Where the file gives one, it stays.
+  if (o.gnss_sigma_enu_m && !dataset->gnss_sigma_per_fix) {
+    for (GnssSample& g : dataset->gnss) g.sigma_enu_m = *o.gnss_sigma_enu_m;
+  }
+  ApplyDataOverrides(o, &dataset->gnss);
+}
+
+GnssSigmaOverrideEffect GnssSigmaOverrideEffectOn(const SensorOverrides& o, const Dataset& dataset) {
+  GnssSigmaOverrideEffect e;
+  e.fixes = dataset.gnss.size();
+  e.sigma_enu_applies = o.gnss_sigma_enu_m.has_value() && !dataset.gnss_sigma_per_fix;
+  if (!o.gnss_sigma_floor_enu_m) return e;
+  for (const GnssSample& g : dataset.gnss) {
+    Eigen::Vector3d sigma = e.sigma_enu_applies ? *o.gnss_sigma_enu_m : g.sigma_enu_m;
+    if (o.gnss_sigma_scale) sigma *= *o.gnss_sigma_scale;
+    if ((sigma.array() < o.gnss_sigma_floor_enu_m->array()).any()) ++e.raised_by_floor;
+  }
+  return e;
 }
 
 SensorConfig ApplySensorOverrides(const SensorOverrides& o, SensorConfig sensors) {
@@ -548,6 +592,44 @@ std::vector<ConfigEntry> DescribeCalibrateConfig(const CalibrateConfig& config, 
     entries.push_back({spec.key, spec.format(config, dataset), spec.unit, origin});
   }
   return entries;
+}
+
+namespace {
+
+std::string GnssFileName(const Dataset& dataset) {
+  return dataset.gnss_path.empty() ? std::string("the GNSS file") : dataset.gnss_path;
+}
+
+}  // namespace
+
+std::vector<ConfigEntry> DescribeCalibrateConfig(const CalibrateConfig& config, const Dataset& dataset) {
+  std::vector<ConfigEntry> entries = DescribeCalibrateConfig(config, dataset.config);
+  const SensorOverrides& o = config.overrides;
+  const GnssSigmaOverrideEffect effect = GnssSigmaOverrideEffectOn(o, dataset);
+  const std::string all = std::to_string(effect.fixes);
+  for (ConfigEntry& e : entries) {
+    if (e.key == "noise.gnss_sigma_enu_m" && o.gnss_sigma_enu_m) {
+      e.origin = effect.sigma_enu_applies
+                     ? "config, applied to all " + all + " fixes (" + GnssFileName(dataset) + " has no sigma columns)"
+                     : "config, NOT APPLIED: " + GnssFileName(dataset) +
+                           " has per-fix sigma columns (noise.gnss_sigma_scale, noise.gnss_sigma_floor_enu_m act on them)";
+    } else if (e.key == "noise.gnss_sigma_scale" && o.gnss_sigma_scale) {
+      e.origin = "config, applied to all " + all + " fixes";
+    } else if (e.key == "noise.gnss_sigma_floor_enu_m" && o.gnss_sigma_floor_enu_m) {
+      e.origin = "config, raised " + std::to_string(effect.raised_by_floor) + " of " + all + " fixes";
+    }
+  }
+  return entries;
+}
+
+std::vector<std::string> NotAppliedConfigKeys(const CalibrateConfig& config, const Dataset& dataset) {
+  std::vector<std::string> lines;
+  if (config.overrides.gnss_sigma_enu_m && dataset.gnss_sigma_per_fix) {
+    lines.push_back(config.source + ": noise.gnss_sigma_enu_m not applied: " + GnssFileName(dataset) +
+                    " gives every fix its own sigma (to reweight them use noise.gnss_sigma_scale or "
+                    "noise.gnss_sigma_floor_enu_m)");
+  }
+  return lines;
 }
 
 std::string FormatConfigEcho(const CalibrateConfig& config, const std::vector<ConfigEntry>& entries) {

@@ -8,4 +8,4 @@ ldvcal_add_module(estimation SOURCES ecef_earth.cpp ecef_state.cpp so3_manifold.
   smoother_initialization.cpp chain_covariance.cpp gauss_markov.cpp
   smoother_problem.cpp smoother_covariance.cpp smoother_outputs.cpp smoother.cpp
   PUBLIC_DEPS Ceres::ceres ldvcal::ins ldvcal::io)
-ldvcal_add_module(estimation SOURCES residual_whiteness.cpp)
+ldvcal_add_module(estimation SOURCES residual_whiteness.cpp beam_tilt_check.cpp)

@@ -4,8 +4,11 @@
 #include <chrono>
 #include <cmath>
 #include <complex>
+#include <cstdio>
+#include <string>
 
 #include "ldvcal/core/error.h"
+#include "ldvcal/estimation/beam_tilt_check.h"
 #include "ldvcal/core/units.h"
 #include "ldvcal/estimation/kf_error_model.h"
 #include "ldvcal/geodesy/coordinates.h"
@@ -199,6 +202,33 @@ CalibrationResult CalibrateFixedPoint(const Dataset& dataset, const FixedPointOp
   result.calibration.tilt_error_beam1_rad = dtheta;
   result.calibration.tilt_error_beam2_rad = dtheta;
   result.calibration.lever_arm_b_m = dataset.config.ldv.lever_arm_b_m;
+  // What the method (paper ref. [12]: dead reckoning against fixed points) takes as known.
+  const auto vector_m = [](const Eigen::Vector3d& v) {
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "[%.4g, %.4g, %.4g] m", v.x(), v.y(), v.z());
+    return std::string(buf);
+  };
+  result.assumptions = {
+      "equal beam tilt errors: tilt_error_deg is the scale of the combined Janus speed (paper eq. 11), the "
+      "beams' mean",
+      "pitch and roll misalignment 0 (not estimated: the dead reckoning is horizontal)",
+      "LDV wavelength and design tilt as given: an error in either shows as tilt_error_deg (the speed scale)",
+      "LDV lever arm held at " + vector_m(dataset.config.ldv.lever_arm_b_m) + " in b (given, not estimated)",
+      "DGPS antenna lever arm held at " + vector_m(dataset.config.gnss.lever_arm_b_m) + " in b (given, not estimated)",
+      "no LDV time offset (not modelled)",
+      "the static alignment's heading and gyro biases hold over the dead reckoning (their sigma is in the "
+      "heading's); no IMU scale-factor errors",
+  };
+  const BeamTiltCheck tilts = CheckBeamTilts(dataset.ldv, dataset.config.ldv.wavelength_m,
+                                             dataset.config.ldv.design_tilt_rad, dtheta);
+  if (tilts.available) {
+    result.summary["beam_tilt_check_half_difference_deg"] = tilts.half_difference_rad * kRadToDeg;
+    result.summary["beam_tilt_check_sigma_deg"] = tilts.sigma_rad * kRadToDeg;
+    if (tilts.unequal) {
+      result.warnings.push_back("fixed-point: " + UnequalTiltsMessage(tilts) +
+                                ". tilt_error_deg is their mean (the combined speed sees the mean to first order)");
+    }
+  }
   result.summary["fixed_points"] = static_cast<double>(points.size());
   result.summary["displacement_m"] = baseline;
   result.summary["distance_m"] = dr.errors[last].distance_m;

@@ -54,28 +54,55 @@ GaussMarkovBridge GaussMarkovBridge::At(double t_s, double interval_s, double ta
 
 double GaussMarkovPlusWhiteNll(const std::vector<double>& time_s, const std::vector<double>& y, double markov_sigma,
                                double white_sigma, double tau_s) {
+  // Gaps equal to within this are one gap: fix times that are multiples of 0.1 s differ by
+  // rounding (~1e-13 s at 1e4 s), and phi over the two differs by ~1e-15 of itself.
+  constexpr double kSameGap_s = 1e-9;
+  // Once the posterior variance repeats to this (relative) from one fix to the next over equal
+  // gaps, the filter is in its steady state (the Riccati recursion has converged, which it does
+  // geometrically): P, F and K stay as they are until the gap changes, and only the innovations
+  // are computed. The same sums to rounding, for a fraction of the work of the full recursion.
+  constexpr double kSteadyRelative = 1e-15;
   const double q = markov_sigma * markov_sigma, r = white_sigma * white_sigma;
-  double g = 0.0, P = q, nll = 0.0;
+  double g = 0.0, P = q, nll_log = 0.0, nll_quadratic = 0.0;
   double last_dt = -1.0, phi = 1.0, step_q = 0.0;  // most gaps are the nominal one: exp once
+  bool steady = false;
+  double steady_K = 0.0, steady_inv_F = 0.0, steady_log_F = 0.0;
   for (size_t i = 0; i < y.size(); ++i) {
     if (i > 0) {
       const double dt = time_s[i] - time_s[i - 1];
-      if (dt != last_dt) {
+      if (std::abs(dt - last_dt) > kSameGap_s) {
         phi = std::exp(-dt / tau_s);
         step_q = q * (-std::expm1(-2.0 * dt / tau_s));
         last_dt = dt;
+        steady = false;
       }
       g *= phi;
+      if (steady) {
+        const double nu = y[i] - g;
+        nll_log += steady_log_F;
+        nll_quadratic += nu * nu * steady_inv_F;
+        g += steady_K * nu;
+        continue;
+      }
       P = phi * phi * P + step_q;
     }
     const double F = P + r;
     const double nu = y[i] - g;
-    nll += 0.5 * (std::log(F) + nu * nu / F);
+    const double log_F = std::log(F);
+    nll_log += log_F;
+    nll_quadratic += nu * nu / F;
     const double K = P / F;
     g += K * nu;
+    const double P_prior = P;
     P *= (1.0 - K);
+    if (i > 0 && std::abs(P_prior - (phi * phi * P + step_q)) <= kSteadyRelative * P_prior) {
+      steady = true;
+      steady_K = K;
+      steady_inv_F = 1.0 / F;
+      steady_log_F = log_F;
+    }
   }
-  return nll;
+  return 0.5 * (nll_log + nll_quadratic);
 }
 
 namespace {

@@ -4,10 +4,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <iterator>
 #include <memory>
 
 #include "ldvcal/core/error.h"
+#include "ldvcal/estimation/beam_tilt_check.h"
 #include "ldvcal/estimation/kf_error_model.h"
 #include "ldvcal/geodesy/earth.h"
 #include "ldvcal/ins/mechanization.h"
@@ -234,6 +236,7 @@ class KalmanCalibrator {
   void RecordSamples(const NavState& a, const NavState& b, const Eigen::Vector3d& omega_ib_b);
   void RecordHistory(double t);
   void BuildWindows(double t_start);
+  void ZeroVelocityUpdate(double t_now);
   KalmanRun Finish();
 
   const Dataset& data_;
@@ -267,6 +270,11 @@ class KalmanCalibrator {
   std::vector<NavState> trajectory_;
   std::vector<KalmanHistoryRow> history_;
   double next_history_s_ = 0.0;
+
+  // ZUPTs in the stops found in the data (options_.zupt_at_detected_stops).
+  std::vector<StopInterval> stops_;
+  std::size_t next_stop_ = 0;
+  int zupt_updates_ = 0;
 
   int updates_ = 0, ldv_observations_ = 0, dgps_observations_ = 0;
   double nis_sum_ = 0.0;
@@ -322,6 +330,22 @@ void KalmanCalibrator::Initialize() {
   }
   if (options_.variant == KalmanVariant::kPaperA) BuildWindows(start.time_s);
   next_history_s_ = start.time_s;
+  if (options_.zupt_at_detected_stops) stops_ = DetectStops(data_, options_.stop_detection);
+}
+
+void KalmanCalibrator::ZeroVelocityUpdate(double t_now) {
+  while (next_stop_ < stops_.size() && stops_[next_stop_].end_s < t_now) ++next_stop_;
+  if (next_stop_ == stops_.size() || t_now < stops_[next_stop_].start_s) return;
+  // Standing still: the INS velocity is its error, z = v_INS = dV + noise (East, North; the
+  // vertical channel is held to the DGPS height).
+  Observation obs;
+  HorizontalJacobian H = HorizontalJacobian::Zero();
+  H(0, kf::kVelocity + 0) = 1.0;
+  H(1, kf::kVelocity + 1) = 1.0;
+  const Eigen::Vector2d z = mech_->state().v_n_mps.head<2>();
+  obs.Append(z, H, Eigen::Matrix2d(std::pow(options_.zupt_sigma_mps, 2) * Eigen::Matrix2d::Identity()));
+  Update(obs);
+  ++zupt_updates_;
 }
 
 void KalmanCalibrator::BuildWindows(double t_start) {
@@ -622,6 +646,7 @@ KalmanRun KalmanCalibrator::Run(const ProgressCallback& progress) {
       ProcessVelocityDifference(imu[k].time_s);
     }
     RecordSamples(previous_, mech_->state(), omega_ib_b);
+    if (tick && !stops_.empty()) ZeroVelocityUpdate(imu[k].time_s);
     if (tick) {
       while (next_tick <= imu[k].time_s + 0.5 * dt) next_tick += interval;
       trajectory_.push_back(mech_->state());
@@ -692,10 +717,49 @@ KalmanRun KalmanCalibrator::Finish() {
   r.calibration.tilt_error_beam1_rad = ldv_.tilt_error_rad;
   r.calibration.tilt_error_beam2_rad = ldv_.tilt_error_rad;
   r.calibration.lever_arm_b_m = data_.config.ldv.lever_arm_b_m;
+  // What the paper's 14 states leave out (docs/kalman-filter.md), for calibration.json.
+  const auto vector_m = [](const Eigen::Vector3d& v) {
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "[%.4g, %.4g, %.4g] m", v.x(), v.y(), v.z());
+    return std::string(buf);
+  };
+  char cross_track[160];
+  std::snprintf(cross_track, sizeof cross_track,
+                "no side-slip: the LDV moves along Y_m (1-sigma %.3g m/s across it per sample), so "
+                "heading_misalignment_deg is the direction of travel in the IMU frame",
+                options_.ldv_cross_track_sigma_mps);
+  r.assumptions = {
+      "equal beam tilt errors: the combined Janus speed (paper eq. 11) gives tilt_error_deg, the beams' mean",
+      "pitch and roll misalignment 0 (not among the paper's 14 states; the combined speed sees them only to "
+      "second order)",
+      cross_track,
+      "LDV wavelength and design tilt as given: an error in either shows as tilt_error_deg (the speed scale)",
+      "LDV lever arm held at " + vector_m(data_.config.ldv.lever_arm_b_m) + " in b (given, not estimated)",
+      "DGPS antenna lever arm held at " + vector_m(data_.config.gnss.lever_arm_b_m) + " in b (given, not estimated)",
+      "no LDV time offset (not modelled)",
+      "gyro and accelerometer biases constant over the drive (random constants); the vertical accelerometer bias "
+      "not estimated (0)",
+      "no IMU scale-factor errors (not modelled)",
+  };
+  // The equal-tilt assumption against the LDV's own frequencies (beam_tilt_check.h).
+  const BeamTiltCheck tilts =
+      CheckBeamTilts(data_.ldv, data_.config.ldv.wavelength_m, data_.config.ldv.design_tilt_rad, ldv_.tilt_error_rad);
+  if (tilts.available) {
+    r.summary["beam_tilt_check_half_difference_deg"] = tilts.half_difference_rad * kRadToDeg;
+    r.summary["beam_tilt_check_sigma_deg"] = tilts.sigma_rad * kRadToDeg;
+    if (tilts.unequal) {
+      r.warnings.push_back(std::string(r.method) + ": " + UnequalTiltsMessage(tilts) +
+                           ". tilt_error_deg is their mean (the combined speed sees the mean to first order)");
+    }
+  }
   r.summary["updates"] = updates_;
   r.summary["ldv_samples_used"] = ldv_observations_;
   r.summary["dgps_fixes_used"] = dgps_observations_;
   r.summary["mean_nis_per_dof"] = nis_dof_ > 0 ? nis_sum_ / nis_dof_ : 0.0;
+  if (options_.zupt_at_detected_stops) {
+    r.summary["detected_stops"] = static_cast<double>(stops_.size());
+    r.summary["zupt_updates"] = zupt_updates_;
+  }
   r.summary["alignment_heading_sigma_deg"] = alignment_.heading_sigma_rad * kRadToDeg;
   r.summary["final_horizontal_position_sigma_m"] =
       std::sqrt(P_(kf::kLat, kf::kLat) + P_(kf::kLon, kf::kLon));
@@ -705,6 +769,8 @@ KalmanRun KalmanCalibrator::Finish() {
   run.gyro_bias_b_radps = gyro_bias_;
   run.accel_bias_b_mps2 = accel_bias_;
   run.history = std::move(history_);
+  run.detected_stops = std::move(stops_);
+  run.zupt_updates = zupt_updates_;
   run.alignment = std::move(alignment_);
   return run;
 }
@@ -731,6 +797,10 @@ bool KalmanOptions::IsValid(std::string* why) const {
   if (!(ldv_cross_track_sigma_mps >= 0.0)) return fail("ldv_cross_track_sigma_mps must be >= 0");
   if (!(height_smoothing_window_s >= 0.0)) return fail("height_smoothing_window_s must be >= 0");
   if (!(history_interval_s >= 0.0)) return fail("history_interval_s must be >= 0");
+  if (zupt_at_detected_stops) {
+    if (!(zupt_sigma_mps > 0.0) || !std::isfinite(zupt_sigma_mps)) return fail("zupt_sigma_mps must be > 0");
+    if (!stop_detection.IsValid(why)) return false;
+  }
   return alignment.IsValid(why);
 }
 

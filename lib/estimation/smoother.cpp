@@ -6,6 +6,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <future>
 #include <limits>
 #include <memory>
 #include <utility>
@@ -40,6 +41,7 @@ bool SmootherOptions::IsValid(std::string* why) const {
   if (max_outlier_passes < 1) return fail("max_outlier_passes must be >= 1");
   if (!(side_slip_sigma_mps > 0.0)) return fail("side_slip_sigma_mps must be > 0");
   if (!(zero_velocity_sigma_mps > 0.0 && zero_rotation_sigma_rad > 0.0)) return fail("static-period sigmas must be > 0");
+  if (use_detected_stops && !stop_detection.IsValid(why)) return false;
   if (!(relinearize_gyro_bias_radps > 0.0 && relinearize_accel_bias_mps2 > 0.0 && relinearize_position_m > 0.0)) {
     return fail("re-linearisation thresholds must be > 0");
   }
@@ -49,6 +51,7 @@ bool SmootherOptions::IsValid(std::string* why) const {
     return fail("observability thresholds must be > 0");
   }
   if (!(max_abs_correlation > 0.0 && max_abs_correlation <= 1.0)) return fail("max_abs_correlation must be in (0, 1]");
+  if (!beam_tilt_check.IsValid(why)) return false;
   if (!(gnss_whiteness_threshold >= 1.0)) return fail("gnss_whiteness_threshold must be >= 1");
   if (gnss_model_max_rounds < 1) return fail("gnss_model_max_rounds must be >= 1");
   if (!(gnss_model_tolerance > 0.0)) return fail("gnss_model_tolerance must be > 0");
@@ -103,7 +106,20 @@ class OutlierCheck final : public ceres::IterationCallback {
   double threshold_;
 };
 
-SolveOutcome Solve(ceres::Problem* problem, const SmootherOptions& o, ceres::IterationCallback* outlier_check) {
+/// Ceres' function_tolerance of a solve whose result is the answer: it ends when an iteration
+/// lowers the cost by less than 1e-10 of it (~1e-5 on the 80-min drives, where moving any
+/// parameter by 1 sigma costs 0.5).
+constexpr double kFinalFunctionTolerance = 1e-10;
+/// ... and of a Gauss-Markov round whose solution only feeds the maximum-likelihood fit of the
+/// DGPS error (the first round, from the generic initial sigma and tau; never the last): it ends
+/// once an iteration lowers the cost by less than 1e-5 of it (~0.8 on realistic). On realistic
+/// seed 1 that saves 3 of 15 iterations (~0.1 s each) and moves the fit's tau and sigma by
+/// ~2.5 %, inside the rounds' settling tolerance (gnss_model_tolerance, 3 %): the next round
+/// solves fully and fits again (docs/smoother.md §5.3).
+constexpr double kFitRoundFunctionTolerance = 1e-5;
+
+SolveOutcome Solve(ceres::Problem* problem, const SmootherOptions& o, ceres::IterationCallback* outlier_check,
+                   double function_tolerance) {
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
   so.sparse_linear_algebra_library_type = ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE)
@@ -115,7 +131,7 @@ SolveOutcome Solve(ceres::Problem* problem, const SmootherOptions& o, ceres::Ite
   so.logging_type = ceres::SILENT;
   // The problem is nearly linear once the attitude is right: start close to Gauss-Newton.
   so.initial_trust_region_radius = 1e8;
-  so.function_tolerance = 1e-10;
+  so.function_tolerance = function_tolerance;
   so.gradient_tolerance = 1e-14;
   so.parameter_tolerance = 1e-12;
   if (outlier_check != nullptr) {
@@ -133,37 +149,57 @@ SolveOutcome Solve(ceres::Problem* problem, const SmootherOptions& o, ceres::Ite
   return out;
 }
 
-SmootherRun RunSmootherImpl(const Dataset& d, const SmootherOptions& o, const SmootherInitialGuess* guess,
-                            ProgressCallback progress);
+/// Where the initial values come from: the DGPS start (both null), a guess at hand, or the
+/// filter's guess still being computed on another thread (RunSmoother with
+/// SmootherInitialization::kKalmanFilter).
+struct GuessSource {
+  const SmootherInitialGuess* ready = nullptr;
+  std::future<SmootherInitialGuess>* pending = nullptr;
+};
+
+SmootherRun RunSmootherImpl(const Dataset& d, const SmootherOptions& o, GuessSource guess, ProgressCallback progress);
 
 }  // namespace
 
 SmootherRun RunSmoother(const Dataset& d, const SmootherOptions& o, ProgressCallback progress) {
   if (o.initialization == SmootherInitialization::kKalmanFilter) {
-    // Method A's closed-loop trajectory, biases and calibration (paper §2.2).
-    const Clock::time_point t0 = Clock::now();
-    const KalmanRun kf = RunKalmanCalibration(d);
-    SmootherInitialGuess guess;
-    guess.trajectory = kf.trajectory;
-    guess.gyro_bias_b_radps = kf.gyro_bias_b_radps;
-    guess.accel_bias_b_mps2 = kf.accel_bias_b_mps2;
-    guess.calibration = kf.result.calibration;
-    const double t_kf = SecondsSince(t0);
-    if (guess.trajectory.empty()) return RunSmootherImpl(d, o, nullptr, std::move(progress));
-    SmootherRun run = RunSmootherImpl(d, o, &guess, std::move(progress));
-    run.summary.time_initialization_s += t_kf;
-    run.summary.time_total_s += t_kf;
-    run.result.runtime_s = run.summary.time_total_s;
-    run.result.summary["time_initialization_s"] = run.summary.time_initialization_s;
-    return run;
+    // Method A's closed-loop trajectory, biases and calibration (paper §2.2), run on a thread of
+    // its own while this one preintegrates the IMU (InitialParameters): the preintegration
+    // needs only a bias linearisation point, and zero is within the re-linearisation thresholds
+    // of a navigation-grade IMU's biases (it is redone at the filter's biases where it is not).
+    // The filter is sequential, so the two overlap on two cores (docs/smoother.md §7). With
+    // num_threads = 1 (e.g. Monte Carlo runs side by side) it runs first, on this thread.
+    const auto filter_guess = [&d] {
+      const KalmanRun kf = RunKalmanCalibration(d);
+      SmootherInitialGuess guess;
+      guess.trajectory = kf.trajectory;
+      guess.gyro_bias_b_radps = kf.gyro_bias_b_radps;
+      guess.accel_bias_b_mps2 = kf.accel_bias_b_mps2;
+      guess.calibration = kf.result.calibration;
+      return guess;
+    };
+    if (o.num_threads <= 1) {
+      const Clock::time_point t0 = Clock::now();
+      const SmootherInitialGuess guess = filter_guess();
+      const double t_kf = SecondsSince(t0);
+      SmootherRun run = RunSmootherImpl(d, o, guess.trajectory.empty() ? GuessSource{} : GuessSource{&guess, nullptr},
+                                        std::move(progress));
+      run.summary.time_initialization_s += t_kf;
+      run.summary.time_total_s += t_kf;
+      run.result.runtime_s = run.summary.time_total_s;
+      run.result.summary["time_initialization_s"] = run.summary.time_initialization_s;
+      return run;
+    }
+    std::future<SmootherInitialGuess> filter = std::async(std::launch::async, filter_guess);
+    return RunSmootherImpl(d, o, {nullptr, &filter}, std::move(progress));
   }
-  return RunSmootherImpl(d, o, nullptr, std::move(progress));
+  return RunSmootherImpl(d, o, {}, std::move(progress));
 }
 
 SmootherRun RunSmoother(const Dataset& d, const SmootherOptions& o, const SmootherInitialGuess& guess,
                         ProgressCallback progress) {
   if (guess.trajectory.empty()) throw InputError("smoother: the initial guess has no trajectory");
-  return RunSmootherImpl(d, o, &guess, std::move(progress));
+  return RunSmootherImpl(d, o, {&guess, nullptr}, std::move(progress));
 }
 
 namespace {
@@ -179,7 +215,13 @@ struct PassState {
   std::unique_ptr<ceres::LossFunction> loss;
   /// Fixes were rejected after the last solve and not yet solved without (resolve_outliers off).
   bool pending_rejections = false;
+  /// The filter's initial values, still being computed: adopted after the first build
+  /// (AdoptFilterGuess); the DGPS start's warning is kept for the case the filter gives none.
+  std::future<SmootherInitialGuess>* pending_guess = nullptr;
+  std::string dgps_start_warning;
 };
+
+bool AdoptFilterGuess(const Context& c, const SensorTimes& times, PassState* s, Parameters* x, SmootherRun* run);
 
 /// The solve passes under one noise model: solve; reject DGPS outliers; re-linearise the
 /// preintegration at a new bias (Forster 2017 §VI.C) or the gravitation at moved nodes; solve
@@ -187,7 +229,8 @@ struct PassState {
 /// `resolve_outliers` the fixes beyond the threshold are rejected but not solved without
 /// (s->pending_rejections): for a solve that another one will follow anyway.
 void SolvePasses(const Context& c, const SensorTimes& times, PassState* s, Parameters* x, SmootherRun* run,
-                 const std::function<void(double)>& report, bool resolve_outliers = true) {
+                 const std::function<void(double)>& report, bool resolve_outliers = true,
+                 double function_tolerance = kFinalFunctionTolerance) {
   const SmootherOptions& o = c.options;
   const Dataset& d = c.d;
   const NodeLayout& layout = c.layout;
@@ -210,6 +253,12 @@ void SolvePasses(const Context& c, const SensorTimes& times, PassState* s, Param
       s->manifolds.clear();
       p_gravitation = x->p;
       built = BuildProblem(c, intervals, rejected, x, &s->so3, s->loss.get(), &s->manifolds);
+      if (s->pending_guess != nullptr && AdoptFilterGuess(c, times, s, x, run)) {
+        s->built = BuiltProblem{};  // preintegrated anew at the filter's biases
+        s->manifolds.clear();
+        p_gravitation = x->p;
+        built = BuildProblem(c, intervals, rejected, x, &s->so3, s->loss.get(), &s->manifolds);
+      }
     } else {
       DropRejectedFixes(rejected, s->loss.get(), &built);  // only fixes went: the rest stands
     }
@@ -217,7 +266,7 @@ void SolvePasses(const Context& c, const SensorTimes& times, PassState* s, Param
     // Armed only while a rejection would still be acted on (the outlier pass below).
     OutlierCheck outlier_check(built.gnss, o.gnss_outlier_threshold);
     const bool check = pass < o.max_outlier_passes && o.max_iterations > 0;
-    const SolveOutcome so = Solve(built.problem.get(), o, check ? &outlier_check : nullptr);
+    const SolveOutcome so = Solve(built.problem.get(), o, check ? &outlier_check : nullptr, function_tolerance);
     run->summary.time_solve_s += SecondsSince(t0);
     if (run->summary.solves == 0) run->summary.initial_cost = so.initial_cost;
     run->summary.final_cost = so.final_cost;
@@ -279,14 +328,45 @@ void SolvePasses(const Context& c, const SensorTimes& times, PassState* s, Param
   }
 }
 
-/// The initial values of every parameter block: the caller's guess or the DGPS start
-/// (smoother_initialization.h); sets c->origin and preintegrates (*intervals).
-Parameters InitialParameters(const SmootherInitialGuess* guess, const SensorTimes& times, Context* c,
-                             std::vector<IntervalData>* intervals, SmootherRun* run) {
+/// Writes the initial values into x's blocks, whose sizes are already set: the states (positions
+/// relative to c.origin), every bias entry, the turn-on biases and the calibration.
+void SetInitialValues(const InitialValues& init, const Context& c, Parameters* x) {
+  const SmootherOptions& o = c.options;
+  for (size_t k = 0; k < x->q.size(); ++k) {
+    const EcefNavState& s = init.states[k];
+    x->q[k] = {s.q_e_b.x(), s.q_e_b.y(), s.q_e_b.z(), s.q_e_b.w()};
+    const Eigen::Vector3d p = s.r_e_m - c.origin;
+    x->v[k] = {s.v_e_mps.x(), s.v_e_mps.y(), s.v_e_mps.z()};
+    x->p[k] = {p.x(), p.y(), p.z()};
+  }
+  const std::array<double, 3> bg0 = {init.gyro_bias_radps.x(), init.gyro_bias_radps.y(), init.gyro_bias_radps.z()};
+  const std::array<double, 3> ba0 = {init.accel_bias_mps2.x(), init.accel_bias_mps2.y(), init.accel_bias_mps2.z()};
+  std::fill(x->bg.begin(), x->bg.end(), bg0);
+  std::fill(x->ba.begin(), x->ba.end(), ba0);
+  x->bg_turn_on = bg0;
+  x->ba_turn_on = ba0;
+  x->misalignment = {init.calibration.heading_misalignment_rad, init.calibration.pitch_misalignment_rad,
+                     init.calibration.roll_misalignment_rad};
+  const double half_diff = 0.5 * (init.calibration.tilt_error_beam1_rad - init.calibration.tilt_error_beam2_rad);
+  x->tilt = {init.calibration.mean_tilt_error_rad(), o.estimate_beam_tilts ? half_diff : 0.0};
+  // The caller's calibration may carry a time offset (0 from the DGPS or filter start); without
+  // estimate_ldv_time_offset the block is constant and the LDV factors ignore it.
+  x->time_offset = {init.calibration.time_offset_s};
+}
+
+/// The initial values of every parameter block: the caller's guess, or the DGPS start
+/// (smoother_initialization.h); sets c->origin and preintegrates (s->intervals). With the
+/// filter still running (source.pending) the DGPS start stands in for it: the problem is built
+/// on it (its positions are good to the DGPS noise for the gravitation, which is all the build
+/// reads of them) while the filter runs, and AdoptFilterGuess writes the filter's values over it
+/// before the first solve.
+Parameters InitialParameters(GuessSource source, const SensorTimes& times, Context* c, PassState* s,
+                             SmootherRun* run) {
   const Dataset& d = c->d;
   const SmootherOptions& o = c->options;
   const NodeLayout& layout = c->layout;
   const size_t n = layout.time_s.size();
+  const SmootherInitialGuess* guess = source.ready;
   Clock::time_point t0 = Clock::now();
   InitialValues init;
   if (guess != nullptr) {
@@ -294,31 +374,29 @@ Parameters InitialParameters(const SmootherInitialGuess* guess, const SensorTime
     init.accel_bias_mps2 = guess->accel_bias_b_mps2;
     init.calibration = guess->calibration;
   }
-  *intervals = PreintegrateAll(d, layout, times, init.gyro_bias_radps, init.accel_bias_mps2, o);
+  s->intervals = PreintegrateAll(d, layout, times, init.gyro_bias_radps, init.accel_bias_mps2, o);
   run->summary.time_preintegration_s += SecondsSince(t0);
   t0 = Clock::now();
   if (guess != nullptr) {
     init.states = StatesFromTrajectory(guess->trajectory, layout.time_s);
   } else {
     std::vector<Eigen::Matrix3d> delta_R(n, Eigen::Matrix3d::Identity());
-    for (size_t k = 0; k + 1 < n; ++k) delta_R[k] = (*intervals)[k].imu.delta_R;
+    for (size_t k = 0; k + 1 < n; ++k) delta_R[k] = s->intervals[k].imu.delta_R;
     init = InitializeFromDgps(d, layout.time_s, delta_R, c->fixes_e);
   }
   run->summary.time_initialization_s += SecondsSince(t0);
-  if (!init.warning.empty()) run->result.warnings.push_back(init.warning);
+  if (source.pending != nullptr) {
+    s->pending_guess = source.pending;
+    s->dgps_start_warning = init.warning;  // only if the filter gives nothing
+  } else if (!init.warning.empty()) {
+    run->result.warnings.push_back(init.warning);
+  }
 
   c->origin = init.states.front().r_e_m;
   Parameters x;
   x.q.resize(n);
   x.v.resize(n);
   x.p.resize(n);
-  for (size_t k = 0; k < n; ++k) {
-    const EcefNavState& s = init.states[k];
-    x.q[k] = {s.q_e_b.x(), s.q_e_b.y(), s.q_e_b.z(), s.q_e_b.w()};
-    const Eigen::Vector3d p = s.r_e_m - c->origin;
-    x.v[k] = {s.v_e_mps.x(), s.v_e_mps.y(), s.v_e_mps.z()};
-    x.p[k] = {p.x(), p.y(), p.z()};
-  }
   // Bias model per sensor: a wander where its instability is declared (kAuto, kGaussMarkov).
   const ImuConfig& imu = d.config.imu;
   const bool wander_model = o.bias_model == SmootherBiasModel::kAuto || o.bias_model == SmootherBiasModel::kGaussMarkov;
@@ -326,27 +404,48 @@ Parameters InitialParameters(const SmootherInitialGuess* guess, const SensorTime
   x.gyro_wander = wander_model && correlation && imu.gyro_bias_instability_radps.value_or(0.0) > 0.0;
   x.accel_wander = wander_model && correlation && imu.accel_bias_instability_mps2.value_or(0.0) > 0.0;
   const bool random_walk = o.bias_model == SmootherBiasModel::kRandomWalk;
-  const std::array<double, 3> bg0 = {init.gyro_bias_radps.x(), init.gyro_bias_radps.y(), init.gyro_bias_radps.z()};
-  const std::array<double, 3> ba0 = {init.accel_bias_mps2.x(), init.accel_bias_mps2.y(), init.accel_bias_mps2.z()};
-  x.bg.assign(random_walk || x.gyro_wander ? n : 1, bg0);
-  x.ba.assign(random_walk || x.accel_wander ? n : 1, ba0);
-  x.bg_turn_on = bg0;
-  x.ba_turn_on = ba0;
+  x.bg.resize(random_walk || x.gyro_wander ? n : 1);
+  x.ba.resize(random_walk || x.accel_wander ? n : 1);
   x.scale_factors = ScaleFactorsModelled(o, imu);
   if (x.scale_factors) {
     x.sg_prior_sigma = imu.gyro_scale_factor.value_or(0.0);
     x.sa_prior_sigma = imu.accel_scale_factor.value_or(0.0);
   }
-  x.misalignment = {init.calibration.heading_misalignment_rad, init.calibration.pitch_misalignment_rad,
-                    init.calibration.roll_misalignment_rad};
-  const double half_diff = 0.5 * (init.calibration.tilt_error_beam1_rad - init.calibration.tilt_error_beam2_rad);
-  x.tilt = {init.calibration.mean_tilt_error_rad(), o.estimate_beam_tilts ? half_diff : 0.0};
   const Eigen::Vector3d lever0 = d.config.ldv.lever_arm_b_m;
   x.lever = {lever0.x(), lever0.y(), lever0.z()};
-  // The caller's calibration may carry a time offset (0 from the DGPS or filter start); without
-  // estimate_ldv_time_offset the block is constant and the LDV factors ignore it.
-  x.time_offset = {init.calibration.time_offset_s};
+  SetInitialValues(init, *c, &x);
   return x;
+}
+
+/// The filter's trajectory, biases and calibration written over the DGPS start (once, after the
+/// first build, InitialParameters). The preintegration was done at zero bias; where the
+/// filter's biases are beyond the re-linearisation thresholds it is redone at them and the
+/// problem rebuilt (returns true), as SolvePasses would after the first solve. A filter that
+/// gives no trajectory leaves the DGPS start (and its warning).
+bool AdoptFilterGuess(const Context& c, const SensorTimes& times, PassState* s, Parameters* x, SmootherRun* run) {
+  const Clock::time_point t0 = Clock::now();
+  const SmootherInitialGuess guess = s->pending_guess->get();  // rethrows what the filter threw
+  s->pending_guess = nullptr;
+  run->summary.time_initialization_s += SecondsSince(t0);  // the part not overlapped
+  if (guess.trajectory.empty()) {
+    if (!s->dgps_start_warning.empty()) run->result.warnings.push_back(s->dgps_start_warning);
+    return false;
+  }
+  InitialValues init;
+  init.states = StatesFromTrajectory(guess.trajectory, c.layout.time_s);
+  init.gyro_bias_radps = guess.gyro_bias_b_radps;
+  init.accel_bias_mps2 = guess.accel_bias_b_mps2;
+  init.calibration = guess.calibration;
+  SetInitialValues(init, c, x);
+  const SmootherOptions& o = c.options;
+  if (init.gyro_bias_radps.cwiseAbs().maxCoeff() <= o.relinearize_gyro_bias_radps &&
+      init.accel_bias_mps2.cwiseAbs().maxCoeff() <= o.relinearize_accel_bias_mps2) {
+    return false;
+  }
+  const Clock::time_point t1 = Clock::now();
+  s->intervals = PreintegrateAll(c.d, c.layout, times, init.gyro_bias_radps, init.accel_bias_mps2, o);
+  run->summary.time_preintegration_s += SecondsSince(t1);
+  return true;
 }
 
 /// Median over the fixes of each axis' total sigma (gnss.csv), m.
@@ -455,7 +554,10 @@ void SolveWithGnssModel(const SensorTimes& times, Context* c, PassState* s, Para
   std::vector<double> t_fix, series[3];
   for (int round = 0; round < o.gnss_model_max_rounds; ++round) {
     SetGnssWhitening(c);
-    SolvePasses(*c, times, s, x, run, report, !estimating);
+    // The first round of an estimation is never the last (below): it need not converge fully.
+    const bool fit_only = estimating && round == 0 && o.gnss_model_max_rounds > 1;
+    SolvePasses(*c, times, s, x, run, report, !estimating,
+                fit_only ? kFitRoundFunctionTolerance : kFinalFunctionTolerance);
     ++run->summary.gnss_model_rounds;
     if (!estimating) break;
     DgpsMinusTrajectory(s->built, c->d, s->rejected, &t_fix, series);
@@ -465,11 +567,11 @@ void SolveWithGnssModel(const SensorTimes& times, Context* c, PassState* s, Para
         ((fit.markov_sigma - m.markov_sigma_enu_m).cwiseAbs().array() / m.markov_sigma_enu_m.array().max(1e-9))
             .maxCoeff();
     settled = d_tau < o.gnss_model_tolerance && d_sigma < o.gnss_model_tolerance;
-    if (settled && !s->pending_rejections) break;  // m holds the values the solution used
+    if (settled && !s->pending_rejections && !fit_only) break;  // m holds the values the solution used
     m.markov_sigma_enu_m = fit.markov_sigma;
     m.markov_tau_s = fit.tau_s;
     m.white_sigma_at_median_enu_m = fit.white_sigma;
-    if (settled) break;  // solved once more below, without the rejected fixes
+    if (settled && !fit_only) break;  // solved once more below, without the rejected fixes
   }
   if (s->pending_rejections) {
     SetGnssWhitening(c);
@@ -541,8 +643,7 @@ void WarnOfCorrelatedResiduals(SmootherRun* run) {
   run->result.summary["max_sigma_optimism_factor"] = worst;
 }
 
-SmootherRun RunSmootherImpl(const Dataset& d, const SmootherOptions& o, const SmootherInitialGuess* guess,
-                            ProgressCallback progress) {
+SmootherRun RunSmootherImpl(const Dataset& d, const SmootherOptions& o, GuessSource guess, ProgressCallback progress) {
   const Clock::time_point t_start = Clock::now();
   const std::function<void(double)> report = [&progress](double f) {
     if (progress) progress(f);
@@ -558,13 +659,14 @@ SmootherRun RunSmootherImpl(const Dataset& d, const SmootherOptions& o, const Sm
   const size_t n = layout.time_s.size();
   const SensorTimes times = MakeSensorTimes(d);
   Context c{d, o, layout, Eigen::Vector3d::Zero(), {}, {}, {}, 1.0};
+  c.detected_stops = DetectedStops(d, o);  // static factors there too (docs/smoother.md §6.1)
   c.fixes_e.reserve(d.gnss.size());
   for (const auto& g : d.gnss) c.fixes_e.push_back(geodesy::EcefFromGeodetic({g.lat_rad, g.lon_rad, g.height_m}));
   c.sigma_f_hz = FrequencyNoise_hz(d.config.ldv.velocity_noise_mps, d.config.ldv.wavelength_m,
                                    d.config.ldv.design_tilt_rad);
 
   PassState s;
-  Parameters x = InitialParameters(guess, times, &c, &s.intervals, &run);
+  Parameters x = InitialParameters(guess, times, &c, &s, &run);
   report(0.15);
   if (o.gnss_loss == RobustLoss::kHuber) s.loss = std::make_unique<ceres::HuberLoss>(o.gnss_loss_scale);
   if (o.gnss_loss == RobustLoss::kCauchy) s.loss = std::make_unique<ceres::CauchyLoss>(o.gnss_loss_scale);
@@ -574,6 +676,9 @@ SmootherRun RunSmootherImpl(const Dataset& d, const SmootherOptions& o, const Sm
   run.summary.rejected_gnss_epochs = static_cast<int>(std::count(s.rejected.begin(), s.rejected.end(), true));
   run.summary.gnss_epochs_used = s.built.gnss_fixes;
   run.summary.ldv_epochs_used = s.built.ldv_epochs;
+  run.summary.detected_stops = c.detected_stops;
+  run.summary.zero_velocity_factors = s.built.zero_velocity_factors;
+  run.summary.zero_rotation_factors = s.built.zero_rotation_factors;
   run.summary.num_nodes = static_cast<int>(n);
   report(0.85);
 
@@ -582,6 +687,8 @@ SmootherRun RunSmootherImpl(const Dataset& d, const SmootherOptions& o, const Sm
   run.summary.time_covariance_s = SecondsSince(t0);
 
   WriteParameters(x, o, sc, &run.result);
+  WriteAssumptions(d, o, x, &run.result);
+  ApplyBeamTiltCheck(d, o, &run.result);
   run.gyro_bias_b_radps = Vec(x.bg[0]);
   run.accel_bias_b_mps2 = Vec(x.ba[0]);
   run.trajectory.reserve(n);
@@ -606,6 +713,7 @@ SmootherRun RunSmootherImpl(const Dataset& d, const SmootherOptions& o, const Sm
       {"gnss_epochs_used", run.summary.gnss_epochs_used},
       {"rejected_gnss_epochs", run.summary.rejected_gnss_epochs},
       {"ldv_epochs_used", run.summary.ldv_epochs_used},
+      {"detected_stops", static_cast<double>(run.summary.detected_stops.size())},
       {"gnss_markov", run.summary.gnss_markov ? 1.0 : 0.0},
       {"gnss_model_rounds", run.summary.gnss_model_rounds},
       {"time_preintegration_s", run.summary.time_preintegration_s},

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "ldvcal/core/units.h"
+#include "ldvcal/estimation/beam_tilt_check.h"
 #include "ldvcal/estimation/residual_whiteness.h"
 
 namespace ldvcal::smoother {
@@ -205,6 +206,121 @@ void WriteParameters(const Parameters& x, const SmootherOptions& o, const Static
   res.calibration.tilt_error_beam2_rad = x.tilt[0] - x.tilt[1];
   res.calibration.lever_arm_b_m = Vec(x.lever);
   res.calibration.time_offset_s = x.time_offset[0];
+}
+
+namespace {
+
+std::string Format(const char* format, double a, double b = 0.0, double c = 0.0) {
+  char buf[256];
+  std::snprintf(buf, sizeof(buf), format, a, b, c);
+  return buf;
+}
+
+std::string Vector_m(const Eigen::Vector3d& v) { return Format("[%.4g, %.4g, %.4g] m", v.x(), v.y(), v.z()); }
+
+// The bias model of one sensor, as Parameters resolved it from the options and dataset.yaml.
+std::string BiasAssumption(const char* sensor, bool wander, size_t blocks, double prior_sigma, const char* unit,
+                           bool prior) {
+  std::string text = std::string(sensor) + " bias: ";
+  if (wander) {
+    text += "turn-on bias plus a first-order Gauss-Markov wander (dataset.yaml bias instability)";
+  } else if (blocks == 1) {
+    text += "one constant (turn-on) bias for the whole drive";
+  } else {
+    text += "a random walk between nodes (bias_model random_walk)";
+  }
+  if (prior) text += Format(", zero-mean prior of 1-sigma %.4g ", prior_sigma) + unit + " (dataset.yaml)";
+  return text;
+}
+
+}  // namespace
+
+void WriteAssumptions(const Dataset& d, const SmootherOptions& o, const Parameters& x, CalibrationResult* res) {
+  std::vector<std::string>& a = res->assumptions;
+  const bool frequencies = d.ldv.mode == LdvMode::kFrequencies;
+  // The LDV's geometry (docs/smoother.md §8.2): the beams' directions in b are fixed by heading,
+  // roll, the mean tilt and the bisector pitch p - h.
+  if (!o.estimate_beam_tilts) {
+    if (o.estimate_pitch_misalignment && frequencies) {
+      a.push_back("equal beam tilt errors (tilt_error_beam1 = tilt_error_beam2 = tilt_error_deg): the beams "
+                  "determine only their bisector's pitch p - (tilt_error_beam1 - tilt_error_beam2)/2, reported "
+                  "as pitch_misalignment_deg (docs/smoother.md 8.2)");
+      res->identified_as["pitch_misalignment_deg"] =
+          "pitch_misalignment_deg - (tilt_error_beam1_deg - tilt_error_beam2_deg)/2: the pitch of the beams' "
+          "bisector in the IMU frame; the LDV's pitch misalignment only if the beam tilts are equal";
+    } else {
+      a.push_back("equal beam tilt errors (tilt_error_beam1 = tilt_error_beam2 = tilt_error_deg)");
+    }
+  }
+  if (!o.estimate_pitch_misalignment) {
+    a.push_back(Format("pitch misalignment held at %.4g deg (estimate.pitch_misalignment off)",
+                       x.misalignment[1] * kRadToDeg));
+  }
+  a.push_back(Format("roll misalignment held at %.4g deg (not estimated: the beams lie in the Y-Z plane of m "
+                     "and see it only to second order)",
+                     x.misalignment[2] * kRadToDeg));
+  a.push_back(Format("no side-slip: the vehicle moves along Y_m (1-sigma %.3g m/s per LDV epoch), so "
+                     "heading_misalignment_deg is the direction of travel in the IMU frame",
+                     o.side_slip_sigma_mps));
+  a.push_back(Format("LDV wavelength %.6g nm and design tilt %.6g deg as given: an error in either shows as "
+                     "tilt_error_deg (the speed scale)",
+                     d.config.ldv.wavelength_m * 1e9, d.config.ldv.design_tilt_rad * kRadToDeg));
+  if (!o.estimate_lever_arm) {
+    a.push_back("LDV lever arm held at " + Vector_m(Vec(x.lever)) + " in b (given, not estimated)");
+  }
+  a.push_back("DGPS antenna lever arm held at " + Vector_m(d.config.gnss.lever_arm_b_m) + " in b (given, not estimated)");
+  if (!o.estimate_ldv_time_offset) {
+    a.push_back(Format("LDV time offset held at %.4g s (not estimated)", x.time_offset[0]));
+  }
+  a.push_back(BiasAssumption("gyro", x.gyro_wander, x.bg.size(), d.config.imu.gyro_bias_radps / kDphToRadps, "deg/h",
+                             o.use_bias_prior));
+  a.push_back(BiasAssumption("accelerometer", x.accel_wander, x.ba.size(),
+                             d.config.imu.accel_bias_mps2 / kMicroGToMps2, "micro-g", o.use_bias_prior));
+  const struct {
+    const char* sensor;
+    double prior;
+  } scales[2] = {{"gyro", x.sg_prior_sigma}, {"accelerometer", x.sa_prior_sigma}};
+  for (const auto& sc : scales) {
+    if (x.scale_factors && sc.prior > 0.0) {
+      a.push_back(std::string(sc.sensor) + Format(" scale factors estimated with a zero-mean prior of 1-sigma %.4g ppm "
+                                                  "(dataset.yaml)",
+                                                  sc.prior / kPpm));
+    } else {
+      a.push_back(std::string(sc.sensor) + " scale factors 0 (" +
+                  (o.estimate_scale_factors ? "not declared in dataset.yaml" : "estimate.scale_factors off") + ")");
+    }
+  }
+}
+
+void ApplyBeamTiltCheck(const Dataset& d, const SmootherOptions& o, CalibrationResult* res) {
+  const BeamTiltCheck check = CheckBeamTilts(d.ldv, d.config.ldv.wavelength_m, d.config.ldv.design_tilt_rad,
+                                             res->calibration.mean_tilt_error_rad(), o.beam_tilt_check);
+  if (!check.available) return;
+  res->summary["beam_tilt_check_half_difference_deg"] = check.half_difference_rad * kRadToDeg;
+  res->summary["beam_tilt_check_sigma_deg"] = check.sigma_rad * kRadToDeg;
+  res->summary["beam_tilt_check_samples"] = check.samples;
+  // With the beam tilts estimated the smoother already reports the pair unobservable; the numbers
+  // are in summary.
+  if (!check.unequal || o.estimate_beam_tilts) return;
+  const double h_deg = check.half_difference_rad * kRadToDeg;
+  const double mean_deg = res->calibration.mean_tilt_error_rad() * kRadToDeg;
+  std::string text = "smoother: " + UnequalTiltsMessage(check);
+  CalibrationParameter* pitch = nullptr;
+  for (auto& p : res->parameters) {
+    if (p.name == "pitch_misalignment_deg") pitch = &p;
+  }
+  if (pitch != nullptr) {
+    pitch->observable = false;
+    text += Format(". pitch_misalignment_deg (%.5g deg) is the beams' bisector pitch, not the LDV's pitch; if the "
+                   "vehicle travels along Y_m on average, the pitch misalignment is %.4g deg",
+                   pitch->value, pitch->value + h_deg) +
+            Format(" and the tilt errors %.4g (fore) and %.4g (aft) deg", mean_deg + h_deg, mean_deg - h_deg);
+  } else {
+    text += Format(". tilt_error_deg is their mean; if the vehicle travels along Y_m on average the tilt errors are "
+                   "%.4g (fore) and %.4g (aft) deg",
+                   mean_deg + h_deg, mean_deg - h_deg);
+  }
+  res->warnings.push_back(text);
 }
 
 std::vector<SensorResidualStatistics> ResidualStatistics(const BuiltProblem& built, const Dataset& d) {

@@ -17,6 +17,16 @@ namespace ldvcal::smoother {
 /// calibration in SI, into *res.
 void WriteParameters(const Parameters& x, const SmootherOptions& o, const StaticCovariance& sc, CalibrationResult* res);
 
+/// The assumptions under which the parameters of *x are what their names say, one sentence each
+/// for the run's options and dataset (CalibrationResult::assumptions), and what
+/// pitch_misalignment_deg is identified as under equal beam tilts (docs/smoother.md §8.2).
+void WriteAssumptions(const Dataset& d, const SmootherOptions& o, const Parameters& x, CalibrationResult* res);
+
+/// The equal-beam-tilt check (beam_tilt_check.h) at the estimated mean tilt: its numbers under
+/// summary ("beam_tilt_check_*"); where it finds the tilts unequal while they are assumed equal,
+/// a warning with the numbers and pitch_misalignment_deg observable = false.
+void ApplyBeamTiltCheck(const Dataset& d, const SmootherOptions& o, CalibrationResult* res);
+
 /// RMS of the raw and whitened residuals per sensor at the solution.
 std::vector<SensorResidualStatistics> ResidualStatistics(const BuiltProblem& built, const Dataset& d);
 

@@ -58,6 +58,7 @@ void PreintegrateInterval(const Dataset& d, const NodeLayout& layout, const Sens
   const size_t jl_end =
       std::upper_bound(times.ldv_s.begin(), times.ldv_s.end(), t_k1 + kSameTime_s) - times.ldv_s.begin();
   const bool static_interval = InStatic(d.config.alignment, t_k) && InStatic(d.config.alignment, t_k1);
+  out->gnss.reserve(jg_end - jg);  // ~20 fixes of ~1 kB each per interval: no regrowth
 
   ImuPreintegrator integ(bg, ba, noise, coning_sculling, true);
   auto add_ldv = [&](size_t j, double tau, const Eigen::Matrix3d& dR, const Eigen::Vector3d& dv,
@@ -192,6 +193,22 @@ bool ScaleFactorsModelled(const SmootherOptions& o, const ImuConfig& imu) {
 
 bool InStatic(const AlignmentConfig& a, double t) {
   return a.static_end_s > a.static_start_s && t >= a.static_start_s - kSameTime_s && t <= a.static_end_s + kSameTime_s;
+}
+
+namespace {
+// Index of the stop holding t (to within kSameTime_s), -1 if none; stops sorted and disjoint.
+long StopIndex(const std::vector<StopInterval>& stops, double t) {
+  auto it = std::lower_bound(stops.begin(), stops.end(), t - kSameTime_s,
+                             [](const StopInterval& s, double time) { return s.end_s < time; });
+  return it != stops.end() && t >= it->start_s - kSameTime_s ? static_cast<long>(it - stops.begin()) : -1;
+}
+}  // namespace
+
+bool InStops(const std::vector<StopInterval>& stops, double t) { return StopIndex(stops, t) >= 0; }
+
+std::vector<StopInterval> DetectedStops(const Dataset& d, const SmootherOptions& options) {
+  if (!options.use_detected_stops) return {};
+  return DetectStops(d, options.stop_detection);
 }
 
 std::vector<IntervalData> PreintegrateAll(const Dataset& d, const NodeLayout& layout, const SensorTimes& times,
@@ -512,14 +529,19 @@ BuiltProblem BuildProblem(const Context& c, const std::vector<IntervalData>& int
                            nullptr, x->Ba(k), x->Ba(k + 1));
       }
       const double t_k1 = c.layout.time_s[k + 1];
-      if (InStatic(c.d.config.alignment, t_k) && InStatic(c.d.config.alignment, t_k1)) {
+      // Both nodes in the alignment period or in the same stop found in the data.
+      const long stop_k = StopIndex(c.detected_stops, t_k);
+      if ((InStatic(c.d.config.alignment, t_k) && InStatic(c.d.config.alignment, t_k1)) ||
+          (stop_k >= 0 && stop_k == StopIndex(c.detected_stops, t_k1))) {
         P.AddResidualBlock(new ZeroRotationFactor(o.zero_rotation_sigma_rad), nullptr, x->q[k].data(),
                            x->q[k + 1].data());
+        ++b.zero_rotation_factors;
       }
       AddLdvFactor(c, iv, k, grav, x, &b);
     }
-    if (InStatic(c.d.config.alignment, t_k)) {
+    if (AtRest(c.d.config.alignment, c.detected_stops, t_k)) {
       P.AddResidualBlock(new ZeroVelocityFactor(o.zero_velocity_sigma_mps), nullptr, x->v[k].data());
+      ++b.zero_velocity_factors;
     }
     AddGnssNodeFactor(c, iv, k, grav, rejected, gnss_loss, x, &b);
   }

@@ -56,6 +56,15 @@ struct SensorTimes {
 SensorTimes MakeSensorTimes(const Dataset& d);
 
 bool InStatic(const AlignmentConfig& a, double t);
+/// Whether t lies in one of the stops (sorted, disjoint), to within kSameTime_s.
+bool InStops(const std::vector<StopInterval>& stops, double t);
+/// The stops found in the data that carry static factors: DetectStops with
+/// options.stop_detection where options.use_detected_stops, none otherwise.
+std::vector<StopInterval> DetectedStops(const Dataset& d, const SmootherOptions& options);
+/// Standing still at t: in dataset.yaml's alignment period or in one of the detected stops.
+inline bool AtRest(const AlignmentConfig& a, const std::vector<StopInterval>& stops, double t) {
+  return InStatic(a, t) || InStops(stops, t);
+}
 
 /// Whether the IMU scale factors are parameters: options.estimate_scale_factors and a declared
 /// scale-factor sigma (> 0) of either sensor.
@@ -134,6 +143,8 @@ struct BuiltProblem {
   std::vector<Gnss> gnss;
   int gnss_fixes = 0;
   int ldv_epochs = 0;
+  int zero_velocity_factors = 0;  // static factors (alignment period and detected stops)
+  int zero_rotation_factors = 0;
 };
 
 struct Context {
@@ -145,6 +156,9 @@ struct Context {
   std::vector<Eigen::Matrix3d> gnss_whitening;  // GnssResidual::Whitening of each fix (white sigma)
   GnssNoiseModel gnss_model;
   double sigma_f_hz = 1.0;
+  /// Stops found in the data (DetectedStops); the static factors go there as in the
+  /// alignment period. Empty: the alignment period only.
+  std::vector<StopInterval> detected_stops = {};
 };
 
 /// The whitening of every fix under `model` (its white sigma), into c->gnss_whitening.

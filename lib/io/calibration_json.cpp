@@ -34,6 +34,12 @@ std::string JsonString(const std::string& text) {
   return Json(text).dump(-1, ' ', false, Json::error_handler_t::replace);
 }
 
+// ", \"identified_as\": ..." where the result names one for the parameter, else nothing.
+std::string IdentifiedAs(const CalibrationResult& result, const std::string& name) {
+  const auto it = result.identified_as.find(name);
+  return it == result.identified_as.end() ? std::string() : ", \"identified_as\": " + JsonString(it->second);
+}
+
 // ---------------------------------------------------------------- reading
 
 class JsonReader {
@@ -181,7 +187,8 @@ std::string CalibrationToJson(const CalibrationResult& result) {
     const CalibrationParameter& parameter = result.parameters[i];
     text += (i == 0 ? "\n    " : ",\n    ") + JsonString(parameter.name) + ": {\"value\": " +
             JsonNumber(parameter.value) + ", \"sigma\": " + JsonNumber(parameter.sigma) +
-            (parameter.observable ? "" : ", \"observable\": false") + "}";
+            (parameter.observable ? "" : ", \"observable\": false") +
+            IdentifiedAs(result, parameter.name) + "}";
   }
   text += result.parameters.empty() ? "},\n" : "\n  },\n";
 
@@ -212,6 +219,12 @@ std::string CalibrationToJson(const CalibrationResult& result) {
     text += (i == 0 ? "\n    " : ",\n    ") + JsonString(result.warnings[i]);
   }
   text += result.warnings.empty() ? "]" : "\n  ]";
+
+  text += ",\n  \"assumptions\": [";
+  for (std::size_t i = 0; i < result.assumptions.size(); ++i) {
+    text += (i == 0 ? "\n    " : ",\n    ") + JsonString(result.assumptions[i]);
+  }
+  text += result.assumptions.empty() ? "]" : "\n  ]";
 
   // The noise model and the residual whiteness (smoother), only where there are any.
   if (!result.noise_model.empty()) {
@@ -277,6 +290,8 @@ CalibrationResult CalibrationFromJson(std::string_view text, const std::string& 
       if (!observable->is_boolean()) throw reader.Error(where + ".observable", "must be true or false");
       parameter.observable = observable->get<bool>();
     }
+    const auto identified_as = entry.find("identified_as");
+    if (identified_as != entry.end()) result.identified_as[name] = reader.String(*identified_as, where + ".identified_as");
     result.parameters.push_back(parameter);
   }
   // SPEC §5: these two are always there.
@@ -332,6 +347,14 @@ CalibrationResult CalibrationFromJson(std::string_view text, const std::string& 
     const Json& list = reader.Array(*warnings, "warnings");
     for (std::size_t i = 0; i < list.size(); ++i) {
       result.warnings.push_back(reader.String(list[i], "warnings[" + std::to_string(i) + "]"));
+    }
+  }
+
+  const auto assumptions = root.find("assumptions");
+  if (assumptions != root.end()) {
+    const Json& list = reader.Array(*assumptions, "assumptions");
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      result.assumptions.push_back(reader.String(list[i], "assumptions[" + std::to_string(i) + "]"));
     }
   }
 

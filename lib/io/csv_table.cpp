@@ -1,9 +1,15 @@
 #include "csv_table.h"
 
+#include <sys/mman.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <atomic>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
+#include <thread>
 #include <utility>
 
 #include "ldvcal/core/error.h"
@@ -119,11 +125,20 @@ CsvReader::CsvReader(std::string path, std::string_view text, std::initializer_l
   throw InputError::At(path_, line_number, problem + ")");
 }
 
+CsvReader::CsvReader(const CsvReader& table, std::string_view piece, long first_line_number, std::size_t row_bound)
+    : path_(table.path_),
+      text_(piece),
+      cursor_(piece, '#', first_line_number),
+      schema_(table.schema_),
+      schema_index_(table.schema_index_),
+      piece_(true),
+      piece_row_bound_(row_bound) {}
+
 bool CsvReader::Next(double* values) {
   std::string_view line;
   long line_number = 0;
   if (!cursor_.Next(&line, &line_number)) {
-    if (rows_ == 0) {
+    if (rows_ == 0 && !piece_) {
       throw InputError::At(path_, cursor_.last_line_number() + 1, "no data rows (header only)");
     }
     return false;
@@ -132,9 +147,114 @@ bool CsvReader::Next(double* values) {
   if (rows_ > 0 && !(values[0] > previous_time_s_)) {
     throw InputError::At(path_, line_number, TimeOrderProblem(values[0], previous_time_s_));
   }
+  if (rows_ == 0) {
+    first_row_line_ = line_number;
+    first_time_s_ = values[0];
+  }
   previous_time_s_ = values[0];
   ++rows_;
   return true;
+}
+
+std::vector<CsvReader> CsvReader::SplitRest(std::size_t max_pieces, std::size_t min_piece_bytes) const {
+  const std::string_view rest = cursor_.Rest();
+  const std::size_t count = std::min(max_pieces, rest.size() / std::max<std::size_t>(min_piece_bytes, 1));
+  if (count < 2) return {};
+  // Cut after the first newline at or after each k/count of the text, so that every piece
+  // starts at the start of a line (and a CRLF or a comment is never cut in two).
+  std::vector<std::string_view> texts;
+  std::size_t begin = 0;
+  for (std::size_t k = 1; k <= count && begin < rest.size(); ++k) {
+    std::size_t end = rest.size();
+    if (k < count) {
+      const std::size_t target = std::max(begin, rest.size() / count * k);
+      const void* newline = std::memchr(rest.data() + target, '\n', rest.size() - target);
+      if (newline != nullptr) end = static_cast<std::size_t>(static_cast<const char*>(newline) - rest.data()) + 1;
+    }
+    texts.push_back(rest.substr(begin, end - begin));
+    begin = end;
+  }
+  if (texts.size() < 2) return {};
+  // A piece's first line is 1 + the newlines before it; each piece counts its own, in parallel.
+  std::vector<std::size_t> newlines(texts.size(), 0);
+  const std::vector<std::exception_ptr> errors =
+      RunTasks(texts.size(), static_cast<int>(texts.size()), [&](std::size_t k) {
+        newlines[k] = LineCursor(texts[k], '\0', 1).RemainingLineBound() - 1;
+      });
+  for (const std::exception_ptr& error : errors) {
+    if (error) std::rethrow_exception(error);
+  }
+  std::vector<CsvReader> pieces;
+  pieces.reserve(texts.size());
+  long first_line_number = cursor_.last_line_number() + 1;
+  for (std::size_t k = 0; k < texts.size(); ++k) {
+    // Its lines: one per newline, and the last piece's unterminated last line.
+    const std::size_t lines = newlines[k] + (texts[k].back() != '\n' ? 1 : 0);
+    pieces.push_back(CsvReader(*this, texts[k], first_line_number, lines));
+    first_line_number += static_cast<long>(newlines[k]);
+  }
+  return pieces;
+}
+
+void CsvReader::ThrowFirstError(const std::vector<CsvReader>& pieces,
+                                const std::vector<std::exception_ptr>& errors) const {
+  long rows = rows_;
+  double previous_time_s = previous_time_s_;
+  for (std::size_t k = 0; k < pieces.size(); ++k) {
+    const CsvReader& piece = pieces[k];
+    // The piece's first row was parsed before anything after it: its time order comes first.
+    if (piece.rows_ > 0 && rows > 0 && !(piece.first_time_s_ > previous_time_s)) {
+      throw InputError::At(path_, piece.first_row_line_, TimeOrderProblem(piece.first_time_s_, previous_time_s));
+    }
+    if (errors[k]) std::rethrow_exception(errors[k]);
+    if (piece.rows_ > 0) previous_time_s = piece.previous_time_s_;
+    rows += piece.rows_;
+  }
+  if (rows == 0) {
+    throw InputError::At(path_, pieces.back().cursor_.last_line_number() + 1, "no data rows (header only)");
+  }
+}
+
+void AdviseHugePages(void* begin, std::size_t bytes) {
+#if defined(MADV_HUGEPAGE)
+  // madvise takes whole pages: the pages wholly inside the range.
+  const long page = ::sysconf(_SC_PAGESIZE);
+  if (page <= 0 || bytes < static_cast<std::size_t>(page)) return;
+  const auto mask = static_cast<std::uintptr_t>(page) - 1;
+  const auto first = (reinterpret_cast<std::uintptr_t>(begin) + mask) & ~mask;
+  const auto last = (reinterpret_cast<std::uintptr_t>(begin) + bytes) & ~mask;
+  if (last > first) ::madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);  // a hint: errors ignored
+#else
+  (void)begin;
+  (void)bytes;
+#endif
+}
+
+std::vector<std::exception_ptr> RunTasks(std::size_t n, int num_threads, const std::function<void(std::size_t)>& task) {
+  std::vector<std::exception_ptr> errors(n);
+  std::atomic<std::size_t> next{0};
+  const auto worker = [&]() noexcept {
+    for (std::size_t k = next.fetch_add(1); k < n; k = next.fetch_add(1)) {
+      try {
+        task(k);
+      } catch (...) {
+        errors[k] = std::current_exception();
+      }
+    }
+  };
+  const std::size_t threads = num_threads <= 1 ? 1 : std::min(n, static_cast<std::size_t>(num_threads));
+  std::vector<std::thread> helpers;
+  helpers.reserve(threads > 0 ? threads - 1 : 0);
+  for (std::size_t t = 1; t < threads; ++t) {
+    try {
+      helpers.emplace_back(worker);
+    } catch (...) {  // no thread to be had (std::system_error): the threads we have do its share
+      break;
+    }
+  }
+  worker();
+  for (std::thread& helper : helpers) helper.join();
+  return errors;
 }
 
 namespace {

@@ -4,6 +4,7 @@
 #include "ldvcal/io/dataset.h"
 
 #include <algorithm>
+#include <cmath>
 #include <atomic>
 #include <cstdint>
 #include <exception>
@@ -179,6 +180,7 @@ Dataset ReadDataset(const std::string& directory, const DatasetReadOptions& opti
   RequireFile(imu);
   if (!peer_imu) RequireFile(ldv_csv);
   const std::string gnss = GnssPath(directory, &dataset.warnings);
+  dataset.gnss_path = gnss;
   if (peer_imu && dataset.config.imu.axes != ImuAxes::kRFU) {
     dataset.warnings.push_back(yaml + ": imu.axes " + ImuAxesName(dataset.config.imu.axes) +
                                " applies to imu.csv only; imu.txt is forward-right-down by definition");
@@ -188,17 +190,20 @@ Dataset ReadDataset(const std::string& directory, const DatasetReadOptions& opti
   // one after the other before, and the first failed read in that order is the error thrown, so
   // which error a directory with several bad files gives never depends on thread timing.
   std::vector<FileRead> reads;
+  // And each big CSV file is itself parsed in pieces on up to as many threads (CsvReadOptions).
+  CsvReadOptions csv;
+  csv.num_threads = options.num_threads;
   const std::size_t imu_read = reads.size();
   PeerImu peer;
   if (peer_imu) {
     reads.push_back({imu_txt, [&] { peer = ReadPeerImuText(imu_txt); }, nullptr});
   } else {
     const ImuAxes axes = dataset.config.imu.axes;
-    reads.push_back({imu_csv, [&dataset, &imu_csv, axes] { dataset.imu = ReadImuCsv(imu_csv, axes); }, nullptr});
+    reads.push_back({imu_csv, [&dataset, &imu_csv, axes, csv] { dataset.imu = ReadImuCsv(imu_csv, axes, csv); }, nullptr});
   }
   const bool have_ldv_csv = !peer_imu || IsFile(ldv_csv);
   const std::size_t ldv_read = reads.size();
-  if (have_ldv_csv) reads.push_back({ldv_csv, [&] { dataset.ldv = ReadLdvCsv(ldv_csv); }, nullptr});
+  if (have_ldv_csv) reads.push_back({ldv_csv, [&] { dataset.ldv = ReadLdvCsv(ldv_csv, csv); }, nullptr});
   const auto ends_with = [&](const char* suffix) {
     const std::size_t n = std::char_traits<char>::length(suffix);
     return gnss.size() >= n && gnss.compare(gnss.size() - n, n, suffix) == 0;
@@ -210,13 +215,22 @@ Dataset ReadDataset(const std::string& directory, const DatasetReadOptions& opti
     reads.push_back({gnss, [&] { dataset.gnss = ReadPeerGnssText(gnss); }, nullptr});
   } else {
     const Eigen::Vector3d sigma_enu_m = dataset.config.gnss.sigma_enu_m;
-    reads.push_back({gnss, [&dataset, &gnss, sigma_enu_m] { dataset.gnss = ReadGnssCsv(gnss, sigma_enu_m); }, nullptr});
+    reads.push_back({gnss, [&dataset, &gnss, sigma_enu_m, csv] {
+                       // A NaN default marks the rows without sigma columns (the columns must be
+                       // > 0, so a NaN never comes from the file); then they take dataset.yaml's.
+                       dataset.gnss = ReadGnssCsv(gnss, Eigen::Vector3d::Constant(std::nan("")), csv);
+                       dataset.gnss_sigma_per_fix = !std::isnan(dataset.gnss.front().sigma_enu_m.x());
+                       if (!dataset.gnss_sigma_per_fix) {
+                         for (GnssSample& g : dataset.gnss) g.sigma_enu_m = sigma_enu_m;
+                       }
+                     },
+                     nullptr});
   }
   // truth.csv only if asked for: calibration never uses it (DatasetReadOptions).
   const std::string truth_csv = Join(directory, "truth.csv");
   const std::size_t truth_read = reads.size();
   const bool read_truth = options.read_truth_trajectory && IsFile(truth_csv);
-  if (read_truth) reads.push_back({truth_csv, [&] { dataset.truth = ReadTruthCsv(truth_csv); }, nullptr});
+  if (read_truth) reads.push_back({truth_csv, [&] { dataset.truth = ReadTruthCsv(truth_csv, csv); }, nullptr});
 
   RunReads(&reads, options.num_threads);
 

@@ -16,6 +16,7 @@ namespace {
 using io_internal::CsvReader;
 using io_internal::CsvSchema;
 using io_internal::CsvWriter;
+using io_internal::ReadRows;
 using io_internal::ToFileUnit;
 using io_internal::ValueRule;
 
@@ -114,22 +115,19 @@ Eigen::Matrix3d RfuFromImuAxes(ImuAxes axes) {
   return C_b_a;
 }
 
-std::vector<ImuSample> ReadImuCsv(const std::string& path, ImuAxes axes) {
-  return ParseImuCsv(io_internal::ReadWholeFile(path), path, axes);
+std::vector<ImuSample> ReadImuCsv(const std::string& path, ImuAxes axes, const CsvReadOptions& options) {
+  return ParseImuCsv(io_internal::ReadWholeFile(path), path, axes, options);
 }
 
-std::vector<ImuSample> ParseImuCsv(std::string_view text, const std::string& source, ImuAxes axes) {
+std::vector<ImuSample> ParseImuCsv(std::string_view text, const std::string& source, ImuAxes axes,
+                                   const CsvReadOptions& options) {
   CsvReader reader(source, text, {&kImuSchema});
-  std::vector<ImuSample> imu;
-  imu.reserve(reader.RowBound());
-  double v[io_internal::kMaxCsvColumns];
-  while (reader.Next(v)) {
-    ImuSample& sample = imu.emplace_back();
-    sample.time_s = v[0];
-    sample.dtheta_b_rad = RfuFromAxes(axes, v[1], v[2], v[3]);
-    sample.dvel_b_mps = RfuFromAxes(axes, v[4], v[5], v[6]);
-  }
-  return imu;
+  return ReadRows<ImuSample>(reader, options.num_threads, options.min_piece_bytes,
+                             [axes](const double* v, ImuSample* sample) {
+                               sample->time_s = v[0];
+                               sample->dtheta_b_rad = RfuFromAxes(axes, v[1], v[2], v[3]);
+                               sample->dvel_b_mps = RfuFromAxes(axes, v[4], v[5], v[6]);
+                             });
 }
 
 void WriteImuCsv(const std::string& path, const std::vector<ImuSample>& imu, ImuAxes axes) {
@@ -144,24 +142,25 @@ void WriteImuCsv(const std::string& path, const std::vector<ImuSample>& imu, Imu
   writer.Commit();
 }
 
-LdvSeries ReadLdvCsv(const std::string& path) { return ParseLdvCsv(io_internal::ReadWholeFile(path), path); }
+LdvSeries ReadLdvCsv(const std::string& path, const CsvReadOptions& options) {
+  return ParseLdvCsv(io_internal::ReadWholeFile(path), path, options);
+}
 
-LdvSeries ParseLdvCsv(std::string_view text, const std::string& source) {
+LdvSeries ParseLdvCsv(std::string_view text, const std::string& source, const CsvReadOptions& options) {
   CsvReader reader(source, text, {&kLdvFrequencySchema, &kLdvSpeedSchema});
   LdvSeries ldv;
   ldv.mode = reader.schema_index() == 0 ? LdvMode::kFrequencies : LdvMode::kCombinedSpeed;
-  ldv.samples.reserve(reader.RowBound());
-  double v[io_internal::kMaxCsvColumns];
-  while (reader.Next(v)) {
-    LdvSample& sample = ldv.samples.emplace_back();
-    sample.time_s = v[0];
-    if (ldv.mode == LdvMode::kFrequencies) {
-      sample.f1_hz = v[1];
-      sample.f2_hz = v[2];
-    } else {
-      sample.speed_mps = v[1];
-    }
-  }
+  const LdvMode mode = ldv.mode;
+  ldv.samples = ReadRows<LdvSample>(reader, options.num_threads, options.min_piece_bytes,
+                                    [mode](const double* v, LdvSample* sample) {
+                                      sample->time_s = v[0];
+                                      if (mode == LdvMode::kFrequencies) {
+                                        sample->f1_hz = v[1];
+                                        sample->f2_hz = v[2];
+                                      } else {
+                                        sample->speed_mps = v[1];
+                                      }
+                                    });
   return ldv;
 }
 
@@ -175,26 +174,24 @@ void WriteLdvCsv(const std::string& path, const LdvSeries& ldv) {
   writer.Commit();
 }
 
-std::vector<GnssSample> ReadGnssCsv(const std::string& path, const Eigen::Vector3d& default_sigma_enu_m) {
-  return ParseGnssCsv(io_internal::ReadWholeFile(path), path, default_sigma_enu_m);
+std::vector<GnssSample> ReadGnssCsv(const std::string& path, const Eigen::Vector3d& default_sigma_enu_m,
+                                    const CsvReadOptions& options) {
+  return ParseGnssCsv(io_internal::ReadWholeFile(path), path, default_sigma_enu_m, options);
 }
 
 std::vector<GnssSample> ParseGnssCsv(std::string_view text, const std::string& source,
-                                     const Eigen::Vector3d& default_sigma_enu_m) {
+                                     const Eigen::Vector3d& default_sigma_enu_m, const CsvReadOptions& options) {
   CsvReader reader(source, text, {&kGnssSchema, &kGnssNoSigmaSchema});
   const bool has_sigmas = reader.schema_index() == 0;
-  std::vector<GnssSample> gnss;
-  gnss.reserve(reader.RowBound());
-  double v[io_internal::kMaxCsvColumns];
-  while (reader.Next(v)) {
-    GnssSample& sample = gnss.emplace_back();
-    sample.time_s = v[0];
-    sample.lat_rad = Rad(v[1]);
-    sample.lon_rad = Rad(v[2]);
-    sample.height_m = v[3];
-    sample.sigma_enu_m = has_sigmas ? Eigen::Vector3d(v[4], v[5], v[6]) : default_sigma_enu_m;
-  }
-  return gnss;
+  return ReadRows<GnssSample>(reader, options.num_threads, options.min_piece_bytes,
+                              [has_sigmas, &default_sigma_enu_m](const double* v, GnssSample* sample) {
+                                sample->time_s = v[0];
+                                sample->lat_rad = Rad(v[1]);
+                                sample->lon_rad = Rad(v[2]);
+                                sample->height_m = v[3];
+                                sample->sigma_enu_m =
+                                    has_sigmas ? Eigen::Vector3d(v[4], v[5], v[6]) : default_sigma_enu_m;
+                              });
 }
 
 void WriteGnssCsv(const std::string& path, const std::vector<GnssSample>& gnss) {
@@ -208,27 +205,24 @@ void WriteGnssCsv(const std::string& path, const std::vector<GnssSample>& gnss) 
   writer.Commit();
 }
 
-std::vector<TruthSample> ReadTruthCsv(const std::string& path) {
-  return ParseTruthCsv(io_internal::ReadWholeFile(path), path);
+std::vector<TruthSample> ReadTruthCsv(const std::string& path, const CsvReadOptions& options) {
+  return ParseTruthCsv(io_internal::ReadWholeFile(path), path, options);
 }
 
-std::vector<TruthSample> ParseTruthCsv(std::string_view text, const std::string& source) {
+std::vector<TruthSample> ParseTruthCsv(std::string_view text, const std::string& source,
+                                       const CsvReadOptions& options) {
   CsvReader reader(source, text, {&kTruthSchema});
-  std::vector<TruthSample> truth;
-  truth.reserve(reader.RowBound());
-  double v[io_internal::kMaxCsvColumns];
-  while (reader.Next(v)) {
-    TruthSample& sample = truth.emplace_back();
-    sample.time_s = v[0];
-    sample.lat_rad = Rad(v[1]);
-    sample.lon_rad = Rad(v[2]);
-    sample.height_m = v[3];
-    sample.v_n_mps = Eigen::Vector3d(v[4], v[5], v[6]);
-    sample.roll_rad = Rad(v[7]);
-    sample.pitch_rad = Rad(v[8]);
-    sample.yaw_rad = Rad(v[9]);
-  }
-  return truth;
+  return ReadRows<TruthSample>(reader, options.num_threads, options.min_piece_bytes,
+                               [](const double* v, TruthSample* sample) {
+                                 sample->time_s = v[0];
+                                 sample->lat_rad = Rad(v[1]);
+                                 sample->lon_rad = Rad(v[2]);
+                                 sample->height_m = v[3];
+                                 sample->v_n_mps = Eigen::Vector3d(v[4], v[5], v[6]);
+                                 sample->roll_rad = Rad(v[7]);
+                                 sample->pitch_rad = Rad(v[8]);
+                                 sample->yaw_rad = Rad(v[9]);
+                               });
 }
 
 void WriteTruthCsv(const std::string& path, const std::vector<TruthSample>& truth) {

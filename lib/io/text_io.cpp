@@ -1,6 +1,7 @@
 #include "text_io.h"
 
 #include <fcntl.h>
+#include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -10,6 +11,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <utility>
 
 #include "ldvcal/core/error.h"
 
@@ -25,7 +27,26 @@ std::string ErrnoText(int error) { return std::strerror(error); }
 
 }  // namespace
 
-std::string ReadWholeFile(const std::string& path) {
+FileText::~FileText() {
+  if (mapped_ != nullptr) ::munmap(const_cast<char*>(mapped_), mapped_size_);
+}
+
+FileText::FileText(FileText&& other) noexcept
+    : mapped_(std::exchange(other.mapped_, nullptr)),
+      mapped_size_(std::exchange(other.mapped_size_, 0)),
+      read_(std::move(other.read_)) {}
+
+FileText& FileText::operator=(FileText&& other) noexcept {
+  if (this != &other) {
+    if (mapped_ != nullptr) ::munmap(const_cast<char*>(mapped_), mapped_size_);
+    mapped_ = std::exchange(other.mapped_, nullptr);
+    mapped_size_ = std::exchange(other.mapped_size_, 0);
+    read_ = std::move(other.read_);
+  }
+  return *this;
+}
+
+FileText ReadWholeFile(const std::string& path) {
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd < 0) throw InputError::In(path, "cannot open: " + ErrnoText(errno));
   struct stat info {};
@@ -34,13 +55,27 @@ std::string ReadWholeFile(const std::string& path) {
     ::close(fd);
     throw InputError::In(path, "cannot read: " + ErrnoText(error));
   }
-  std::string text;
+  FileText text;
+  if (S_ISREG(info.st_mode) && info.st_size > 0) {
+    const std::size_t size = static_cast<std::size_t>(info.st_size);
+    // MAP_POPULATE: the kernel maps every page of the (cached) file at once instead of one fault
+    // per page as the parser walks it.
+    void* mapped = ::mmap(nullptr, size, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
+    if (mapped != MAP_FAILED) {
+      ::close(fd);
+      text.mapped_ = static_cast<const char*>(mapped);
+      text.mapped_size_ = size;
+      return text;
+    }
+    // No mapping to be had (e.g. a file system without mmap): read it as any other file.
+  }
+  std::string& buffer = text.read_;
   // One byte more than the size, so that the read reaching end-of-file needs no reallocation.
-  text.resize(static_cast<std::size_t>(info.st_size) + 1);
+  buffer.resize(static_cast<std::size_t>(std::max<off_t>(info.st_size, 0)) + 1);
   std::size_t filled = 0;
   for (;;) {
-    if (filled == text.size()) text.resize(2 * text.size());  // the file grew while we read
-    const ssize_t got = ::read(fd, text.data() + filled, text.size() - filled);
+    if (filled == buffer.size()) buffer.resize(2 * buffer.size());  // the file grew while we read
+    const ssize_t got = ::read(fd, buffer.data() + filled, buffer.size() - filled);
     if (got < 0) {
       if (errno == EINTR) continue;
       const int error = errno;
@@ -51,7 +86,7 @@ std::string ReadWholeFile(const std::string& path) {
     filled += static_cast<std::size_t>(got);
   }
   ::close(fd);
-  text.resize(filled);
+  buffer.resize(filled);
   return text;
 }
 
@@ -67,6 +102,9 @@ LineCursor::LineCursor(std::string_view text, char comment) : text_(text), comme
   constexpr std::string_view kUtf8Bom = "\xEF\xBB\xBF";
   if (text_.substr(0, kUtf8Bom.size()) == kUtf8Bom) position_ = kUtf8Bom.size();
 }
+
+LineCursor::LineCursor(std::string_view text, char comment, long first_line_number)
+    : text_(text), line_number_(first_line_number - 1), comment_(comment) {}
 
 bool LineCursor::Next(std::string_view* line, long* line_number) {
   while (position_ < text_.size()) {

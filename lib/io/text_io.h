@@ -8,8 +8,31 @@
 
 namespace ldvcal::io_internal {
 
-/// The whole file as one buffer. Throws InputError "PATH: cannot open: <reason>".
-std::string ReadWholeFile(const std::string& path);
+/// A whole file's bytes, read-only. A regular file is mapped into memory (mmap, pages read
+/// ahead): a calibration reads ~90 MB of CSV, and copying it into a zero-filled std::string cost
+/// more than parsing it (a memset and a copy of every byte, and a page fault per page twice —
+/// measured on paper-sim, docs/results.md "Speed"). Anything else (a pipe, /dev/stdin) is read.
+class FileText {
+ public:
+  FileText() = default;
+  ~FileText();
+  FileText(FileText&& other) noexcept;
+  FileText& operator=(FileText&& other) noexcept;
+  FileText(const FileText&) = delete;
+  FileText& operator=(const FileText&) = delete;
+
+  std::string_view view() const { return mapped_ != nullptr ? std::string_view(mapped_, mapped_size_) : read_; }
+  operator std::string_view() const { return view(); }  // NOLINT(google-explicit-constructor): a buffer
+
+ private:
+  friend FileText ReadWholeFile(const std::string& path);
+  const char* mapped_ = nullptr;
+  std::size_t mapped_size_ = 0;
+  std::string read_;
+};
+
+/// The whole file. Throws InputError "PATH: cannot open: <reason>" (or "cannot read").
+FileText ReadWholeFile(const std::string& path);
 
 /// `s` without leading and trailing spaces and tabs.
 std::string_view Trim(std::string_view s);
@@ -20,14 +43,21 @@ std::string_view Trim(std::string_view s);
 class LineCursor {
  public:
   LineCursor(std::string_view text, char comment);
+  /// A cursor over a piece of a text, cut at a line end, whose first line is line
+  /// `first_line_number` of the text (1 + the newlines before the piece), so that line numbers
+  /// are those of the whole text. No byte-order mark is skipped: one counts only at the start.
+  LineCursor(std::string_view text, char comment, long first_line_number);
 
   /// The next line that is neither blank nor a comment; false at the end of the text.
   /// `line_number` is 1-based, counting every line of the file.
   bool Next(std::string_view* line, long* line_number);
-  /// Number of the last line of the file seen so far (0 before the first call).
+  /// Number of the last line of the file seen so far (before the first call: 0, or for a piece
+  /// the line before it).
   long last_line_number() const { return line_number_; }
   /// Upper bound of the number of lines left (counts newline characters); for reserve().
   std::size_t RemainingLineBound() const;
+  /// The text not yet walked: from the start of the line after the last one returned.
+  std::string_view Rest() const { return text_.substr(position_); }
 
  private:
   std::string_view text_;

@@ -883,6 +883,16 @@ ReportOutcome WriteCalibrationReport(const std::string& directory, const Calibra
     row.push_back(SignConvention(p.name));
     md += Row(row);
   }
+  if (!r.identified_as.empty() || !r.assumptions.empty()) md += "\n";
+  for (const auto& [name, combination] : r.identified_as) {
+    md += "- `" + name + "` is identified as " + combination + ".\n";
+  }
+  if (!r.assumptions.empty()) {
+    // calibration.json "assumptions": what each parameter's name means rests on these.
+    md += (r.identified_as.empty() ? "" : "\n") + std::string("Assumptions of the ") + r.method +
+          " (calibration.json `assumptions`); each parameter is what its name says under them:\n\n";
+    for (const std::string& a : r.assumptions) md += "- " + a + "\n";
+  }
   md += "\nFrames (SPEC §2): n = East-North-Up; b = IMU body, X right, Y forward, Z up; m = LDV frame, Y_m along "
         "the direction of travel, beams in its Y-Z plane at the design angle θd = " +
         Num(d.config.ldv.design_tilt_rad * kRadToDeg, "%.3g") + " deg from Y_m (fore beam forward-down, aft beam "
@@ -947,9 +957,19 @@ ReportOutcome WriteCalibrationReport(const std::string& directory, const Calibra
     std::string given;
     if (imu.gyro_scale_factor) given += ", gyro " + Num(*imu.gyro_scale_factor * 1e6, "%.3g") + " ppm";
     if (imu.accel_scale_factor) given += ", accelerometer " + Num(*imu.accel_scale_factor * 1e6, "%.3g") + " ppm";
-    md += "- Scale factors of the gyros, accelerometers and LDV: not modelled (taken as exact)" +
-          (given.empty() ? std::string("") : "; dataset.yaml gives 1σ" + given + ", which the σ above do not include") +
-          ".\n";
+    // The smoother estimates declared IMU scale factors (its noise_model says so per sensor).
+    const auto estimated = [&r](const char* name) {
+      const NoiseModelValue* v = FindNoise(r, name);
+      return v != nullptr && v->source.find("estimated") != std::string::npos;
+    };
+    if (smoother_run && (estimated("gyro_scale_factor_ppm") || estimated("accel_scale_factor_ppm"))) {
+      md += "- IMU scale factors: estimated as static parameters with the 1σ priors of dataset.yaml" + given +
+            " (their σ are in the σ above); the LDV's scale beyond the tilt error: not modelled (taken as exact).\n";
+    } else {
+      md += "- Scale factors of the gyros, accelerometers and LDV: not modelled (taken as exact)" +
+            (given.empty() ? std::string("") : "; dataset.yaml gives 1σ" + given + ", which the σ above do not include") +
+            ".\n";
+    }
     md += "- Every other sensor error white (IMU, LDV, and DGPS beyond the process above): " +
           std::string(r.whiteness.empty() ? "this method does not test its residuals (§9)."
                       : qualification.empty()

@@ -23,7 +23,10 @@ std::string Excitation(const std::string& name) {
     return "it is separated from the INS heading error only by turns: use a drive with turns";
   }
   if (StartsWith(name, "pitch_misalignment") || StartsWith(name, "tilt_error_beam")) {
-    return "it needs vertical motion of the LDV (jolts, grades) to be told from the beam tilts";
+    // docs/smoother.md 8.2: the beams' directions in b depend on them only through
+    // pitch - (tilt_error_beam1 - tilt_error_beam2) / 2, however the vehicle moves.
+    return "the beams see only the pitch minus half their tilt difference; the two are told apart only by "
+           "the direction of travel (the beam tilt check)";
   }
   if (StartsWith(name, "tilt_error")) return "it needs distance driven at speed against DGPS";
   if (StartsWith(name, "ldv_lever_arm")) return "it needs turns and changes of speed";
@@ -99,6 +102,14 @@ std::vector<std::string> PoorlyObservableWarnings(const CalibrationResult& resul
     } else {
       std::snprintf(numbers, sizeof numbers, "%.6g %s, no σ (the covariance is singular)", p.value,
                     ParameterUnit(p.name).c_str());
+    }
+    const auto identified = result.identified_as.find(p.name);
+    if (identified != result.identified_as.end()) {
+      // The value is right for what it is (e.g. the beams' directions that dead reckoning
+      // applies), just not the parameter its name says.
+      warnings.push_back(p.name + " is not determined on this drive (" + result.method + "): " + numbers + " is " +
+                         identified->second + ". Do not read it as " + p.name + ".");
+      continue;
     }
     warnings.push_back(p.name + " is poorly observable on this drive (" + result.method + "): " + numbers + "; " +
                        Excitation(p.name) + ". Do not use this value.");

@@ -10,3 +10,16 @@ target_compile_definitions(ldvcal_test_apps PRIVATE
   LDVCAL_CLI="$<TARGET_FILE:ldvcal_cli>")
 add_dependencies(ldvcal_test_apps ldvcal_cli)
 gtest_discover_tests(ldvcal_test_apps DISCOVERY_TIMEOUT 60 PROPERTIES LABELS apps)
+
+# The plausibility corpus of issue #14 (tests/inspection/plausibility_corpus.h) through the
+# built binary: `calibrate` and `inspect` on each fault put into a short simulated drive.
+add_executable(ldvcal_test_apps_plausibility plausibility_corpus_test.cpp)
+ldvcal_configure_target(ldvcal_test_apps_plausibility)
+target_link_libraries(ldvcal_test_apps_plausibility PRIVATE ldvcal::sim ldvcal::inspection GTest::gtest_main
+  GTest::gmock nlohmann_json::nlohmann_json)
+target_include_directories(ldvcal_test_apps_plausibility PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_compile_definitions(ldvcal_test_apps_plausibility PRIVATE
+  LDVCAL_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
+  LDVCAL_CLI="$<TARGET_FILE:ldvcal_cli>")
+add_dependencies(ldvcal_test_apps_plausibility ldvcal_cli)
+gtest_discover_tests(ldvcal_test_apps_plausibility DISCOVERY_TIMEOUT 60 PROPERTIES LABELS apps)

@@ -57,6 +57,7 @@ smoother:
   max_outlier_passes: 4
   zero_velocity_sigma_mps: 0.002
   zero_rotation_sigma_rad: 2.0e-6
+  use_detected_stops: false
   max_iterations: 20
   threads: 1
   max_observable_sigma_deg: 0.05
@@ -72,6 +73,8 @@ kf:
   height_smoothing_window_s: 20
   veldiff_use_dgps_position: false
   history_interval_s: 0.5
+  zupt_at_detected_stops: true
+  zupt_sigma_mps: 0.01
 noise:
   gyro_bias_dph: 0.003
   gyro_arw_dpsh: 0.001
@@ -80,6 +83,7 @@ noise:
   ldv_velocity_noise_mps: 0.05
   gnss_sigma_enu_m: [0.1, 0.2, 0.3]
   gnss_sigma_scale: 2.5
+  gnss_sigma_floor_enu_m: [0.05, 0.05, 0.1]
   gnss_markov_sigma_enu_m: [0.05, 0.1, 0.2]
   gnss_markov_tau_s: 120
   gyro_bias_instability_dph: 0.004
@@ -162,6 +166,9 @@ TEST(CalibrateConfig, EveryKeyIsParsedIntoSiUnits) {
   EXPECT_EQ(c.kalman.height_smoothing_window_s, 20.0);
   EXPECT_FALSE(c.kalman.veldiff_use_dgps_position);
   EXPECT_EQ(c.kalman.history_interval_s, 0.5);
+  EXPECT_FALSE(c.smoother.use_detected_stops);
+  EXPECT_TRUE(c.kalman.zupt_at_detected_stops);
+  EXPECT_EQ(c.kalman.zupt_sigma_mps, 0.01);
   // The dataset.yaml units (SPEC §3) converted to SI: deg/h, deg/sqrt(h), micro-g, micro-g/sqrt(Hz).
   EXPECT_DOUBLE_EQ(*c.overrides.gyro_bias_radps, 0.003 * kDegToRad / 3600.0);
   EXPECT_DOUBLE_EQ(*c.overrides.gyro_arw_radpsqrts, 0.001 * kDegToRad / 60.0);

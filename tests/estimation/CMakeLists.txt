@@ -6,3 +6,7 @@ ldvcal_add_test(estimation smoother_factors_test.cpp preintegration_test.cpp smo
   chain_covariance_test.cpp gauss_markov_test.cpp)
 target_link_libraries(ldvcal_test_estimation PRIVATE ldvcal::sim)
 ldvcal_add_test(estimation residual_whiteness_test.cpp)
+# Identifiability: the equal-beam-tilt check and what the smoother's output says it determined.
+ldvcal_add_test(estimation beam_tilt_check_test.cpp smoother_identifiability_test.cpp)
+# The smoother's static factors in the stops found in the data, and the filter's ZUPTs there.
+ldvcal_add_test(estimation smoother_stops_test.cpp kf_stops_test.cpp)

@@ -155,6 +155,47 @@ TEST(GaussMarkov, LikelihoodIsBestNearTheTruth) {
   EXPECT_LT(truth, GaussMarkovPlusWhiteNll(t, y, 0.3, 0.3, 600.0));
 }
 
+// The likelihood's steady-state shortcut (P, F, K frozen once the Riccati recursion has
+// converged over equal gaps) gives the full recursion's value: against that recursion written
+// out here, on a series with gaps, rounding-level jitter and a stretch of irregular sampling.
+TEST(GaussMarkov, LikelihoodShortcutEqualsTheFullRecursion) {
+  auto full = [](const std::vector<double>& t, const std::vector<double>& y, double sm, double sw, double tau) {
+    const double q = sm * sm, r = sw * sw;
+    double g = 0.0, P = q, nll = 0.0;
+    for (size_t i = 0; i < y.size(); ++i) {
+      if (i > 0) {
+        const double phi = std::exp(-(t[i] - t[i - 1]) / tau);
+        g *= phi;
+        P = phi * phi * P + q * (1.0 - phi * phi);
+      }
+      const double F = P + r, nu = y[i] - g;
+      nll += 0.5 * (std::log(F) + nu * nu / F);
+      const double K = P / F;
+      g += K * nu;
+      P *= (1.0 - K);
+    }
+    return nll;
+  };
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> normal;
+  std::uniform_real_distribution<double> uniform(0.05, 0.5);
+  std::vector<double> t, y;
+  double time = 100.0;
+  for (int i = 0; i < 20000; ++i) {
+    time += (i > 8000 && i < 8500) ? uniform(rng) : 0.1;  // irregular for a while
+    if (i == 12000) time += 250.0;                         // an outage
+    t.push_back(time);
+    y.push_back(0.3 * normal(rng));
+  }
+  for (const double tau : {2.0, 60.0, 3000.0}) {
+    for (const double ratio : {0.05, 1.0, 20.0}) {
+      const double reference = full(t, y, 0.3, 0.3 / ratio, tau);
+      EXPECT_NEAR(GaussMarkovPlusWhiteNll(t, y, 0.3, 0.3 / ratio, tau), reference, 1e-9 * std::abs(reference))
+          << "tau " << tau << " ratio " << ratio;
+    }
+  }
+}
+
 // Central differences of a cost function with Euclidean blocks of 3 against its Jacobians.
 void ExpectEuclideanJacobians(const ceres::CostFunction& f, std::vector<Eigen::Vector3d> x) {
   const int rows = f.num_residuals();

@@ -195,6 +195,47 @@ TEST_P(SmootherNoisy, EstimatesAreWithinThreeSigma) {
 }
 INSTANTIATE_TEST_SUITE_P(Seeds, SmootherNoisy, ::testing::Values(1u, 2u, 3u));
 
+// With the filter's start (what `ldvcal calibrate` uses) the filter runs beside the
+// preintegration and the build on two threads, its values written over the DGPS start before
+// the first solve (docs/smoother.md §7); with one thread it runs first and its values are used
+// from the start. The two give the same calibration to a small fraction of its sigma, also
+// where a bias is beyond the re-linearisation threshold (the concurrent path preintegrates at
+// zero bias, then again at the filter's).
+TEST(Smoother, FilterStartGivesTheSameResultBesideTheBuildAsBeforeIt) {
+  for (const double accel_bias_mps2 : {0.0, 3e-3}) {
+    sim::Scenario scenario = ShortPaperSim(300.0, 200.0);
+    if (accel_bias_mps2 > 0.0) scenario.imu.accel_bias_mps2 = Eigen::Vector3d::Constant(accel_bias_mps2);
+    const Dataset d = sim::Simulate(scenario, 5);
+    SmootherOptions o;
+    o.initialization = SmootherInitialization::kKalmanFilter;
+    o.num_threads = 1;
+    const SmootherRun before = RunSmoother(d, o);
+    o.num_threads = 2;
+    const SmootherRun beside = RunSmoother(d, o);
+    EXPECT_TRUE(beside.summary.converged);
+    for (const char* name : {"heading_misalignment_deg", "tilt_error_deg", "pitch_misalignment_deg"}) {
+      // Not equal: the build's gravitation is at the DGPS start's positions, ~0.5 m from the
+      // filter's (within relinearize_position_m's design, docs/smoother.md §9): 0.02 sigma in
+      // pitch on this 14-min drive.
+      EXPECT_NEAR(Value(beside, name), Value(before, name), 0.05 * Sigma(before, name)) << name;
+      EXPECT_NEAR(Sigma(beside, name), Sigma(before, name), 1e-3 * Sigma(before, name)) << name;
+      EXPECT_LT(std::abs(Value(beside, name) - d.truth_values.at(name)), 3.0 * Sigma(beside, name)) << name;
+    }
+    // The same passes: beyond the threshold the concurrent path preintegrated again at the
+    // filter's bias before the first solve, as the sequential one did from the start.
+    EXPECT_EQ(beside.summary.relinearizations, before.summary.relinearizations) << accel_bias_mps2;
+    EXPECT_EQ(beside.summary.solves, before.summary.solves) << accel_bias_mps2;
+    // And the solve started from the filter's values, not the DGPS start's: as few iterations as
+    // the sequential path, fewer than from the DGPS start.
+    o.initialization = SmootherInitialization::kDgpsMechanization;
+    const SmootherRun dgps = RunSmoother(d, o);
+    std::printf("iterations: filter first %d, beside %d, DGPS start %d\n", before.summary.iterations,
+                beside.summary.iterations, dgps.summary.iterations);
+    EXPECT_EQ(beside.summary.iterations, before.summary.iterations);
+    EXPECT_LT(beside.summary.iterations, dgps.summary.iterations);
+  }
+}
+
 TEST(Smoother, RejectsDgpsOutliersAndKeepsTheEstimate) {
   Dataset d = sim::Simulate(ShortPaperSim(300.0, 200.0), 4);
   const SmootherRun clean = RunSmoother(d);
@@ -212,9 +253,11 @@ TEST(Smoother, RejectsDgpsOutliersAndKeepsTheEstimate) {
   }
 }
 
-// Without jolts the m frame never pitches away from the road: a pitch misalignment and a
-// difference of the beam tilts change the two frequencies alike, and the smoother says so.
-TEST(Smoother, FlagsPitchAndBeamTiltsUnobservableWithoutJolts) {
+// A pitch misalignment p and half the beam tilt difference h enter both beams' directions only
+// as p - h (the bisector's pitch; docs/smoother.md §8.2), with or without jolts (the LDV is rigid
+// with the IMU): estimating both, the smoother says neither is observable. (Jolts and body
+// pitch are switched off here only to keep the drive the simplest one.)
+TEST(Smoother, FlagsPitchAndBeamTiltsUnobservableWhenBothAreEstimated) {
   sim::Scenario s = PerfectWithCalibration(ShortPaperSim(120.0, 150.0), 1.0 * kDegToRad, 0.5 * kDegToRad, 1.0 * kDegToRad);
   s.drive.jolts = sim::JoltOptions{};
   s.drive.body = sim::BodyResponse{};

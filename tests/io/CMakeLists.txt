@@ -3,6 +3,7 @@ ldvcal_add_test(io
   atomic_file_test.cpp
   calibration_json_test.cpp
   dataset_csv_test.cpp
+  csv_pieces_test.cpp
   dataset_parallel_test.cpp
   dataset_test.cpp
   dataset_yaml_test.cpp

@@ -47,6 +47,9 @@ CalibrationResult SmootherResult() {
   result.runtime_s = 1.23;
   result.summary = {{"iterations", 12.0}, {"final_cost", 3456.789}, {"unused", kNaN}};
   result.warnings = {"roll_misalignment_deg is not observable (the drive is flat)", "quote \" and \\ and é"};
+  result.identified_as["pitch_misalignment_deg"] =
+      "pitch_misalignment_deg - (tilt_error_beam1_deg - tilt_error_beam2_deg)/2";
+  result.assumptions = {"equal beam tilt errors", "LDV lever arm held at [0, 0.8, -0.3] m (given, not estimated)"};
   return result;
 }
 
@@ -104,8 +107,36 @@ TEST(CalibrationJson, RoundTripIsBitExactAndKeepsTheOrder) {
     ASSERT_EQ(read.summary.at("final_cost"), result.summary.at("final_cost"));
     ASSERT_TRUE(std::isnan(read.summary.at("unused")));
     ASSERT_EQ(read.warnings, result.warnings);
+    ASSERT_EQ(read.assumptions, result.assumptions);
+    ASSERT_EQ(read.identified_as, result.identified_as);
   }
   EXPECT_EQ(dir.Listing(), "calibration.json");
+}
+
+TEST(CalibrationJson, AssumptionsAndIdentifiedCombinationsAreWrittenOnlyWhereSet) {
+  const nlohmann::json json = nlohmann::json::parse(CalibrationToJson(SmootherResult()));
+  EXPECT_EQ(json["assumptions"], nlohmann::json({"equal beam tilt errors",
+                                                 "LDV lever arm held at [0, 0.8, -0.3] m (given, not estimated)"}));
+  EXPECT_EQ(json["parameters"]["pitch_misalignment_deg"]["identified_as"],
+            "pitch_misalignment_deg - (tilt_error_beam1_deg - tilt_error_beam2_deg)/2");
+  EXPECT_FALSE(json["parameters"]["heading_misalignment_deg"].contains("identified_as")) << "only where set";
+  CalibrationResult none = SmootherResult();
+  none.assumptions.clear();
+  EXPECT_EQ(nlohmann::json::parse(CalibrationToJson(none))["assumptions"], nlohmann::json::array());
+  // A file from before the key (tests/data/io/calibration_minimal.json) reads with none.
+  EXPECT_TRUE(ReadCalibrationJson(IoData("calibration_minimal.json")).assumptions.empty());
+}
+
+TEST(CalibrationJson, RejectsAssumptionsThatAreNotStrings) {
+  const std::string base = R"({"method": "kf", "parameters": {"heading_misalignment_deg": {"value": 1},
+                               "tilt_error_deg": {"value": 1}}, )";
+  EXPECT_THROW(CalibrationFromJson(base + R"("assumptions": "equal tilts"})", "mem"), InputError);
+  EXPECT_THROW(CalibrationFromJson(base + R"("assumptions": [1]})", "mem"), InputError);
+  const std::string identified = R"({"method": "kf", "parameters": {"heading_misalignment_deg": {"value": 1},
+      "tilt_error_deg": {"value": 1, "identified_as": 2}}})";
+  EXPECT_THROW(CalibrationFromJson(identified, "mem"), InputError);
+  EXPECT_EQ(CalibrationFromJson(base + R"("assumptions": ["a", "b"]})", "mem").assumptions,
+            (std::vector<std::string>{"a", "b"}));
 }
 
 TEST(CalibrationJson, NanSigmaComesBackAsNan) {
@@ -325,6 +356,8 @@ TEST(CalibrationJson, NoiseModelAndWhitenessRoundTripBitExactly) {
     // The rest of the file as before.
     ASSERT_EQ(read.parameters.size(), result.parameters.size());
     ASSERT_EQ(read.warnings, result.warnings);
+    ASSERT_EQ(read.assumptions, result.assumptions);
+    ASSERT_EQ(read.identified_as, result.identified_as);
   }
 }
 

@@ -37,29 +37,30 @@ constexpr int kRepeats = 3;
 
 // A drive large enough that the four files are parsed at the same time (each takes a few ms):
 // 100 Hz IMU over 60 s in FRD axes (so the axis mapping runs), 200 Hz LDV, 1 Hz DGPS, truth at
-// every IMU epoch. Random values: every bit of every field is exercised.
-Dataset Drive() {
+// every IMU epoch. Random values: every bit of every field is exercised. `imu_rows` sets the
+// length (the other files follow).
+constexpr int kDriveImuRows = 6000;
+Dataset Drive(int imu_rows = kDriveImuRows) {
   std::mt19937_64 engine(5);
   std::normal_distribution<double> noise(0.0, 1.0);
   constexpr double kStart_s = 345600.0;
-  constexpr int kImuRows = 6000;
   Dataset dataset;
   dataset.config.imu.axes = ImuAxes::kFRD;
   dataset.config.alignment.static_start_s = kStart_s;
   dataset.config.alignment.static_end_s = kStart_s + 10.0;
-  for (int i = 1; i <= kImuRows; ++i) {
+  for (int i = 1; i <= imu_rows; ++i) {
     ImuSample& s = dataset.imu.emplace_back();
     s.time_s = kStart_s + 0.01 * i;
     s.dtheta_b_rad = 1e-5 * Eigen::Vector3d(noise(engine), noise(engine), noise(engine));
     s.dvel_b_mps = Eigen::Vector3d(1e-3 * noise(engine), 1e-3 * noise(engine), 0.0980665 + 1e-4 * noise(engine));
   }
-  for (int i = 0; i < 2 * kImuRows; ++i) {
+  for (int i = 0; i < 2 * imu_rows; ++i) {
     LdvSample& s = dataset.ldv.samples.emplace_back();
     s.time_s = kStart_s + 0.005 * i;
     s.f1_hz = 2.0e7 + 1e3 * std::abs(noise(engine));
     s.f2_hz = 2.0e7 + 1e3 * std::abs(noise(engine));
   }
-  for (int i = 0; i <= kImuRows / 100; ++i) {
+  for (int i = 0; i <= imu_rows / 100; ++i) {
     GnssSample& s = dataset.gnss.emplace_back();
     s.time_s = kStart_s + i;
     s.lat_rad = (30.5 + 1e-5 * noise(engine)) * kDegToRad;
@@ -350,6 +351,44 @@ TEST(DatasetParallelRead, WithoutTheTruthTrajectoryTruthCsvIsNotRead) {
   ExpectInputError([&] { ReadDataset(dir.path().string()); }, {"truth.csv: covers none of the drive"});
   EXPECT_NO_THROW(ReadDataset(dir.path().string(), Threads(2, false)));
 
+}
+
+// Files big enough to be cut into pieces at the default piece size (CsvReadOptions): imu.csv of
+// about 13 MB and truth.csv of 17 MB in 3 pieces with 3 threads, ldv.csv of 8 MB in 2. Good, they
+// read as with one thread; a bad row in the last piece of truth.csv, and then a row going back in
+// time where the two halves of imu.csv meet, give the error of the one-thread read.
+TEST(DatasetParallelRead, BigFilesReadInPiecesGiveTheSequentialResult) {
+  constexpr int kBigImuRows = 90000;
+  ScratchDir dir;
+  const Dataset drive = Drive(kBigImuRows);
+  WriteDataset(dir.path().string(), drive);
+  ASSERT_GT(std::filesystem::file_size(dir.File("imu.csv")), 3 * CsvReadOptions().min_piece_bytes);
+  const Dataset sequential = ReadDataset(dir.path().string(), Threads(1));
+  for (const int threads : {2, 3}) {
+    SCOPED_TRACE("num_threads " + std::to_string(threads));
+    ExpectIdentical(ReadDataset(dir.path().string(), Threads(threads)), sequential);
+  }
+
+  SpoilFile(dir.File("truth.csv"));
+  const std::string truth_error = ErrorOf([&] { ReadTruthCsv(dir.File("truth.csv")); });
+  ASSERT_THAT(truth_error, StartsWith(dir.File("truth.csv") + ":"));
+  for (const int threads : {1, 2, 3}) {
+    EXPECT_EQ(ErrorOf([&] { ReadDataset(dir.path().string(), Threads(threads)); }), truth_error)
+        << "num_threads " << threads;
+  }
+
+  // The first row starting in the second half of the rows of imu.csv goes back to the start time.
+  std::string imu = Slurp(dir.File("imu.csv"));
+  const std::size_t rows_begin = imu.find('\n') + 1;
+  const std::size_t middle = imu.find('\n', rows_begin + (imu.size() - rows_begin) / 2) + 1;
+  imu.replace(middle, imu.find(',', middle) - middle, "345600");
+  Spit(dir.File("imu.csv"), imu);
+  const std::string imu_error = ErrorOf([&] { ReadImuCsv(dir.File("imu.csv"), drive.config.imu.axes); });
+  ASSERT_THAT(imu_error, HasSubstr(": time 345600 s is not after previous"));
+  for (const int threads : {1, 2, 3}) {
+    EXPECT_EQ(ErrorOf([&] { ReadDataset(dir.path().string(), Threads(threads)); }), imu_error)
+        << "num_threads " << threads;
+  }
 }
 
 // The cross-file coverage checks still run after a concurrent read.

@@ -333,9 +333,9 @@ TEST(ScenarioFiles, EveryShippedFileLoadsAndIsValid) {
     EXPECT_EQ(s.name, entry.path().stem().string());
     EXPECT_FALSE(s.description.empty());
   }
-  // paper-sim, paper-drive, the six fault stress scenarios, realistic, realistic-declared and
-  // the five error-process stress scenarios.
-  EXPECT_GE(files, 15u);
+  // paper-sim, paper-drive, the six fault stress scenarios, realistic, realistic-declared,
+  // the five error-process stress scenarios and stress-stops.
+  EXPECT_GE(files, 16u);
 }
 
 // The stress scenario as paper-sim with `change` applied, name and description aside.
@@ -375,6 +375,34 @@ TEST(ScenarioFiles, StressScenariosArePaperSimWithOneThingChanged) {
   ExpectPaperSimExcept("stress-lever-arms", [](Scenario& s) {
     s.ldv.lever_arm_b_m = Eigen::Vector3d(0.3, 1.0, -0.5);
     s.gnss.lever_arm_b_m = Eigen::Vector3d(0.4, -0.6, 0.8);
+  });
+  ExpectPaperSimExcept("stress-unequal-tilts", [](Scenario& s) {
+    s.ldv.tilt_error_beam1_rad = 0.8 * kDegToRad;
+    s.ldv.tilt_error_beam2_rad = 0.6 * kDegToRad;
+    s.misalignment.pitch_rad = -0.4 * kDegToRad;
+  });
+  // Six traffic-light stops mid-drive (issue #14), built from paper-sim's own segments.
+  ExpectPaperSimExcept("stress-stops", [](Scenario& s) {
+    const std::vector<DriveSegment> paper = s.drive.segments;  // stop, go, cruise, right, cruise, left, cruise
+    auto stop = [&](double duration_s) {
+      DriveSegment g = paper[0];
+      g.duration_s = duration_s;
+      return g;
+    };
+    auto cruise = [&](double duration_s) {
+      DriveSegment g = paper[2];
+      g.duration_s = duration_s;
+      return g;
+    };
+    DriveSegment brake = paper[1];
+    brake.speed_mps = 0.0;
+    brake.accel_mps2 = 1.5;
+    const DriveSegment go = paper[1], right = paper[3], left = paper[5];
+    s.drive.segments = {paper[0],    go,         cruise(300), brake,       stop(30),    go,          cruise(300),
+                        brake,       stop(45),   go,          cruise(300), right,       cruise(300), brake,
+                        stop(20),    go,         cruise(600), left,        cruise(500), brake,       stop(60),
+                        go,          cruise(500), brake,      stop(25),    go,          cruise(500), brake,
+                        stop(40),    go,         cruise(400)};
   });
   // The error-process stress scenarios: realistic with one process made hard.
   ExpectRealisticExcept("stress-gnss-markov-short", [](Scenario& s) { s.gnss.markov_tau_s = 10.0; });

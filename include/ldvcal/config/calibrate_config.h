@@ -13,6 +13,7 @@
 /// echo that the command line prints.
 
 #include <Eigen/Core>
+#include <cstddef>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -20,6 +21,7 @@
 
 #include "ldvcal/estimation/kalman_calibrator.h"
 #include "ldvcal/estimation/smoother.h"
+#include "ldvcal/io/dataset.h"
 #include "ldvcal/sensors/measurements.h"
 #include "ldvcal/sensors/sensor_config.h"
 
@@ -36,6 +38,9 @@ struct SensorOverrides {
   /// noise.gnss_sigma_scale: every DGPS sigma (gnss.csv's per-row columns included) times this
   /// (a receiver's sigma is often optimistic; also the crude inflation of docs/results.md).
   std::optional<double> gnss_sigma_scale;
+  /// noise.gnss_sigma_floor_enu_m: every DGPS sigma at least this, E, N, U, m (> 0), applied
+  /// after the scale (a receiver that reports 1 cm while its fixes scatter by 10 cm).
+  std::optional<Eigen::Vector3d> gnss_sigma_floor_enu_m;
   // The optional error processes of dataset.yaml (SPEC §3); an unset field keeps the dataset's,
   // which may itself be unknown (empty).
   /// noise.gnss_markov_sigma_enu_m, Gauss-Markov part of the DGPS error, E, N, U, m (>= 0)
@@ -98,13 +103,33 @@ CalibrateConfig ParseCalibrateConfig(std::string_view text, const std::string& s
 
 /// The dataset's sensor description with the configuration's overrides applied.
 SensorConfig ApplySensorOverrides(const SensorOverrides& overrides, SensorConfig sensors);
-/// The overrides that act on the data themselves: noise.gnss_sigma_scale on every fix's sigma.
+/// The overrides that act on the data themselves: noise.gnss_sigma_scale on every fix's sigma,
+/// then noise.gnss_sigma_floor_enu_m as a lower bound per axis.
 void ApplyDataOverrides(const SensorOverrides& overrides, std::vector<GnssSample>* gnss);
+/// As above on a whole dataset, first noise.gnss_sigma_enu_m on every fix where the GNSS file
+/// has no sigma columns (Dataset::gnss_sigma_per_fix false; where it has them the key does not
+/// apply, and DescribeCalibrateConfig(config, dataset) says so).
+void ApplyDataOverrides(const SensorOverrides& overrides, Dataset* dataset);
+
+/// Where the DGPS sigma overrides act on a dataset's fixes (before they are applied).
+struct GnssSigmaOverrideEffect {
+  std::size_t fixes = 0;               ///< fixes in the dataset
+  bool sigma_enu_applies = false;      ///< noise.gnss_sigma_enu_m replaces the fixes' sigma
+  std::size_t raised_by_floor = 0;     ///< fixes of which the floor raises at least one axis
+};
+GnssSigmaOverrideEffect GnssSigmaOverrideEffectOn(const SensorOverrides& overrides, const Dataset& dataset);
 
 /// Every option of CalibrateConfigKeys() with its effective value: the configuration's, and for
 /// the `noise` and `lever_arms` keys the dataset's (`dataset`, before overrides) where the file
 /// sets none. An optional error process (SPEC §3) that neither sets is echoed as "unknown".
 std::vector<ConfigEntry> DescribeCalibrateConfig(const CalibrateConfig& config, const SensorConfig& dataset);
+/// As above, and the DGPS sigma keys say where they apply on this dataset's fixes: origin
+/// "config, NOT APPLIED: FILE has per-fix sigma columns (...)" for noise.gnss_sigma_enu_m on a
+/// file with sigma columns, "config, applied to all N fixes" / "config, raised M of N fixes"
+/// for the scale and the floor.
+std::vector<ConfigEntry> DescribeCalibrateConfig(const CalibrateConfig& config, const Dataset& dataset);
+/// The keys of `config` that do not apply to `dataset`, one line each, for warnings.
+std::vector<std::string> NotAppliedConfigKeys(const CalibrateConfig& config, const Dataset& dataset);
 
 /// The echo as text, one "  key = value unit  (origin)" line per entry under a title line.
 std::string FormatConfigEcho(const CalibrateConfig& config, const std::vector<ConfigEntry>& entries);

@@ -55,6 +55,15 @@ struct CalibrationResult {
   /// Free-form numbers for the report (e.g. solver iterations, final cost), flat name: value.
   std::map<std::string, double> summary;
   std::vector<std::string> warnings;  ///< e.g. poorly observable parameters
+  /// The modelling assumptions under which the parameters are what their names say, one
+  /// sentence each, accurate for the run's options (e.g. "equal beam tilt errors ...", "LDV
+  /// lever arm held at [0, 0.8, -0.3] m (given, not estimated)").
+  std::vector<std::string> assumptions;
+  /// Parameter name -> what the data determine in its place where that is not the parameter
+  /// itself but a combination equal to it under one of the assumptions (e.g. the smoother's
+  /// pitch_misalignment_deg with equal beam tilts: docs/smoother.md §8.2). Written in
+  /// calibration.json as the parameter's "identified_as".
+  std::map<std::string, std::string> identified_as;
   /// The noise-model values used (smoother): what was given and what was estimated.
   std::vector<NoiseModelValue> noise_model;
   /// Whiteness of each sensor's normalised residuals at the solution (smoother).

@@ -31,6 +31,7 @@
 #include "ldvcal/estimation/calibration_result.h"
 #include "ldvcal/ins/alignment.h"
 #include "ldvcal/ins/nav_state.h"
+#include "ldvcal/ins/stop_detection.h"
 #include "ldvcal/io/dataset.h"
 
 namespace ldvcal {
@@ -73,6 +74,16 @@ struct KalmanOptions {
   double history_interval_s = 1.0;
   /// The static alignment that starts the filter.
   AlignmentOptions alignment;
+  /// Not the paper's method (off by default, so that kf and kf-veldiff stay the paper's A and
+  /// C): after the alignment, a zero-velocity update (ZUPT) at every update interval that lies
+  /// in a stop found in the data (ins/stop_detection.h): z = v_INS (East, North), H = [0 I 0] on
+  /// dV, R = zupt_sigma_mps^2 I (docs/kalman-filter.md §7.1).
+  bool zupt_at_detected_stops = false;
+  /// 1-sigma of the ZUPT (m/s): as alignment.zero_velocity_sigma_mps, how still a vehicle
+  /// stands at a light with the engine running.
+  double zupt_sigma_mps = 0.005;
+  /// The detector's thresholds (used with zupt_at_detected_stops).
+  StopDetectionOptions stop_detection;
 
   bool IsValid(std::string* why) const;
 };
@@ -102,6 +113,9 @@ struct KalmanRun {
   Eigen::Vector3d gyro_bias_b_radps = Eigen::Vector3d::Zero();
   Eigen::Vector3d accel_bias_b_mps2 = Eigen::Vector3d::Zero();
   std::vector<KalmanHistoryRow> history;
+  /// The stops found in the data that got ZUPTs (zupt_at_detected_stops), and the ZUPTs done.
+  std::vector<StopInterval> detected_stops;
+  int zupt_updates = 0;
   /// The alignment the filter started from.
   AlignmentResult alignment;
 };

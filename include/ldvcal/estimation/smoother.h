@@ -13,8 +13,10 @@
 #include <vector>
 
 #include "ldvcal/core/progress.h"
+#include "ldvcal/estimation/beam_tilt_check.h"
 #include "ldvcal/estimation/calibration_result.h"
 #include "ldvcal/ins/nav_state.h"
+#include "ldvcal/ins/stop_detection.h"
 #include "ldvcal/io/dataset.h"
 
 namespace ldvcal {
@@ -73,9 +75,12 @@ struct SmootherOptions {
   /// opposite directions, like a difference of the beam tilts; not estimating paper-sim's
   /// 0.5 deg biases the mean tilt by p^2/(2 tan th_d) = 8e-4 deg. On by default.
   bool estimate_pitch_misalignment = true;
-  /// Estimate each beam's own tilt error (as mean and half difference). The half difference is
-  /// separable from the pitch misalignment only through the vertical velocity in m that jolts
-  /// give; if the drive does not separate them both are reported unobservable.
+  /// Estimate each beam's own tilt error (as mean and half difference h). The beams' directions
+  /// in b depend on the pitch misalignment p and h only through p - h, exactly, however the
+  /// vehicle jolts (m is rigid with b): the pair is then reported unobservable, the drive's
+  /// information on them being the travel direction of beam_tilt_check (docs/smoother.md §8.2).
+  /// Off (the default), h = 0 is assumed and pitch_misalignment_deg is p - h under that name
+  /// (CalibrationResult::identified_as, assumptions); the check warns where h is not 0.
   bool estimate_beam_tilts = false;
   /// Estimate the LDV lever arm (starts from dataset.yaml ldv.lever_arm_b_m).
   bool estimate_lever_arm = false;
@@ -131,9 +136,21 @@ struct SmootherOptions {
   double gnss_markov_max_tau_s = 3600.0;
 
   /// 1-sigma of the zero-velocity (m/s) and zero-rotation-between-nodes (rad) factors while the
-  /// vehicle stands still (dataset.yaml alignment.static_start_s..static_end_s).
+  /// vehicle stands still (dataset.yaml alignment.static_start_s..static_end_s, and the stops
+  /// found in the data with use_detected_stops).
   double zero_velocity_sigma_mps = 1e-3;
   double zero_rotation_sigma_rad = 1e-6;
+  /// Also put the zero-velocity and zero-rotation factors in the stops found in the data
+  /// (ins/stop_detection.h: traffic lights, junctions), not only in dataset.yaml's alignment
+  /// period. A node at rest pins the velocity and, with its neighbour at rest, the attitude
+  /// change, so each stop re-levels the attitude against the accelerometers and lets the gyros
+  /// see the Earth rate again (docs/smoother.md §6.1). On by default: on a drive with six
+  /// traffic-light stops (stress-stops) sigma(heading misalignment) is 9 % smaller, the errors
+  /// stay within it (docs/results.md "Stops found in the data"); on a drive whose only stop is
+  /// the alignment period nothing changes (paper-sim: bit for bit).
+  bool use_detected_stops = true;
+  /// The detector's thresholds (used with use_detected_stops).
+  StopDetectionOptions stop_detection;
 
   SmootherInitialization initialization = SmootherInitialization::kDgpsMechanization;
   /// Two-sample coning and sculling in the preintegration (as the strapdown mechanization).
@@ -181,6 +198,10 @@ struct SmootherOptions {
   double max_observable_sigma_s = 0.005;
   /// Two estimated LDV parameters correlated beyond this are both reported observable = false.
   double max_abs_correlation = 0.999;
+  /// The equal-beam-tilt check on the LDV frequencies (beam_tilt_check.h): where it finds the
+  /// tilts unequal, a warning, and pitch_misalignment_deg (then the beams' bisector pitch, not
+  /// the LDV's) is reported observable = false.
+  BeamTiltCheckOptions beam_tilt_check;
 
   /// True when the options can be used; otherwise says why in *why (if not null).
   bool IsValid(std::string* why) const;
@@ -213,6 +234,11 @@ struct SmootherSummary {
   int gnss_epochs_used = 0;
   int rejected_gnss_epochs = 0;
   int ldv_epochs_used = 0;
+  /// Stops found in the data that carry static factors (SmootherOptions::use_detected_stops),
+  /// and the factors of the last build in the static periods (declared and found).
+  std::vector<StopInterval> detected_stops;
+  int zero_velocity_factors = 0;
+  int zero_rotation_factors = 0;
   std::string solver_report;  ///< Ceres BriefReport of the last solve
   // Runtime split, s.
   double time_preintegration_s = 0.0;

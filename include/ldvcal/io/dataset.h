@@ -8,6 +8,7 @@
 /// The formats, the RTKLIB time mapping and the rejected inputs: docs/file-formats.md.
 
 #include <Eigen/Core>
+#include <cstddef>
 #include <map>
 #include <string>
 #include <string_view>
@@ -26,6 +27,14 @@ struct Dataset {
   std::vector<TruthSample> truth;              ///< empty unless truth.csv exists
   std::map<std::string, double> truth_values;  ///< truth.yaml; empty unless it exists
   std::vector<std::string> warnings;           ///< e.g. unknown dataset.yaml keys
+  /// The GNSS file read (gnss.csv, gnss.txt or the *.pos), as a path; empty if not read from a
+  /// directory. For messages that name the file.
+  std::string gnss_path;
+  /// False where gnss.csv has no sigma columns, so that every fix took dataset.yaml's
+  /// gnss.sigma_enu_m; true where the file gives each fix its own sigma (gnss.csv with the
+  /// columns, gnss.txt, RTKLIB .pos). A configuration's noise.gnss_sigma_enu_m applies only
+  /// where this is false (config/calibrate_config.h).
+  bool gnss_sigma_per_fix = true;
 };
 
 /// How ReadDataset reads a directory: which optional files, and how many files at the same time.
@@ -37,9 +46,10 @@ struct DatasetReadOptions {
   /// need it, and it is the largest file of a simulated drive (about half the reading time of
   /// paper-sim, issue #5). truth.yaml (Dataset::truth_values) is read either way: it is tiny.
   bool read_truth_trajectory = true;
-  /// Most files parsed at the same time, the calling thread included (imu.csv, ldv.csv, the GNSS
-  /// file and truth.csv are each parsed by one thread). Default 2: the 2-core target machine of
-  /// issue #5. 1 (or less): one file after the other on the calling thread, no thread started.
+  /// Most files parsed at the same time, the calling thread included; and a big CSV file (imu.csv,
+  /// ldv.csv, gnss.csv, truth.csv) is itself cut into up to this many pieces parsed at the same
+  /// time (CsvReadOptions::num_threads). Default 2: the 2-core target machine of issue #5. 1 (or
+  /// less): one file after the other on the calling thread, no thread started.
   int num_threads = 2;
 };
 
@@ -69,6 +79,23 @@ const char* ImuAxesName(ImuAxes axes);
 /// exact in floating point. FRD: [[0,1,0],[1,0,0],[0,0,-1]]; FLU: [[0,-1,0],[1,0,0],[0,0,1]].
 Eigen::Matrix3d RfuFromImuAxes(ImuAxes axes);
 
+/// How one CSV file of the dataset is parsed (the Read*Csv / Parse*Csv overloads taking it). A big
+/// text is cut at line ends into pieces parsed on separate threads and joined in file order. The
+/// result never depends on these options, bit for bit, errors included: a bad file throws the
+/// InputError of its first problem in file order, with the message of the one-thread read (a time
+/// not after the last row of the previous piece included). docs/file-formats.md "Reading in pieces".
+struct CsvReadOptions {
+  /// Most threads parsing the file, the calling thread included. 1 (or less): on the calling
+  /// thread only, no thread started.
+  int num_threads = 1;
+  /// Smallest piece, bytes: a text is cut into min(num_threads, size / min_piece_bytes) pieces.
+  /// 4 MiB parses in about 8 ms (imu.csv on one core: 0.12 s CPU for 68 MB), a hundred times
+  /// what starting and joining a thread costs; smaller files gain a few ms at most, less than the
+  /// noise of a shared machine, and would only take a core from the other files read at the same
+  /// time (ReadDataset). Tests set it small to put piece boundaries at every line.
+  std::size_t min_piece_bytes = std::size_t{4} << 20;
+};
+
 // Individual files.
 
 /// dataset.yaml (SPEC §3). Missing keys take the SPEC defaults; unknown keys are appended to
@@ -82,19 +109,20 @@ Eigen::Matrix3d RfuFromImuAxes(ImuAxes axes);
 /// be >= 0 (the correlation times > 0), and gnss.markov_sigma_enu_m may not exceed, axis by axis,
 /// the total gnss.sigma_enu_m (or gnss.sigma_m) where the file gives that too.
 SensorConfig ReadDatasetYaml(const std::string& path, std::vector<std::string>* warnings);
-/// imu.csv; increments are mapped from `axes` to RFU.
-std::vector<ImuSample> ReadImuCsv(const std::string& path, ImuAxes axes);
+/// imu.csv; increments are mapped from `axes` to RFU. Default `options`: on the calling thread.
+std::vector<ImuSample> ReadImuCsv(const std::string& path, ImuAxes axes, const CsvReadOptions& options = {});
 /// ldv.csv in either form: `time_s,f1_hz,f2_hz` (frequencies >= 0) or `time_s,v_mps`.
-LdvSeries ReadLdvCsv(const std::string& path);
+LdvSeries ReadLdvCsv(const std::string& path, const CsvReadOptions& options = {});
 /// gnss.csv; rows without sigma columns take `default_sigma_enu_m` (ENU 1-sigma, m).
-std::vector<GnssSample> ReadGnssCsv(const std::string& path, const Eigen::Vector3d& default_sigma_enu_m);
+std::vector<GnssSample> ReadGnssCsv(const std::string& path, const Eigen::Vector3d& default_sigma_enu_m,
+                                    const CsvReadOptions& options = {});
 /// RTKLIB .pos (lat/lon/height form, GPST, UTC or JST time, calendar or week/time-of-week;
 /// sdn/sde/sdu columns as sigmas). Times become GPS time in seconds since the start of the GPS
 /// week of the first epoch (the GPS time of week while the drive stays in one week); UTC and JST
 /// are converted to GPST with the leap-second table. See docs/file-formats.md.
 std::vector<GnssSample> ReadRtklibPos(const std::string& path);
 /// truth.csv (degrees in the file, radians in memory).
-std::vector<TruthSample> ReadTruthCsv(const std::string& path);
+std::vector<TruthSample> ReadTruthCsv(const std::string& path, const CsvReadOptions& options = {});
 /// truth.yaml: flat `name: value` pairs of finite numbers.
 std::map<std::string, double> ReadTruthYaml(const std::string& path);
 
@@ -104,11 +132,13 @@ std::map<std::string, double> ReadTruthYaml(const std::string& path);
 /// error messages ("SOURCE:LINE: problem"); `text` need not be NUL-terminated and is only read
 /// during the call.
 ///@{
-std::vector<ImuSample> ParseImuCsv(std::string_view text, const std::string& source, ImuAxes axes);
-LdvSeries ParseLdvCsv(std::string_view text, const std::string& source);
+std::vector<ImuSample> ParseImuCsv(std::string_view text, const std::string& source, ImuAxes axes,
+                                   const CsvReadOptions& options = {});
+LdvSeries ParseLdvCsv(std::string_view text, const std::string& source, const CsvReadOptions& options = {});
 std::vector<GnssSample> ParseGnssCsv(std::string_view text, const std::string& source,
-                                     const Eigen::Vector3d& default_sigma_enu_m);
-std::vector<TruthSample> ParseTruthCsv(std::string_view text, const std::string& source);
+                                     const Eigen::Vector3d& default_sigma_enu_m, const CsvReadOptions& options = {});
+std::vector<TruthSample> ParseTruthCsv(std::string_view text, const std::string& source,
+                                       const CsvReadOptions& options = {});
 std::vector<GnssSample> ParseRtklibPos(std::string_view text, const std::string& source);
 SensorConfig ParseDatasetYaml(std::string_view text, const std::string& source, std::vector<std::string>* warnings);
 std::map<std::string, double> ParseTruthYaml(std::string_view text, const std::string& source);

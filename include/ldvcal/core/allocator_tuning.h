@@ -1,0 +1,76 @@
+#pragma once
+// Process-wide allocator settings for programs that run whole-drive solves (the ldvcal CLI and the
+// whole-drive benchmarks). The library never calls these: they are the program's choice, made
+// once at the top of main().
+//
+// Why: a calibration allocates a few hundred MB afresh — the parsed samples, the preintegration,
+// Ceres' Jacobian and normal equations for every solve (~40 MB each on the 80-min paper-sim
+// drive) — and every first touch of a 4 KiB page is a page fault plus the kernel's zero fill. On
+// the 2-core development VM (Firecracker) those faults were a fifth to a quarter of the CPU time
+// of `ldvcal calibrate` (perf, docs/results.md "Speed, session 5"). Two remedies, both glibc's own:
+//  - keep freed blocks in the heap instead of unmapping them (mallopt), so that the next solve
+//    reuses pages already faulted in;
+//  - transparent huge pages for the heap (the tunable glibc.malloc.hugetlb=1: madvise
+//    MADV_HUGEPAGE on what malloc takes from the kernel), one fault per 2 MiB instead of 512.
+// The tunable is read only when a process starts, so the program re-executes itself once with it
+// set (UseTransparentHugePages). LDVCAL_HUGEPAGES=0 in the environment leaves it off.
+
+#if defined(__linux__) && defined(__GLIBC__)
+#include <malloc.h>
+#include <unistd.h>
+
+#include <climits>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#endif
+
+namespace ldvcal {
+
+/// Blocks up to this size come from the heap, not a mapping of their own: glibc's largest
+/// allowed mmap threshold on 64-bit systems (DEFAULT_MMAP_THRESHOLD_MAX, mallopt(3)).
+inline constexpr int kMmapThreshold_bytes = 32 * 1024 * 1024;
+/// Freed memory at the top of the heap is returned to the kernel only above this much: a solve
+/// frees and re-allocates its buffers, and returning them would bring the page faults back.
+inline constexpr int kTrimThreshold_bytes = 1024 * 1024 * 1024;
+
+/// Applies the two settings above where the C library is glibc; elsewhere does nothing.
+inline void TuneAllocatorForLargeBatches() {
+#if defined(__linux__) && defined(__GLIBC__)
+  mallopt(M_MMAP_THRESHOLD, kMmapThreshold_bytes);
+  mallopt(M_TRIM_THRESHOLD, kTrimThreshold_bytes);
+#endif
+}
+
+/// Re-executes the program (argv as given) with glibc.malloc.hugetlb=1 added to GLIBC_TUNABLES,
+/// unless it is already there (so at most once), LDVCAL_HUGEPAGES=0 is set, or this is not
+/// Linux with glibc. Returns only if it did not re-execute (or exec failed): the program then
+/// runs on as it is. Call it first in main(), before any thread or file is opened.
+inline void UseTransparentHugePages(char** argv) {
+#if defined(__linux__) && defined(__GLIBC__)
+  const char* opt_out = std::getenv("LDVCAL_HUGEPAGES");
+  if (opt_out != nullptr && std::strcmp(opt_out, "0") == 0) return;
+  constexpr const char* kTunable = "glibc.malloc.hugetlb";
+  const char* tunables = std::getenv("GLIBC_TUNABLES");
+  if (tunables != nullptr && std::strstr(tunables, kTunable) != nullptr) return;
+  char self[PATH_MAX];
+  const ssize_t length = ::readlink("/proc/self/exe", self, sizeof(self) - 1);
+  if (length <= 0) return;
+  self[length] = '\0';
+  std::string value = std::string(kTunable) + "=1";
+  if (tunables != nullptr && *tunables != '\0') value = std::string(tunables) + ":" + value;
+  if (::setenv("GLIBC_TUNABLES", value.c_str(), 1) != 0) return;
+  ::execv(self, argv);
+  // exec failed (e.g. the binary was replaced meanwhile): carry on without huge pages, and do
+  // not hand the setting to child processes either.
+  if (tunables != nullptr) {
+    ::setenv("GLIBC_TUNABLES", tunables, 1);
+  } else {
+    ::unsetenv("GLIBC_TUNABLES");
+  }
+#else
+  (void)argv;
+#endif
+}
+
+}  // namespace ldvcal

@@ -1,0 +1,376 @@
+#include "ldvcal/evaluation/validation.h"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <map>
+
+#include "ldvcal/core/error.h"
+#include "ldvcal/core/units.h"
+#include "ldvcal/geodesy/coordinates.h"
+
+namespace ldvcal::evaluation {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+/// Midpoints over a quarter turn for HorizontalRadius: the integrand is smooth and periodic, so
+/// the midpoint rule converges geometrically; 64 points are exact to ~1e-12 for axis ratios
+/// up to 1e3.
+constexpr int kRadiusAngles = 64;
+constexpr int kRadiusBisections = 60;
+
+using Track = std::vector<Eigen::Vector2d>;  // error_en_m per row
+
+// How one calibration.json name changes the LdvCalibration the dead reckoning applies: adds
+// `delta` (in the name's unit). Empty function: the name is not applied to this drive.
+using Perturbation = std::function<void(double delta, LdvCalibration*)>;
+
+Perturbation PerturbationOf(const std::string& name, const CalibrationResult& calibration, bool lever_arm_applied) {
+  const bool per_beam = calibration.Find("tilt_error_beam1_deg") && calibration.Find("tilt_error_beam2_deg");
+  if (name == "heading_misalignment_deg") return [](double d, LdvCalibration* c) { c->heading_misalignment_rad += d * kDegToRad; };
+  if (name == "pitch_misalignment_deg") return [](double d, LdvCalibration* c) { c->pitch_misalignment_rad += d * kDegToRad; };
+  if (name == "roll_misalignment_deg") return [](double d, LdvCalibration* c) { c->roll_misalignment_rad += d * kDegToRad; };
+  if (per_beam && name == "tilt_error_beam1_deg") return [](double d, LdvCalibration* c) { c->tilt_error_beam1_rad += d * kDegToRad; };
+  if (per_beam && name == "tilt_error_beam2_deg") return [](double d, LdvCalibration* c) { c->tilt_error_beam2_rad += d * kDegToRad; };
+  if (!per_beam && name == "tilt_error_deg") {
+    // ReadCalibrationJson applies the mean tilt error to both beams.
+    return [](double d, LdvCalibration* c) {
+      c->tilt_error_beam1_rad += d * kDegToRad;
+      c->tilt_error_beam2_rad += d * kDegToRad;
+    };
+  }
+  if (name == "ldv_time_offset_s") return [](double d, LdvCalibration* c) { c->time_offset_s += d; };
+  if (lever_arm_applied) {
+    for (int axis = 0; axis < 3; ++axis) {
+      if (name == std::string("ldv_lever_arm_") + "xyz"[axis] + "_m") {
+        return [axis](double d, LdvCalibration* c) { c->lever_arm_b_m[axis] += d; };
+      }
+    }
+  }
+  return {};
+}
+
+double Get(const std::map<std::string, double>& values, const std::string& key, double fallback) {
+  const auto it = values.find(key);
+  return it == values.end() ? fallback : it->second;
+}
+
+// The true calibration of a simulated drive (truth.yaml names), lever arm as applied.
+bool TrueCalibration(const Dataset& dataset, const LdvCalibration& applied, bool lever_arm_applied,
+                     LdvCalibration* truth) {
+  const std::map<std::string, double>& t = dataset.truth_values;
+  if (t.find("heading_misalignment_deg") == t.end()) return false;
+  *truth = applied;
+  truth->heading_misalignment_rad = Get(t, "heading_misalignment_deg", 0.0) * kDegToRad;
+  truth->pitch_misalignment_rad = Get(t, "pitch_misalignment_deg", 0.0) * kDegToRad;
+  truth->roll_misalignment_rad = Get(t, "roll_misalignment_deg", 0.0) * kDegToRad;
+  const double mean_tilt_deg = Get(t, "tilt_error_deg", 0.0);
+  truth->tilt_error_beam1_rad = Get(t, "tilt_error_beam1_deg", mean_tilt_deg) * kDegToRad;
+  truth->tilt_error_beam2_rad = Get(t, "tilt_error_beam2_deg", mean_tilt_deg) * kDegToRad;
+  truth->time_offset_s = Get(t, "ldv_time_offset_s", 0.0);
+  if (lever_arm_applied) {
+    for (int axis = 0; axis < 3; ++axis) {
+      truth->lever_arm_b_m[axis] = Get(t, std::string("ldv_lever_arm_") + "xyz"[axis] + "_m", applied.lever_arm_b_m[axis]);
+    }
+  }
+  return true;
+}
+
+HorizontalPrediction Predict(const Eigen::Matrix2d& covariance) {
+  HorizontalPrediction p;
+  p.covariance_en_m2 = 0.5 * (covariance + covariance.transpose());
+  p.sigma_h_m = std::sqrt(std::max(0.0, p.covariance_en_m2.trace()));
+  p.r95_m = HorizontalRadius(p.covariance_en_m2, 0.95);
+  return p;
+}
+
+double Nees(const Eigen::Vector2d& e, const Eigen::Matrix2d& P) {
+  const Eigen::LDLT<Eigen::Matrix2d> ldlt(P);
+  if (!P.allFinite() || ldlt.info() != Eigen::Success || !(ldlt.vectorD().array() > 0.0).all()) return kNaN;
+  return e.dot(ldlt.solve(e));
+}
+
+// Index of the DGPS sample at time t (the error rows are at DGPS epochs), or the nearest.
+std::size_t GnssIndexAt(const std::vector<GnssSample>& gnss, double t) {
+  const auto it = std::lower_bound(gnss.begin(), gnss.end(), t,
+                                   [](const GnssSample& g, double time) { return g.time_s < time; });
+  if (it == gnss.end()) return gnss.size() - 1;
+  if (it != gnss.begin() && std::abs(std::prev(it)->time_s - t) < std::abs(it->time_s - t)) {
+    return static_cast<std::size_t>(std::prev(it) - gnss.begin());
+  }
+  return static_cast<std::size_t>(it - gnss.begin());
+}
+
+double MedianLdvInterval_s(const std::vector<LdvSample>& ldv) {
+  if (ldv.size() < 2) return 0.0;
+  std::vector<double> dt;
+  dt.reserve(ldv.size() - 1);
+  for (std::size_t k = 1; k < ldv.size(); ++k) dt.push_back(ldv[k].time_s - ldv[k - 1].time_s);
+  std::nth_element(dt.begin(), dt.begin() + static_cast<std::ptrdiff_t>(dt.size() / 2), dt.end());
+  return dt[dt.size() / 2];
+}
+
+}  // namespace
+
+bool ValidationOptions::IsValid(std::string* why) const {
+  std::string w;
+  if (!dead_reckoning.IsValid(&w)) w = "dead_reckoning: " + w;
+  else if (!(step_sigmas > 0.0) || !std::isfinite(step_sigmas)) w = "step_sigmas must be > 0";
+  if (w.empty()) return true;
+  if (why != nullptr) *why = w;
+  return false;
+}
+
+double HorizontalRadius(const Eigen::Matrix2d& covariance_en_m2, double probability) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(0.5 * (covariance_en_m2 + covariance_en_m2.transpose()));
+  const double l1 = std::max(0.0, eig.eigenvalues()(0));
+  const double l2 = std::max(0.0, eig.eigenvalues()(1));
+  if (!(l1 + l2 > 0.0) || !(probability > 0.0 && probability < 1.0)) return 0.0;
+  auto cdf = [&](double r) {
+    double sum = 0.0;
+    for (int j = 0; j < kRadiusAngles; ++j) {
+      const double theta = (j + 0.5) * (0.5 * kPi / kRadiusAngles);
+      const double g = l1 * std::cos(theta) * std::cos(theta) + l2 * std::sin(theta) * std::sin(theta);
+      sum += g > 0.0 ? 1.0 - std::exp(-r * r / (2.0 * g)) : 1.0;
+    }
+    return sum / kRadiusAngles;
+  };
+  // cdf(3 sqrt(l1 + l2)) >= 1 - exp(-4.5) = 0.989; widen for probabilities beyond it.
+  double lo = 0.0, hi = 3.0 * std::sqrt(l1 + l2);
+  while (cdf(hi) < probability) hi *= 2.0;
+  for (int i = 0; i < kRadiusBisections; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (cdf(mid) < probability ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+ValidationResult Validate(const Dataset& dataset, const CalibrationResult& calibration,
+                          const ValidationOptions& options, ProgressCallback progress) {
+  std::string why;
+  if (!options.IsValid(&why)) throw InputError("validate options: " + why);
+  if (calibration.covariance.size() > 0 &&
+      (calibration.covariance.rows() != static_cast<int>(calibration.covariance_names.size()) ||
+       calibration.covariance.cols() != calibration.covariance.rows())) {
+    throw InputError("validate: the calibration's covariance does not match its names");
+  }
+  ValidationResult result;
+
+  // What `ldvcal deadreckon` applies; the alignment is this drive's own (no known gyro bias).
+  DeadReckoningOptions dr = options.dead_reckoning;
+  dr.alignment.known_gyro_bias_b_radps.reset();
+  LdvCalibration applied = calibration.calibration;
+  const bool lever_arm_applied = calibration.Find("ldv_lever_arm_x_m") != nullptr;
+  if (lever_arm_applied) {
+    dr.lever_arm_source = LeverArmSource::kCalibration;
+  } else {
+    dr.lever_arm_source = LeverArmSource::kDataset;
+    applied.lever_arm_b_m = dataset.config.ldv.lever_arm_b_m;
+  }
+  result.applied = applied;
+
+  // The parameters to propagate: those of the covariance (or, without one, the sigmas) that
+  // this drive's dead reckoning applies.
+  struct Propagated {
+    std::string name;
+    Perturbation perturb;
+    int index = -1;  // in calibration.covariance_names; -1: sigma only
+    double sigma = 0.0;
+  };
+  std::vector<Propagated> propagated;
+  const bool have_covariance = calibration.covariance.size() > 0;
+  std::vector<std::string> names = calibration.covariance_names;
+  if (!have_covariance) {
+    names.clear();
+    for (const CalibrationParameter& p : calibration.parameters) names.push_back(p.name);
+  }
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    Perturbation perturb = PerturbationOf(names[i], calibration, lever_arm_applied);
+    double sigma = kNaN;
+    if (have_covariance) {
+      sigma = std::sqrt(calibration.covariance(static_cast<int>(i), static_cast<int>(i)));
+    } else if (const CalibrationParameter* p = calibration.Find(names[i])) {
+      sigma = p->sigma;
+    }
+    if (!perturb || !std::isfinite(sigma) || !(sigma > 0.0)) {
+      result.ignored_parameters.push_back(names[i]);
+      continue;
+    }
+    propagated.push_back({names[i], std::move(perturb), have_covariance ? static_cast<int>(i) : -1, sigma});
+  }
+  const int k = static_cast<int>(propagated.size());
+  Eigen::MatrixXd P_c = Eigen::MatrixXd::Zero(k, k);
+  for (int a = 0; a < k; ++a) {
+    for (int b = 0; b < k; ++b) {
+      P_c(a, b) = have_covariance ? calibration.covariance(propagated[a].index, propagated[b].index)
+                                  : (a == b ? propagated[a].sigma * propagated[a].sigma : 0.0);
+    }
+  }
+
+  LdvCalibration truth;
+  result.has_truth = TrueCalibration(dataset, applied, lever_arm_applied, &truth);
+  const ImuConfig& imu_config = dataset.config.imu;
+  const double imu_sigmas[6] = {imu_config.gyro_bias_radps, imu_config.gyro_bias_radps, imu_config.gyro_bias_radps,
+                                imu_config.accel_bias_mps2, imu_config.accel_bias_mps2, imu_config.accel_bias_mps2};
+  int imu_axes = 0;
+  if (options.include_sensor_errors) {
+    for (double s : imu_sigmas) imu_axes += s > 0.0 ? 1 : 0;
+  }
+  const int total_runs = 1 + 2 * k + 2 * imu_axes + (result.has_truth ? 1 : 0);
+  int runs_done = 0;
+  auto run = [&](const Dataset& data, const LdvCalibration& c) {
+    DeadReckoningResult r = DeadReckon(data, c, dr);
+    ++runs_done;
+    if (progress) progress(static_cast<double>(runs_done) / total_runs);
+    return r;
+  };
+  auto track_of = [](const DeadReckoningResult& r) {
+    Track t;
+    for (const DeadReckoningErrorRow& row : r.errors) t.push_back(row.error_en_m);
+    return t;
+  };
+
+  result.dead_reckoning = run(dataset, applied);
+  const std::vector<DeadReckoningErrorRow>& rows = result.dead_reckoning.errors;
+  // A perturbed run ends on the same DGPS epochs, but a shifted LDV time can drop or add the
+  // last one: the rows compared are the common prefix.
+  std::size_t n = rows.size();
+  std::vector<std::vector<Eigen::Vector2d>> J_cal(static_cast<std::size_t>(k));  // per parameter, per row (m/unit)
+  for (int a = 0; a < k; ++a) {
+    const double h = options.step_sigmas * propagated[a].sigma;
+    LdvCalibration plus = applied, minus = applied;
+    propagated[a].perturb(h, &plus);
+    propagated[a].perturb(-h, &minus);
+    const Track tp = track_of(run(dataset, plus));
+    const Track tm = track_of(run(dataset, minus));
+    n = std::min({n, tp.size(), tm.size()});
+    for (std::size_t r = 0; r < n; ++r) J_cal[a].push_back((tp[r] - tm[r]) / (2.0 * h));
+  }
+  std::vector<Eigen::Matrix2d> P_imu(rows.size(), Eigen::Matrix2d::Zero());
+  if (imu_axes > 0) {
+    Dataset perturbed = dataset;
+    for (int axis = 0; axis < 6; ++axis) {
+      const double sigma = imu_sigmas[axis];
+      if (!(sigma > 0.0)) continue;
+      const double h = options.step_sigmas * sigma;
+      Track tracks[2];
+      for (int side = 0; side < 2; ++side) {
+        const double bias = side == 0 ? h : -h;
+        perturbed.imu = dataset.imu;
+        for (std::size_t s = 0; s < perturbed.imu.size(); ++s) {
+          // Each increment integrates the bias over its own interval; the first one is one
+          // nominal period long (SPEC §3).
+          const double dt = s > 0 ? dataset.imu[s].time_s - dataset.imu[s - 1].time_s
+                                  : (dataset.imu.size() > 1 ? dataset.imu[1].time_s - dataset.imu[0].time_s : 0.0);
+          if (axis < 3) perturbed.imu[s].dtheta_b_rad[axis] += bias * dt;
+          else perturbed.imu[s].dvel_b_mps[axis - 3] += bias * dt;
+        }
+        tracks[side] = track_of(run(perturbed, applied));
+      }
+      n = std::min({n, tracks[0].size(), tracks[1].size()});
+      for (std::size_t r = 0; r < n; ++r) {
+        const Eigen::Vector2d J = (tracks[0][r] - tracks[1][r]) / (2.0 * h);
+        P_imu[r] += J * (sigma * sigma) * J.transpose();
+      }
+    }
+  }
+  Track truth_track;
+  if (result.has_truth) {
+    truth_track = track_of(run(dataset, truth));
+    n = std::min(n, truth_track.size());
+  }
+  result.dead_reckoning_runs = runs_done;
+
+  // Angle random walk and LDV noise along the dead-reckoned track (file comment).
+  const double arw = options.include_sensor_errors ? imu_config.gyro_arw_radpsqrts : 0.0;
+  // The alignment's heading variance less the turn-on bias's part (eps / (Omega cos L), already
+  // in P_imu): what the sensor noise leaves, however far the fine alignment converged.
+  const AlignmentResult& alignment = result.dead_reckoning.alignment;
+  const double sigma_psi0_sq =
+      options.include_sensor_errors
+          ? std::max(0.0, alignment.heading_sigma_rad * alignment.heading_sigma_rad -
+                              alignment.heading_limit_rad * alignment.heading_limit_rad)
+          : 0.0;
+  const double ldv_noise_density =
+      options.include_sensor_errors
+          ? dataset.config.ldv.velocity_noise_mps * dataset.config.ldv.velocity_noise_mps * MedianLdvInterval_s(dataset.ldv.samples)
+          : 0.0;
+  const geodesy::LocalEnu enu(result.dead_reckoning.alignment.state.position);
+  Eigen::Matrix2d R90;
+  R90 << 0.0, -1.0, 1.0, 0.0;
+  double M0 = 0.0;
+  Eigen::Vector2d M1 = Eigen::Vector2d::Zero(), d_prev = Eigen::Vector2d::Zero();
+  Eigen::Matrix2d M2 = Eigen::Matrix2d::Zero(), U = Eigen::Matrix2d::Zero(), uu_prev = Eigen::Matrix2d::Zero();
+  double t_prev = result.dead_reckoning.summary.start_time_s;
+
+  result.rows.resize(n);
+  int within = 0;
+  for (std::size_t r = 0; r < n; ++r) {
+    ValidationRow& row = result.rows[r];
+    row.time_s = rows[r].time_s;
+    row.distance_m = rows[r].distance_m;
+    row.error_en_m = rows[r].error_en_m;
+    row.horizontal_error_m = rows[r].horizontal_error_m;
+
+    Eigen::Matrix2d P_cal = Eigen::Matrix2d::Zero();
+    if (k > 0) {
+      Eigen::MatrixXd J(2, k);
+      for (int a = 0; a < k; ++a) J.col(a) = J_cal[a][r];
+      P_cal = J * P_c * J.transpose();
+    }
+    // Trapezoidal moments of the displacement and of the direction of travel.
+    const NavState& s = result.dead_reckoning.trajectory[r];
+    const Eigen::Vector2d d = enu.Forward(s.position).head<2>();
+    const Eigen::Vector2d v = s.v_n_mps.head<2>();
+    const Eigen::Matrix2d uu = v.norm() >= dr.standstill_speed_mps ? Eigen::Matrix2d(v * v.transpose() / v.squaredNorm())
+                                                                   : Eigen::Matrix2d::Zero();
+    const double ds = row.time_s - t_prev;
+    M0 += ds;
+    M1 += 0.5 * ds * (d + d_prev);
+    M2 += 0.5 * ds * (d * d.transpose() + d_prev * d_prev.transpose());
+    U += 0.5 * ds * (uu + uu_prev);
+    d_prev = d;
+    uu_prev = uu;
+    t_prev = row.time_s;
+    const Eigen::Matrix2d turned = sigma_psi0_sq * d * d.transpose() +
+                                   arw * arw * (M0 * d * d.transpose() - d * M1.transpose() - M1 * d.transpose() + M2);
+    const Eigen::Matrix2d P_sensors = P_imu[r] + R90 * turned * R90.transpose() + ldv_noise_density * U;
+    const Eigen::Vector3d& gnss_sigma = dataset.gnss[GnssIndexAt(dataset.gnss, row.time_s)].sigma_enu_m;
+    const Eigen::Matrix2d P_dgps = gnss_sigma.head<2>().cwiseAbs2().asDiagonal();
+
+    row.calibration = Predict(P_cal);
+    row.total = Predict(P_cal + P_sensors + P_dgps);
+    row.sigma_h_sensors_m = std::sqrt(std::max(0.0, P_sensors.trace()));
+    row.sigma_h_dgps_m = std::sqrt(P_dgps.trace());
+    if (result.has_truth) row.calibration_error_en_m = rows[r].error_en_m - truth_track[r];
+    if (row.horizontal_error_m <= row.total.r95_m) ++within;
+  }
+  result.within_r95 = n > 0 ? static_cast<double>(within) / static_cast<double>(n) : kNaN;
+
+  for (int a = 0; a < k; ++a) {
+    PropagatedParameter p;
+    p.name = propagated[a].name;
+    p.sigma = propagated[a].sigma;
+    if (n > 0) p.final_sensitivity_en_m = J_cal[a][n - 1] * propagated[a].sigma;
+    result.parameters.push_back(p);
+  }
+  ValidationComparison& c = result.final_epoch;
+  c.calibration_error_m = c.calibration_normalized_error = c.calibration_nees = kNaN;
+  if (n == 0) throw InputError("validate: the dead reckoning compared no DGPS epoch");
+  const ValidationRow& last = result.rows.back();
+  c.time_s = last.time_s;
+  c.horizontal_error_m = last.horizontal_error_m;
+  c.normalized_error = last.horizontal_error_m / last.total.sigma_h_m;
+  c.nees = Nees(last.error_en_m, last.total.covariance_en_m2);
+  if (result.has_truth) {
+    c.calibration_error_m = last.calibration_error_en_m.norm();
+    c.calibration_normalized_error = c.calibration_error_m / last.calibration.sigma_h_m;
+    c.calibration_nees = Nees(last.calibration_error_en_m, last.calibration.covariance_en_m2);
+  }
+  return result;
+}
+
+}  // namespace ldvcal::evaluation
