@@ -591,9 +591,15 @@ void SolveWithGnssModel(const SensorTimes& times, Context* c, PassState* s, Para
     }
   }
   if (!settled && o.max_iterations > 0) {
-    char buf[200];
+    // Seen on stress-bias-instability (a strong IMU bias wander, undeclared): the fit chases what
+    // the trajectory leaves of the IMU's error (tau 731 s after 4 rounds) and the pitch came out
+    // 46 sigma off with white-looking residuals. Unsettled rounds are the symptom to report.
+    char buf[400];
     std::snprintf(buf, sizeof(buf),
-                  "smoother: the DGPS Gauss-Markov sigma and tau had not settled after %d rounds (last fit: tau %.1f s)",
+                  "smoother: the DGPS Gauss-Markov sigma and tau had not settled after %d rounds (last fit: tau %.1f s): "
+                  "the DGPS error model may be fitting an error that is not the DGPS's (an undeclared IMU bias "
+                  "instability?), and the sigmas of this run may be optimistic; declare the IMU's bias instability "
+                  "(dataset.yaml or noise.* in --config) or the DGPS process (gnss.markov_*)",
                   run->summary.gnss_model_rounds, fit.tau_s);
     run->result.warnings.push_back(buf);
   }
