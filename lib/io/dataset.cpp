@@ -13,12 +13,12 @@
 #include <numeric>
 #include <string>
 #include <system_error>
-#include <thread>
 #include <utility>
 #include <vector>
 
 #include "ldvcal/core/error.h"
 #include "ldvcal/io/peer_formats.h"
+#include "csv_table.h"
 #include "text_io.h"
 
 namespace ldvcal {
@@ -96,7 +96,7 @@ struct FileRead {
 };
 
 // Runs the reads, at most `num_threads` at a time (the calling thread is one of them), and returns
-// when all are done. No exception leaves a thread: each is stored in its FileRead, for the caller
+// when all are done (io_internal::RunTasks). No exception leaves a thread: each is stored in its FileRead, for the caller
 // to rethrow in the order of `reads`. A read is skipped once one earlier in `reads` has failed:
 // its outcome cannot change which error is thrown (the earliest), so with one thread this is the
 // sequential reader exactly (reads in order, stopping at the first error).
@@ -118,34 +118,20 @@ void RunReads(std::vector<FileRead>* reads, int num_threads) {
     }
     std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return bytes[a] > bytes[b]; });
   }
-  std::atomic<std::size_t> next{0};
   std::atomic<std::size_t> first_failed{n};
-  const auto worker = [&]() noexcept {
-    for (std::size_t k = next.fetch_add(1); k < n; k = next.fetch_add(1)) {
-      const std::size_t i = order[k];
-      if (i > first_failed.load()) continue;
-      FileRead& file = (*reads)[i];
-      try {
-        file.read();
-      } catch (...) {
-        file.error = std::current_exception();
-        std::size_t seen = first_failed.load();
-        while (i < seen && !first_failed.compare_exchange_weak(seen, i)) {
-        }
-      }
-    }
-  };
-  std::vector<std::thread> helpers;
-  helpers.reserve(threads - 1);
-  for (std::size_t t = 1; t < threads; ++t) {
+  const std::vector<std::exception_ptr> errors = io_internal::RunTasks(n, static_cast<int>(threads), [&](std::size_t k) {
+    const std::size_t i = order[k];
+    if (i > first_failed.load()) return;
     try {
-      helpers.emplace_back(worker);
-    } catch (...) {  // no thread to be had (std::system_error): the threads we have do its share
-      break;
+      (*reads)[i].read();
+    } catch (...) {
+      std::size_t seen = first_failed.load();
+      while (i < seen && !first_failed.compare_exchange_weak(seen, i)) {
+      }
+      throw;  // stored by RunTasks as errors[k]
     }
-  }
-  worker();
-  for (std::thread& helper : helpers) helper.join();
+  });
+  for (std::size_t k = 0; k < n; ++k) (*reads)[order[k]].error = errors[k];
 }
 
 void RethrowIfFailed(const FileRead& file) {
