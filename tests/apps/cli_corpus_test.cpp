@@ -13,7 +13,6 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <algorithm>
 #include <cstdlib>
@@ -22,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "apps/cli_run.h"
 #include "io/io_test_util.h"
 
 namespace ldvcal {
@@ -51,37 +51,8 @@ constexpr const char* kTinyScenario =
     "misalignment: {heading_deg: 1.0}\n"
     "ldv: {tilt_error_beam1_deg: 1.0, tilt_error_beam2_deg: 1.0}\n";
 
-struct Result {
-  int status = -1;
-  std::string out, err;
-  std::vector<std::string> ErrLines() const {
-    std::vector<std::string> lines;
-    std::size_t start = 0;
-    while (start < err.size()) {
-      const std::size_t end = err.find('\n', start);
-      lines.push_back(err.substr(start, end == std::string::npos ? std::string::npos : end - start));
-      if (end == std::string::npos) break;
-      start = end + 1;
-    }
-    return lines;
-  }
-};
-
-// Runs the ldvcal binary with `args` (paths without spaces), capturing stdout and stderr.
-Result RunCli(const ScratchDir& scratch, const std::string& args) {
-  static int counter = 0;
-  const std::string out = scratch.File("stdout_" + std::to_string(counter));
-  const std::string err = scratch.File("stderr_" + std::to_string(counter++));
-  const std::string command = std::string(LDVCAL_CLI) + " " + args + " >" + out + " 2>" + err;
-  const int raw = std::system(command.c_str());
-  Result r;
-  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  r.out = Slurp(out);
-  r.err = Slurp(err);
-  fs::remove(out);
-  fs::remove(err);
-  return r;
-}
+using Result = test::CliResult;
+using test::RunCli;
 
 // Entries of a directory (empty if it does not exist), sorted, for messages.
 std::vector<std::string> Entries(const fs::path& dir) {

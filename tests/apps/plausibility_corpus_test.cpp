@@ -8,7 +8,6 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -17,6 +16,7 @@
 #include <vector>
 
 #include "inspection/plausibility_corpus.h"
+#include "apps/cli_run.h"
 #include "io/io_test_util.h"
 #include "ldvcal/io/dataset.h"
 #include "ldvcal/sim/scenario.h"
@@ -32,35 +32,8 @@ using test::Spit;
 using ::testing::HasSubstr;
 using ::testing::StartsWith;
 
-struct Result {
-  int status = -1;
-  std::string out, err;
-  std::vector<std::string> ErrLines() const {
-    std::vector<std::string> lines;
-    size_t start = 0;
-    while (start < err.size()) {
-      const size_t end = err.find('\n', start);
-      lines.push_back(err.substr(start, end == std::string::npos ? std::string::npos : end - start));
-      if (end == std::string::npos) break;
-      start = end + 1;
-    }
-    return lines;
-  }
-};
-
-Result RunCli(const ScratchDir& scratch, const std::string& args) {
-  static int counter = 0;
-  const std::string out = scratch.File("stdout_" + std::to_string(counter));
-  const std::string err = scratch.File("stderr_" + std::to_string(counter++));
-  const int raw = std::system((std::string(LDVCAL_CLI) + " " + args + " >" + out + " 2>" + err).c_str());
-  Result r;
-  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  r.out = Slurp(out);
-  r.err = Slurp(err);
-  fs::remove(out);
-  fs::remove(err);
-  return r;
-}
+using Result = test::CliResult;
+using test::RunCli;
 
 const Dataset& ShortDrive() {
   static const Dataset dataset =
