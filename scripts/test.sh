@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs the dependencies, builds everything, runs the whole test suite with CTest, installs
 # the library and builds and runs examples/ against the installed package only; then runs the
-# whole suite again under AddressSanitizer + UndefinedBehaviorSanitizer (scripts/test-sanitize.sh)
+# suite again (but for its seed sweeps, which the Release run above covers) under
+# AddressSanitizer + UndefinedBehaviorSanitizer (scripts/test-sanitize.sh)
 # and every libFuzzer target for LDVCAL_FUZZ_SECONDS (default 30, two at a time, to keep CI
 # under 30 minutes on 2 cores) seconds (scripts/fuzz.sh).
 # A failing build, test, sanitizer report or fuzzer finding makes this script fail; nothing here
