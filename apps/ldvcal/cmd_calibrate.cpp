@@ -19,6 +19,7 @@
 #include "ldvcal/core/error.h"
 #include "ldvcal/core/units.h"
 #include "ldvcal/estimation/fixed_point_calibrator.h"
+#include "ldvcal/estimation/joint_smoother.h"
 #include "ldvcal/estimation/kalman_calibrator.h"
 #include "ldvcal/estimation/smoother.h"
 #include "ldvcal/inspection/inspect.h"
@@ -34,7 +35,7 @@ namespace ldvcal::cli {
 namespace {
 
 struct CalibrateOptions {
-  std::string directory;
+  std::vector<std::string> directories;  // more than one: a joint calibration (smoother)
   std::string method;
   std::string out;
   std::string history;  // empty: <stem>_history.csv beside --out (Kalman filters only)
@@ -119,24 +120,43 @@ void PrintResult(const CalibrationResult& result) {
 }
 
 std::string CommandLine(const CalibrateOptions& o) {
-  std::string line = "ldvcal calibrate " + o.directory + " --method " + o.method + " --out " + o.out;
+  std::string line = "ldvcal calibrate";
+  for (const std::string& d : o.directories) line += " " + d;
+  line += " --method " + o.method + " --out " + o.out;
   if (!o.config.empty()) line += " --config " + o.config;
   if (!o.report.empty()) line += " --report " + o.report;
   return line;
 }
 
-int RunCalibrate(const CalibrateOptions& options) {
-  const bool kalman = options.method == "kf" || options.method == "kf-veldiff";
-  if (!kalman && !options.history.empty()) {
-    throw InputError("--history: method " + options.method + " has no time history");
+// --report DIR: the calibration report of *inputs (its dataset, label and method-specific series
+// set by the caller) with the run's command line, result and configuration echo.
+void WriteReport(const CalibrateOptions& options, const CalibrateConfig& config, const CalibrationResult& result,
+                 const std::string& echo, report::CalibrationReportInputs* inputs) {
+  inputs->command_line = CommandLine(options);
+  inputs->result = result;
+  inputs->configuration_text = echo;
+  report::ReportOptions report_options;
+  report_options.filter = config.kalman;  // for the convergence curves of a smoother or fixed-point run
+  ProgressBar bar("report", options.quiet);
+  const report::ReportOutcome outcome = report::WriteCalibrationReport(options.report, *inputs, report_options, bar.Callback());
+  bar.Finish();
+  if (!outcome.figure_error.empty()) {
+    throw InputError::In(options.report, "figures not drawn: " + outcome.figure_error +
+                                             " (report.md, the figure data and the .gp scripts are written)");
   }
-  const CalibrateConfig config = options.config.empty() ? CalibrateConfig{} : ReadCalibrateConfig(options.config);
+  if (!options.quiet) std::printf("wrote the report %s\n", outcome.report_path.c_str());
+}
+
+// One dataset as calibrate uses it: read, checked (inspect), the configuration's overrides
+// applied; its data and configuration warnings into *warnings, the configuration echo returned.
+Dataset PrepareDataset(const std::string& directory, const CalibrateOptions& options, const CalibrateConfig& config,
+                       std::vector<std::string>* warnings, std::string* echo) {
   // truth.csv, the simulated true trajectory, is used only by the report (the true speed in the
   // LDV speed figure); no estimator reads it, and it is the largest file of a simulated drive
   // (about half the reading time of paper-sim, issue #5). truth.yaml is read either way.
   DatasetReadOptions read_options;
   read_options.read_truth_trajectory = !options.report.empty();
-  Dataset dataset = ReadDataset(options.directory, read_options);
+  Dataset dataset = ReadDataset(directory, read_options);
   for (const std::string& w : dataset.warnings) {
     if (!options.quiet) std::fprintf(stderr, "ldvcal calibrate: warning: %s\n", w.c_str());
   }
@@ -144,26 +164,128 @@ int RunCalibrate(const CalibrateOptions& options) {
   // with its one line before anything is written; warnings go to stderr (always, as the
   // poor-observability ones, once the calibration has succeeded: a failure is one line) and into
   // calibration.json's warnings and the report.
-  std::vector<std::string> inspection_warnings;
   if (!options.no_inspect) {
     InspectionOptions inspection_options;
-    inspection_options.files = FilesOf(options.directory);
+    inspection_options.files = FilesOf(directory);
     const InspectionReport inspection = InspectDataset(dataset, inspection_options);
     const std::vector<const CheckResult*> errors = inspection.WithStatus(CheckStatus::kError);
     if (!errors.empty()) {
       std::string more;
-      if (errors.size() > 1) more = " (and " + std::to_string(errors.size() - 1) + " more: ldvcal inspect " + options.directory + ")";
+      if (errors.size() > 1) more = " (and " + std::to_string(errors.size() - 1) + " more: ldvcal inspect " + directory + ")";
       throw InputError(errors.front()->message + more);
     }
-    for (const CheckResult* w : inspection.WithStatus(CheckStatus::kWarning)) inspection_warnings.push_back(w->message);
+    for (const CheckResult* w : inspection.WithStatus(CheckStatus::kWarning)) warnings->push_back(w->message);
   }
   // The echo shows the dataset's own noise figures where the configuration overrides none.
   // ... and where the DGPS sigma keys apply on this dataset's fixes (issue #14 item 5).
-  const std::string echo = FormatConfigEcho(config, DescribeCalibrateConfig(config, dataset));
-  if (!options.quiet) std::fprintf(stderr, "%s", echo.c_str());
-  for (const std::string& w : NotAppliedConfigKeys(config, dataset)) inspection_warnings.push_back(w);
+  *echo = FormatConfigEcho(config, DescribeCalibrateConfig(config, dataset));
+  for (const std::string& w : NotAppliedConfigKeys(config, dataset)) warnings->push_back(w);
   dataset.config = ApplySensorOverrides(config.overrides, dataset.config);
   ApplyDataOverrides(config.overrides, &dataset);
+  return dataset;
+}
+
+std::string TrajectoryPath(const std::string& out, const std::string& suffix) {
+  const std::filesystem::path out_path(out);
+  return (out_path.parent_path() / (out_path.stem().string() + "_trajectory" + suffix + ".csv")).string();
+}
+
+void PrintJoint(const JointSmootherRun& run) {
+  const JointCalibration& joint = *run.result.joint;
+  std::printf("joint calibration of %zu drives: %d Ceres iterations%s\n", run.drives.size(), run.iterations,
+              run.converged ? "" : " (not converged)");
+  for (size_t i = 0; i < run.drives.size(); ++i) {
+    const JointDriveSummary& d = joint.drives[i];
+    std::printf("  drive %zu %s: %.1f km", i + 1, d.label.c_str(), d.distance_km);
+    for (const char* name : {"heading_misalignment_deg", "tilt_error_deg"}) {
+      if (const CalibrationParameter* p = run.drives[i].alone.result.Find(name)) {
+        std::printf("  %s alone %.6f +- %.6f", name, p->value, p->sigma);
+      }
+    }
+    std::printf("\n");
+  }
+  std::printf("agreement: %s\n", joint.agreement.verdict.c_str());
+}
+
+// A joint calibration of several drives (docs/joint-calibration.md): one problem, the LDV
+// parameters shared; the files as for one drive, a trajectory per drive.
+int RunJointCalibrate(const CalibrateOptions& options, const CalibrateConfig& config) {
+  if (options.method != "smoother") {
+    throw InputError("calibrate: several drives are calibrated jointly by --method smoother only (not " +
+                     options.method + ")");
+  }
+  if (!options.history.empty()) throw InputError("--history: method smoother has no time history");
+  std::vector<Dataset> datasets;
+  datasets.reserve(options.directories.size());
+  std::vector<std::string> data_warnings;
+  std::string echo;
+  for (const std::string& directory : options.directories) {
+    std::vector<std::string> warnings;
+    datasets.push_back(PrepareDataset(directory, options, config, &warnings, &echo));
+    for (const std::string& w : warnings) data_warnings.push_back("drive " + directory + ": " + w);
+  }
+  if (!options.quiet) std::fprintf(stderr, "%s", echo.c_str());
+  std::vector<const Dataset*> drives;
+  for (const Dataset& d : datasets) drives.push_back(&d);
+  ProgressBar bar("calibrate smoother (joint)", options.quiet);
+  JointSmootherRun run = RunJointSmoother(drives, options.directories, config.smoother, config.joint, bar.Callback());
+  bar.Finish();
+  CalibrationResult& result = run.result;
+  result.warnings.insert(result.warnings.begin(), data_warnings.begin(), data_warnings.end());
+
+  AtomicFile json(options.out);
+  json.Write(CalibrationToJson(result));
+  std::vector<std::unique_ptr<AtomicFile>> trajectories;
+  std::string trajectory_paths;
+  for (size_t i = 0; i < run.drives.size(); ++i) {
+    const std::string path = TrajectoryPath(options.out, "_" + std::to_string(i + 1));
+    trajectories.push_back(std::make_unique<AtomicFile>(path));
+    trajectories.back()->Write(TrajectoryCsv(run.drives[i].joint));
+    trajectory_paths += (i == 0 ? "" : ", ") + path;
+  }
+  json.Commit();
+  for (auto& t : trajectories) t->Commit();
+
+  if (!options.quiet) {
+    PrintResult(result);
+    PrintJoint(run);
+    std::printf("wrote %s and %s\n", options.out.c_str(), trajectory_paths.c_str());
+  } else {
+    for (const std::string& w : data_warnings) std::fprintf(stderr, "ldvcal calibrate: warning: %s\n", w.c_str());
+    if (!result.joint->agreement.consistent) {
+      std::fprintf(stderr, "ldvcal calibrate: warning: %s\n", result.joint->agreement.verdict.c_str());
+    }
+  }
+  for (const std::string& w : report::PoorlyObservableWarnings(result)) {
+    std::fprintf(stderr, "ldvcal calibrate: warning: %s\n", w.c_str());
+  }
+  if (!options.report.empty()) {
+    // The report of the last drive (the mounting a per-drive block reports) with the joint
+    // result and its §3.1.
+    report::CalibrationReportInputs inputs;
+    inputs.dataset = &datasets.back();
+    inputs.dataset_label =
+        options.directories.back() + " (the last of " + std::to_string(datasets.size()) + " drives calibrated jointly)";
+    inputs.residuals = run.drives.back().joint.residuals;
+    inputs.estimated_track = run.drives.back().joint.trajectory;
+    WriteReport(options, config, result, echo, &inputs);
+  }
+  return 0;
+}
+
+int RunCalibrate(const CalibrateOptions& options) {
+  const bool kalman = options.method == "kf" || options.method == "kf-veldiff";
+  if (!kalman && !options.history.empty()) {
+    throw InputError("--history: method " + options.method + " has no time history");
+  }
+  CalibrateConfig config;  // the defaults without --config
+  if (!options.config.empty()) config = ReadCalibrateConfig(options.config);
+  if (options.directories.size() > 1) return RunJointCalibrate(options, config);
+  const std::string& directory = options.directories.front();
+  std::vector<std::string> inspection_warnings;
+  std::string echo;
+  Dataset dataset = PrepareDataset(directory, options, config, &inspection_warnings, &echo);
+  if (!options.quiet) std::fprintf(stderr, "%s", echo.c_str());
 
   CalibrationResult result;
   std::string history_csv;
@@ -201,9 +323,7 @@ int RunCalibrate(const CalibrateOptions& options) {
     history->Write(history_csv);
   }
   std::unique_ptr<AtomicFile> trajectory;
-  const std::filesystem::path out_path(options.out);
-  const std::string trajectory_path =
-      (out_path.parent_path() / (out_path.stem().string() + "_trajectory.csv")).string();
+  const std::string trajectory_path = TrajectoryPath(options.out, "");
   if (options.method == "smoother") {
     trajectory = std::make_unique<AtomicFile>(trajectory_path);
     trajectory->Write(TrajectoryCsv(smoother_run));
@@ -229,10 +349,7 @@ int RunCalibrate(const CalibrateOptions& options) {
   if (!options.report.empty()) {
     report::CalibrationReportInputs inputs;
     inputs.dataset = &dataset;
-    inputs.dataset_label = options.directory;
-    inputs.command_line = CommandLine(options);
-    inputs.result = result;
-    inputs.configuration_text = echo;
+    inputs.dataset_label = directory;
     if (kalman) {
       inputs.filter_history = kalman_history;
       inputs.filter_method = options.method;
@@ -240,16 +357,7 @@ int RunCalibrate(const CalibrateOptions& options) {
       inputs.residuals = smoother_run.residuals;
       inputs.estimated_track = smoother_run.trajectory;
     }
-    report::ReportOptions report_options;
-    report_options.filter = config.kalman;  // for the convergence curves of a smoother or fixed-point run
-    ProgressBar bar("report", options.quiet);
-    const report::ReportOutcome outcome = report::WriteCalibrationReport(options.report, inputs, report_options, bar.Callback());
-    bar.Finish();
-    if (!outcome.figure_error.empty()) {
-      throw InputError::In(options.report, "figures not drawn: " + outcome.figure_error +
-                                               " (report.md, the figure data and the .gp scripts are written)");
-    }
-    if (!options.quiet) std::printf("wrote the report %s\n", outcome.report_path.c_str());
+    WriteReport(options, config, result, echo, &inputs);
   }
   return 0;
 }
@@ -262,7 +370,9 @@ void AddCalibrateCommand(CLI::App& app, int* exit_code) {
       "calibrate", "Estimate the LDV heading misalignment and beam tilt error of a dataset and write "
                    "calibration.json (kf: the paper's method A; kf-veldiff: method C; fixed-point: "
                    "method B; smoother: the batch least-squares solution)");
-  sub->add_option("DIR", options->directory, "dataset directory (imu.csv, ldv.csv, gnss.csv or *.pos, dataset.yaml)")
+  sub->add_option("DIR", options->directories,
+                  "dataset directory (imu.csv, ldv.csv, gnss.csv or *.pos, dataset.yaml); several: one joint "
+                  "calibration of the drives of one vehicle (--method smoother; docs/joint-calibration.md)")
       ->required()
       ->check(CLI::ExistingDirectory);
   sub->add_option("--method", options->method, "smoother, kf, kf-veldiff or fixed-point")

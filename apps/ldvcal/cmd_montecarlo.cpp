@@ -72,7 +72,7 @@ void CreateDirectory(const std::string& dir) {
   if (error) throw InputError::In(dir, "cannot create directory: " + error.message());
 }
 
-// Everything is computed: write the five files, committing only when all are complete.
+// Everything is computed: write the six files, committing only when all are complete.
 void WriteCampaign(const evaluation::CampaignPart& part, const std::string& command, const std::string& out,
                    bool quiet) {
   const evaluation::MonteCarloResult& result = part.result;
@@ -86,16 +86,19 @@ void WriteCampaign(const evaluation::CampaignPart& part, const std::string& comm
   const std::string markdown = evaluation::SummaryMarkdown(result, command);
   AtomicFile summary_md((dir / "summary.md").string());
   summary_md.Write(markdown);
+  AtomicFile noise_model((dir / "noise_model.csv").string());
+  noise_model.Write(evaluation::NoiseModelCsv(result));
   AtomicFile campaign((dir / "campaign.json").string());
   campaign.Write(evaluation::CampaignPartToJson(part));
   runs.Commit();
+  noise_model.Commit();
   summary_csv.Commit();
   summary_json.Commit();
   summary_md.Commit();
   campaign.Commit();
 
   if (!quiet) {
-    std::printf("%s\nwrote runs.csv, summary.csv, summary.json, summary.md, campaign.json in %s (%.1f s)\n",
+    std::printf("%s\nwrote runs.csv, summary.csv, summary.json, summary.md, noise_model.csv, campaign.json in %s (%.1f s)\n",
                 markdown.c_str(), out.c_str(), result.wall_time_s);
   }
   for (const evaluation::MethodStatistics& m : result.methods) {

@@ -12,3 +12,8 @@ add_executable(paper_methods_table paper_methods_table.cpp)
 ldvcal_configure_target(paper_methods_table)
 target_link_libraries(paper_methods_table PRIVATE ldvcal::ldvcal)
 ldvcal_add_benchmark(residual_whiteness_benchmark residual_whiteness_benchmark.cpp)
+# Joint calibration of several drives: sigma against N, NEES, the agreement test's rejection
+# rate (docs/results.md "Joint calibration of several drives"; a program, not a benchmark).
+add_executable(joint_monte_carlo joint_monte_carlo.cpp)
+ldvcal_configure_target(joint_monte_carlo)
+target_link_libraries(joint_monte_carlo PRIVATE ldvcal::ldvcal)

@@ -327,6 +327,37 @@ const std::vector<KeySpec>& Specs() {
                  nullptr});
     kf_number("kf.zupt_sigma_mps", "m/s", &KalmanOptions::zupt_sigma_mps, 1.0, false);
 
+    // joint: several drives in one problem (calibrate DIR1 DIR2 ..., joint_smoother.h).
+    s.push_back({"joint.per_drive", "-",
+                 [](const Reader& r, const YAML::Node& v, const std::string& k, CalibrateConfig* c) {
+                   std::string names;
+                   for (int b = 0; b < 4; ++b) names += (b == 0 ? "" : ", ") + std::string(JointBlockName(JointBlock(b)));
+                   if (!v.IsSequence()) throw r.Error(v, k + " must be a list of blocks, e.g. [misalignment] (of " + names + ")");
+                   c->joint.per_drive.clear();
+                   for (size_t i = 0; i < v.size(); ++i) {
+                     JointBlock block;
+                     if (!v[i].IsScalar() || !JointBlockFromName(v[i].Scalar(), &block)) {
+                       throw r.Error(v[i], k + "[" + std::to_string(i) + "] must be one of " + names);
+                     }
+                     if (std::find(c->joint.per_drive.begin(), c->joint.per_drive.end(), block) != c->joint.per_drive.end()) {
+                       throw r.Error(v[i], k + " names " + v[i].Scalar() + " twice");
+                     }
+                     c->joint.per_drive.push_back(block);
+                   }
+                 },
+                 [](const CalibrateConfig& c, const SensorConfig&) {
+                   std::string list;
+                   for (JointBlock b : c.joint.per_drive) list += (list.empty() ? "" : ", ") + std::string(JointBlockName(b));
+                   return "[" + list + "]";
+                 },
+                 nullptr});
+    s.push_back({"joint.agreement_alpha", "-",
+                 [](const Reader& r, const YAML::Node& v, const std::string& k, CalibrateConfig* c) {
+                   c->joint.agreement_alpha = r.Ranged(v, k, 0.0, true, 0.5);
+                 },
+                 [](const CalibrateConfig& c, const SensorConfig&) { return FormatNumber(c.joint.agreement_alpha); },
+                 nullptr});
+
     // noise: overrides of dataset.yaml, same keys and units as there (SPEC §3).
     auto noise = [&s](const char* key, const char* unit, std::optional<double> SensorOverrides::*field, double scale,
                       std::function<double(const SensorConfig&)> dataset_value) {

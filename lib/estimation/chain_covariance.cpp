@@ -45,11 +45,12 @@ struct NodeRecord {
   Eigen::MatrixXd H;
 };
 
-// Adds J^T J of one residual block to H, over [x_k (d_k) | x_k+1 (d_k1) | statics]. Returns false
-// (with *why) if the cost function fails or gives non-finite values.
-bool Accumulate(const ceres::Problem& problem, const Assigned& a,
-                const std::unordered_map<const double*, BlockInfo>& info, int d_k, int d_k1, int node_k,
-                Eigen::MatrixXd* H, std::string* why) {
+// The tangent Jacobian of one residual block's free coordinates and, per column, its index in a
+// record over [x_k (d_k) | x_k+1 (d_k1) | statics]. Returns false (with *why) if the cost function
+// fails or gives non-finite values.
+bool TangentJacobian(const ceres::Problem& problem, const Assigned& a,
+                     const std::unordered_map<const double*, BlockInfo>& info, int d_k, int d_k1, int node_k,
+                     RowMajorMatrix* J_out, std::vector<int>* where_out, std::string* why) {
   const ceres::CostFunction* f = problem.GetCostFunctionForResidualBlock(a.id);
   const int m = f->num_residuals();
   const std::vector<int32_t>& sizes = f->parameter_block_sizes();
@@ -68,9 +69,10 @@ bool Accumulate(const ceres::Problem& problem, const Assigned& a,
     *why = "a residual block failed to evaluate";
     return false;
   }
-  // Tangent Jacobian of the block's free coordinates, and where each column goes in H.
-  RowMajorMatrix J(m, cols);
-  std::vector<int> where(static_cast<size_t>(cols));
+  RowMajorMatrix& J = *J_out;
+  std::vector<int>& where = *where_out;
+  J.resize(m, cols);
+  where.assign(static_cast<size_t>(cols), 0);
   int c = 0;
   for (size_t i = 0; i < a.blocks.size(); ++i) {
     const BlockInfo& b = info.at(a.blocks[i]);
@@ -84,18 +86,165 @@ bool Accumulate(const ceres::Problem& problem, const Assigned& a,
     *why = "a residual block has a non-finite Jacobian";
     return false;
   }
+  return true;
+}
+
+/// A residual block's own J^T J and its record columns, kept for its leverage.
+struct KeptInformation {
+  Eigen::MatrixXd JtJ;
+  std::vector<int> where;
+};
+
+// Adds J^T J of one residual block to H, over [x_k (d_k) | x_k+1 (d_k1) | statics]; with `kept`,
+// also keeps the block's own. Returns false (with *why) if the cost function fails or gives
+// non-finite values.
+bool Accumulate(const ceres::Problem& problem, const Assigned& a,
+                const std::unordered_map<const double*, BlockInfo>& info, int d_k, int d_k1, int node_k,
+                Eigen::MatrixXd* H, std::string* why, KeptInformation* kept = nullptr) {
+  RowMajorMatrix J;
+  std::vector<int> where;
+  if (!TangentJacobian(problem, a, info, d_k, d_k1, node_k, &J, &where, why)) return false;
   const Eigen::MatrixXd JtJ = J.transpose() * J;
-  for (int i = 0; i < cols; ++i) {
-    for (int j = 0; j < cols; ++j) (*H)(where[static_cast<size_t>(i)], where[static_cast<size_t>(j)]) += JtJ(i, j);
+  if (kept != nullptr) {
+    kept->JtJ = JtJ;
+    kept->where = where;
   }
+  const Eigen::Index cols = J.cols();
+  for (Eigen::Index i = 0; i < cols; ++i) {
+    for (Eigen::Index j = 0; j < cols; ++j) {
+      (*H)(where[static_cast<size_t>(i)], where[static_cast<size_t>(j)]) += JtJ(i, j);
+    }
+  }
+  return true;
+}
+
+/// What the forward elimination leaves at node k for the backward pass (scaled coordinates):
+/// A_k^-1 and G_k = A_k^-1 [B_k C_k].
+struct Conditional {
+  Eigen::MatrixXd A_inv;
+  Eigen::MatrixXd G;  // d_k x (d_k1 + ds)
+};
+
+/// A residual block whose leverage is wanted: its node (kStatic: statics only) and its J^T J,
+/// kept from the forward pass.
+struct LeverageJob {
+  int node = kStatic;
+  KeptInformation kept;
+};
+
+// Where a block's tangent coordinates sit in node k's record [x_k | x_k+1 | statics]; -1 if not
+// in it.
+int RecordOffset(const BlockInfo& b, int k, int d_k, int d_k1) {
+  if (b.node == kStatic) return d_k + d_k1 + b.tangent_offset;
+  if (b.node == k) return b.tangent_offset;
+  if (b.node == k + 1) return d_k + b.tangent_offset;
+  return -1;
+}
+
+/// The backward pass (chain_covariance.h, ChainPosteriorRequest): from Y_n = the static block's
+/// scaled covariance, node by node down to 0, the joint covariance of node k's record
+/// [x_k | x_k+1 | s]; the requested pairs and the requested residual blocks' leverages
+/// tr(P J^T J) (with J^T J kept from the forward pass) are read from it.
+bool BackwardPass(const ChainPosteriorRequest& request, const std::unordered_map<const double*, BlockInfo>& info,
+                  const std::vector<int>& d, int ds, const std::vector<LeverageJob>& jobs,
+                  const std::vector<Conditional>& conditional, const std::vector<Eigen::VectorXd>& record_scale,
+                  const Eigen::VectorXd& s_static, const Eigen::MatrixXd& static_cov_scaled,
+                  ChainPosteriorResult* posterior, std::string* why) {
+  const int n = static_cast<int>(conditional.size());
+  // Each request to the node whose record holds it.
+  std::vector<std::vector<size_t>> pairs_at(static_cast<size_t>(n));
+  for (size_t i = 0; i < request.block_pairs.size(); ++i) {
+    const auto f = info.find(request.block_pairs[i].first), g = info.find(request.block_pairs[i].second);
+    if (f == info.end() || g == info.end()) {
+      *why = "posterior request: a block of no node";
+      return false;
+    }
+    int lo = std::numeric_limits<int>::max(), hi = -1;
+    for (const BlockInfo* b : {&f->second, &g->second}) {
+      if (b->node == kStatic) continue;
+      lo = std::min(lo, b->node);
+      hi = std::max(hi, b->node);
+    }
+    if (hi < 0) lo = hi = 0;
+    if (hi - lo > 1 || n == 0) {
+      *why = "posterior request: a pair of blocks more than one node apart";
+      return false;
+    }
+    pairs_at[static_cast<size_t>(lo)].push_back(i);
+  }
+  // tr(P J^T J) over the block's record columns.
+  auto leverage = [](const LeverageJob& job, const auto& cov_at) {
+    double sum = 0.0;
+    const std::vector<int>& w = job.kept.where;
+    for (size_t r = 0; r < w.size(); ++r) {
+      for (size_t q = 0; q < w.size(); ++q) {
+        sum += cov_at(w[r], w[q]) * job.kept.JtJ(static_cast<Eigen::Index>(q), static_cast<Eigen::Index>(r));
+      }
+    }
+    return sum;
+  };
+  posterior->residual_leverage.assign(jobs.size(), 0.0);
+  std::vector<std::vector<size_t>> jobs_at(static_cast<size_t>(n));
+  for (size_t i = 0; i < jobs.size(); ++i) {
+    if (jobs[i].node == kStatic) {
+      posterior->residual_leverage[i] = leverage(jobs[i], [&](int r, int q) {
+        return static_cov_scaled(r, q) * s_static(r) * s_static(q);
+      });
+    } else {
+      jobs_at[static_cast<size_t>(jobs[i].node)].push_back(i);
+    }
+  }
+  posterior->block_pair_covariance.assign(request.block_pairs.size(), Eigen::MatrixXd());
+
+  Eigen::MatrixXd Y = static_cov_scaled;  // Cov([x_k+1; s]), scaled; at k = n - 1 the statics alone
+  for (int k = n - 1; k >= 0; --k) {
+    const int dk = d[static_cast<size_t>(k)], dk1 = d[static_cast<size_t>(k) + 1];
+    const int dr = dk + dk1 + ds;
+    Eigen::MatrixXd joint(dr, dr);
+    const Conditional& cond = conditional[static_cast<size_t>(k)];
+    if (dk > 0) {
+      const Eigen::MatrixXd GY = cond.G * Y;
+      joint.topLeftCorner(dk, dk) = cond.A_inv;
+      joint.topLeftCorner(dk, dk).noalias() += GY * cond.G.transpose();
+      joint.topRightCorner(dk, dk1 + ds) = -GY;
+      joint.bottomLeftCorner(dk1 + ds, dk) = -GY.transpose();
+    }
+    joint.bottomRightCorner(dk1 + ds, dk1 + ds) = Y;
+    const Eigen::VectorXd& scale = record_scale[static_cast<size_t>(k)];
+    auto unscaled = [&](int i, int j) { return joint(i, j) * scale(i) * scale(j); };
+    for (size_t i : pairs_at[static_cast<size_t>(k)]) {
+      const BlockInfo& f = info.at(request.block_pairs[i].first);
+      const BlockInfo& g = info.at(request.block_pairs[i].second);
+      const int fo = RecordOffset(f, k, dk, dk1), go = RecordOffset(g, k, dk, dk1);
+      const int nf = f.tangent_size, ng = g.tangent_size;
+      Eigen::MatrixXd& c = posterior->block_pair_covariance[i];
+      c.setZero(nf + ng, nf + ng);
+      for (int r = 0; r < nf + ng; ++r) {
+        const int rr = r < nf ? fo + r : go + r - nf;
+        for (int q = 0; q < nf + ng; ++q) c(r, q) = unscaled(rr, q < nf ? fo + q : go + q - nf);
+      }
+    }
+    for (size_t i : jobs_at[static_cast<size_t>(k)]) posterior->residual_leverage[i] = leverage(jobs[i], unscaled);
+    // Y for node k - 1: Cov([x_k; s]), the record without x_k+1.
+    Eigen::MatrixXd next(dk + ds, dk + ds);
+    next.topLeftCorner(dk, dk) = joint.topLeftCorner(dk, dk);
+    next.topRightCorner(dk, ds) = joint.topRightCorner(dk, ds);
+    next.bottomLeftCorner(ds, dk) = joint.bottomLeftCorner(ds, dk);
+    next.bottomRightCorner(ds, ds) = joint.bottomRightCorner(ds, ds);
+    Y = std::move(next);
+  }
+
   return true;
 }
 
 }  // namespace
 
 ChainCovarianceResult ComputeChainMarginalCovariance(const ceres::Problem& problem, const ChainLayout& layout,
-                                                     const ChainCovarianceOptions& options) {
+                                                     const ChainCovarianceOptions& options,
+                                                     const ChainPosteriorRequest* request,
+                                                     ChainPosteriorResult* posterior) {
   ChainCovarianceResult out;
+  const bool backward = request != nullptr && posterior != nullptr;
   const int n = static_cast<int>(layout.nodes.size());
 
   // ---- Parameter blocks: node, tangent offset, manifold Jacobian. ----
@@ -140,6 +289,20 @@ ChainCovarianceResult ComputeChainMarginalCovariance(const ceres::Problem& probl
   problem.GetResidualBlocks(&ids);
   std::vector<std::vector<Assigned>> by_node(static_cast<size_t>(n));
   std::vector<Assigned> static_only;
+  // The residual blocks whose leverage is wanted: index into `jobs`.
+  std::unordered_map<ceres::ResidualBlockId, size_t> job_of;
+  std::vector<LeverageJob> jobs;
+  std::vector<bool> job_found;
+  if (backward) {
+    jobs.resize(request->residual_leverages.size());
+    job_found.assign(jobs.size(), false);
+    for (size_t i = 0; i < jobs.size(); ++i) {
+      if (!job_of.emplace(request->residual_leverages[i], i).second) {
+        out.message = "posterior request: a residual block listed twice";
+        return out;
+      }
+    }
+  }
   for (const ceres::ResidualBlockId id : ids) {
     if (problem.GetLossFunctionForResidualBlock(id) != nullptr) {
       out.message =
@@ -166,6 +329,10 @@ ChainCovarianceResult ComputeChainMarginalCovariance(const ceres::Problem& probl
       lo = std::min(lo, it->second.node);
       hi = std::max(hi, it->second.node);
     }
+    if (const auto w = job_of.find(id); w != job_of.end()) {
+      jobs[w->second].node = hi < 0 ? kStatic : lo;
+      job_found[w->second] = true;
+    }
     if (hi < 0) {
       static_only.push_back(std::move(a));
     } else if (hi - lo > 1) {
@@ -176,6 +343,16 @@ ChainCovarianceResult ComputeChainMarginalCovariance(const ceres::Problem& probl
     }
   }
 
+  if (std::find(job_found.begin(), job_found.end(), false) != job_found.end()) {
+    out.message = "posterior request: a residual block not in the problem";
+    return out;
+  }
+  auto kept_for = [&](ceres::ResidualBlockId id) -> KeptInformation* {
+    if (job_of.empty()) return nullptr;
+    const auto it = job_of.find(id);
+    return it == job_of.end() ? nullptr : &jobs[it->second].kept;
+  };
+
   // ---- Information per node record [x_k | x_{k+1} | s], evaluated in parallel. ----
   std::vector<NodeRecord> record(static_cast<size_t>(n));
   std::vector<std::string> errors(static_cast<size_t>(std::max(1, options.num_threads)));
@@ -185,7 +362,7 @@ ChainCovarianceResult ComputeChainMarginalCovariance(const ceres::Problem& probl
       Eigen::MatrixXd& H = record[static_cast<size_t>(k)].H;
       H.setZero(dk + dk1 + ds, dk + dk1 + ds);
       for (const Assigned& a : by_node[static_cast<size_t>(k)]) {
-        if (!Accumulate(problem, a, info, dk, dk1, k, &H, why)) return;
+        if (!Accumulate(problem, a, info, dk, dk1, k, &H, why, kept_for(a.id))) return;
       }
     }
   };
@@ -198,7 +375,7 @@ ChainCovarianceResult ComputeChainMarginalCovariance(const ceres::Problem& probl
   Eigen::MatrixXd H_static = Eigen::MatrixXd::Zero(ds, ds);
   std::string why;
   for (const Assigned& a : static_only) {
-    if (!Accumulate(problem, a, info, 0, 0, kStatic, &H_static, &why)) break;
+    if (!Accumulate(problem, a, info, 0, 0, kStatic, &H_static, &why, kept_for(a.id))) break;
   }
   if (why.empty()) {
     for (const std::string& e : errors) {
@@ -258,6 +435,8 @@ ChainCovarianceResult ComputeChainMarginalCovariance(const ceres::Problem& probl
   };
   Eigen::MatrixXd S = H_static.cwiseProduct(s_static * s_static.transpose());  // static block
   Eigen::MatrixXd carry_nn, carry_ns;                                          // onto node k from node k-1
+  std::vector<Conditional> conditional(backward ? static_cast<size_t>(n) : 0);
+  std::vector<Eigen::VectorXd> record_scale(backward ? static_cast<size_t>(n) : 0);
   for (int k = 0; k < n; ++k) {
     const int dk = d[static_cast<size_t>(k)], dk1 = d[static_cast<size_t>(k) + 1];
     Eigen::VectorXd scale(dk + dk1 + ds);
@@ -279,17 +458,27 @@ ChainCovarianceResult ComputeChainMarginalCovariance(const ceres::Problem& probl
     if (dk > 0) {
       const Eigen::LLT<Eigen::MatrixXd> llt(A);
       if (!pivots_ok(llt, "node " + std::to_string(k))) return out;
+      Conditional* kept = backward ? &conditional[static_cast<size_t>(k)] : nullptr;
+      if (kept != nullptr) {
+        kept->A_inv = llt.solve(Eigen::MatrixXd::Identity(dk, dk));
+        kept->G.setZero(dk, dk1 + ds);
+        record_scale[static_cast<size_t>(k)] = scale;
+      }
       // (Empty blocks skipped: the last node has no successor, and Eigen's triangular solve
       // binds a reference to the null data of a matrix without columns.)
       if (dk1 > 0) {
         const Eigen::MatrixXd AiB = llt.solve(B);
         next_nn.noalias() -= B.transpose() * AiB;
+        if (kept != nullptr) kept->G.leftCols(dk1) = AiB;
       }
       if (ds > 0) {
         const Eigen::MatrixXd AiC = llt.solve(C);
         if (dk1 > 0) next_ns.noalias() -= B.transpose() * AiC;
         S.noalias() -= C.transpose() * AiC;
+        if (kept != nullptr) kept->G.rightCols(ds) = AiC;
       }
+    } else if (backward) {
+      record_scale[static_cast<size_t>(k)] = scale;
     }
     carry_nn = std::move(next_nn);
     carry_ns = std::move(next_ns);
@@ -299,8 +488,16 @@ ChainCovarianceResult ComputeChainMarginalCovariance(const ceres::Problem& probl
     const Eigen::LLT<Eigen::MatrixXd> llt(S);
     if (!pivots_ok(llt, "the static parameters")) return out;
     tangent_cov = llt.solve(Eigen::MatrixXd::Identity(ds, ds));
-    tangent_cov = tangent_cov.cwiseProduct(s_static * s_static.transpose());
   }
+  if (backward) {
+    std::string backward_why;
+    if (!BackwardPass(*request, info, d, ds, jobs, conditional, record_scale, s_static, tangent_cov, posterior,
+                      &backward_why)) {
+      out.message = backward_why;
+      return out;
+    }
+  }
+  tangent_cov = tangent_cov.cwiseProduct(s_static * s_static.transpose());
 
   // ---- Back to the ambient coordinates of the static blocks. ----
   RowMajorMatrix P = RowMajorMatrix::Zero(static_ambient, ds);

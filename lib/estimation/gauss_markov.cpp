@@ -1,5 +1,6 @@
 #include "ldvcal/estimation/gauss_markov.h"
 
+#include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
 #include <functional>
@@ -219,6 +220,109 @@ GaussMarkovFit FitGaussMarkovPlusWhite(const std::vector<double>& time_s, const 
     fit.white_sigma_sigma(a) = fit.white_sigma(a) * std::sqrt(std::max(0.0, C(3 + a, 3 + a)));
   }
   fit.tau_sigma_s = fit.tau_s * std::sqrt(std::max(0.0, C(6, 6)));
+  return fit;
+}
+
+namespace {
+
+/// The chain's moments per distinct step: the sums over the steps of one length of E e_k^2,
+/// E e_k e_{k+1} and E e_{k+1}^2 (the nodes are regular but for a few steps, so the profile over
+/// tau costs a few exponentials, not one per node).
+struct StepSums {
+  double dt_s = 0.0;
+  int count = 0;
+  Eigen::Vector3d prev = Eigen::Vector3d::Zero(), lag = Eigen::Vector3d::Zero(), next = Eigen::Vector3d::Zero();
+};
+
+std::vector<StepSums> SumsByStep(const GaussMarkovChainMoments& m) {
+  constexpr double kSameStep_s = 1e-9;  // node epochs a fraction of a step apart in rounding only
+  std::vector<StepSums> sums;
+  for (size_t k = 0; k + 1 < m.time_s.size(); ++k) {
+    const double dt = m.time_s[k + 1] - m.time_s[k];
+    auto it = std::find_if(sums.begin(), sums.end(), [dt](const StepSums& s) { return std::abs(s.dt_s - dt) <= kSameStep_s; });
+    if (it == sums.end()) {
+      sums.push_back({});
+      it = sums.end() - 1;
+      it->dt_s = dt;
+    }
+    ++it->count;
+    for (int a = 0; a < 3; ++a) {
+      it->prev(a) += m.second[a][k];
+      it->lag(a) += m.lag_one[a][k];
+      it->next(a) += m.second[a][k + 1];
+    }
+  }
+  return sums;
+}
+
+/// Per axis the quadratic term T(tau) = E e_0^2 + sum_k (...) / (1 - phi_k^2), and the
+/// determinant term sum_k log(1 - phi_k^2).
+void ChainTerms(const GaussMarkovChainMoments& m, const std::vector<StepSums>& sums, double tau_s,
+                Eigen::Vector3d* quadratic, double* log_det) {
+  *log_det = 0.0;
+  for (int a = 0; a < 3; ++a) (*quadratic)(a) = m.second[a].front();
+  for (const StepSums& s : sums) {
+    const double phi = std::exp(-s.dt_s / tau_s);
+    const double one_minus_phi2 = -std::expm1(-2.0 * s.dt_s / tau_s);
+    *log_det += s.count * std::log(one_minus_phi2);
+    *quadratic += (s.next - 2.0 * phi * s.lag + phi * phi * s.prev) / one_minus_phi2;
+  }
+}
+
+}  // namespace
+
+GaussMarkovFit FitGaussMarkovChainMoments(const GaussMarkovChainMoments& moments, double min_tau_s, double max_tau_s) {
+  GaussMarkovFit fit;
+  const size_t n = moments.time_s.size();
+  fit.samples = static_cast<int>(n);
+  if (n < 3) return fit;
+  const std::vector<StepSums> sums = SumsByStep(moments);
+  const double nd = static_cast<double>(n);
+  // The profile over tau: sigma^2 = T(tau) / n per axis, NLL = (n log sigma^2 + log det + n) / 2.
+  auto profile = [&](double log_tau) {
+    Eigen::Vector3d quadratic;
+    double log_det = 0.0;
+    ChainTerms(moments, sums, std::exp(log_tau), &quadratic, &log_det);
+    double f = 0.0;
+    for (int a = 0; a < 3; ++a) f += 0.5 * (nd * std::log(std::max(quadratic(a), 1e-300) / nd) + log_det + nd);
+    return f;
+  };
+  // The profile is cheap (a few exponentials): iterate the golden sections to ~1e-8 in log tau.
+  constexpr int kIterations = 40;
+  const double log_tau = GoldenMinimum(profile, std::log(min_tau_s), std::log(max_tau_s), kIterations);
+  fit.tau_s = std::exp(log_tau);
+  Eigen::Vector3d quadratic;
+  double log_det = 0.0;
+  ChainTerms(moments, sums, fit.tau_s, &quadratic, &log_det);
+  for (int a = 0; a < 3; ++a) fit.markov_sigma(a) = std::sqrt(std::max(quadratic(a), 0.0) / nd);
+  // Uncertainty: the Hessian of the expected NLL in (ln sigma_e, ln sigma_n, ln sigma_u, ln tau),
+  // by central differences (4 cheap evaluations per entry).
+  constexpr double h = 1e-3;
+  auto nll = [&](const Eigen::Vector4d& z) {
+    Eigen::Vector3d q;
+    double ld = 0.0;
+    ChainTerms(moments, sums, std::exp(z(3)), &q, &ld);
+    double f = 0.0;
+    for (int a = 0; a < 3; ++a) f += 0.5 * (2.0 * nd * z(a) + ld + q(a) * std::exp(-2.0 * z(a)));
+    return f;
+  };
+  Eigen::Vector4d z0;
+  for (int a = 0; a < 3; ++a) z0(a) = std::log(std::max(fit.markov_sigma(a), 1e-300));
+  z0(3) = log_tau;
+  Eigen::Matrix4d H;
+  for (int i = 0; i < 4; ++i) {
+    for (int j = i; j < 4; ++j) {
+      Eigen::Vector4d pp = z0, pm = z0, mp = z0, mm = z0;
+      pp(i) += h; pp(j) += h;
+      pm(i) += h; pm(j) -= h;
+      mp(i) -= h; mp(j) += h;
+      mm(i) -= h; mm(j) -= h;
+      H(i, j) = H(j, i) = (nll(pp) - nll(pm) - nll(mp) + nll(mm)) / (4.0 * h * h);
+    }
+  }
+  const Eigen::Matrix4d C = H.ldlt().solve(Eigen::Matrix4d::Identity());
+  for (int a = 0; a < 3; ++a) fit.markov_sigma_sigma(a) = fit.markov_sigma(a) * std::sqrt(std::max(0.0, C(a, a)));
+  fit.tau_sigma_s = fit.tau_s * std::sqrt(std::max(0.0, C(3, 3)));
   return fit;
 }
 

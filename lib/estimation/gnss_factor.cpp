@@ -1,6 +1,10 @@
 #include "ldvcal/estimation/gnss_factor.h"
 
+#include <Eigen/Cholesky>
+#include <Eigen/QR>
+#include <algorithm>
 #include <cmath>
+#include <stdexcept>
 #include <utility>
 
 #include "ldvcal/estimation/so3_manifold.h"
@@ -46,7 +50,12 @@ GnssResidual GnssResidual::Displacement(double tau_s, const Eigen::Matrix3d& del
 void GnssResidual::SetFix(const Eigen::Vector3d& origin_e_m, const Eigen::Vector3d& fix_e_m,
                           const Eigen::Matrix3d& whitening, const Eigen::Vector3d& G_k, const Eigen::Vector3d& dG,
                           double interval_s) {
-  const double tau = tau_s;
+  GnssFixTerms::Set(tau_s, origin_e_m, fix_e_m, whitening, G_k, dG, interval_s);
+}
+
+void GnssFixTerms::Set(double tau, const Eigen::Vector3d& origin_e_m, const Eigen::Vector3d& fix_e_m,
+                       const Eigen::Matrix3d& whitening, const Eigen::Vector3d& G_k, const Eigen::Vector3d& dG,
+                       double interval_s) {
   const Eigen::Vector3d w = EarthRate_e();
   const Eigen::Matrix3d W = Skew(w);
   const Eigen::Matrix3d C_e_i = ExpSO3(-tau * w);
@@ -67,6 +76,11 @@ namespace {
 
 using RowMajor33 = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
 using RowMajor34 = Eigen::Matrix<double, 3, 4, Eigen::RowMajor>;
+using RowMajorX = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// Every block has a 3-dimensional tangent space: block b's tangent columns are 3b .. 3b + 2.
+constexpr int kTangentPerBlock = 3;
+constexpr int kNodeBlocks = 5;  // q_e_b, v, p, b_g, b_a
 
 /// The node's values every fix of it uses (evaluated once per node and evaluation).
 struct NodeValues {
@@ -92,122 +106,234 @@ struct NodeValues {
   }
 };
 
-// GnssFactor::Evaluate for any GnssResidual (shared with GnssNodeFactor). `scale_jacobians`
-// (with n.with_scale_factors; entries may be nullptr): the row-major 3x3 Jacobians of s_g, s_a.
-void EvaluateFix(const GnssResidual& r_, const NodeValues& n, double* residuals, double** jacobians,
-                 double** scale_jacobians = nullptr) {
-  Eigen::Vector3d x_b = r_.x_b0 + r_.B_g * n.bg + r_.B_a * n.ba;
-  if (n.with_scale_factors) x_b += r_.B_sg * n.sg + r_.B_sa * n.sa;
-  const double tau = r_.tau_s;
+/// One fix's whitened residual (displacement d, its scale-factor terms sd where the node has
+/// them, build terms r_; with the correlated error term of the error states x[5], x[6]
+/// where num_error_blocks says) and, where J != nullptr, its tangent Jacobian: 3 rows of
+/// `cols` (row-major), columns [phi, v, p, b_g, b_a, e_k, e_k+1, s_g, s_a] as present.
+void EvaluateFix(const GnssDisplacement& d, const GnssScaleDisplacement* sd, const GnssFixTerms& r_,
+                 const NodeValues& n, double const* const* x, int num_error_blocks, double* residual, double* J,
+                 int cols) {
+  Eigen::Vector3d x_b = d.x_b0 + d.B_g * n.bg + d.B_a * n.ba;
+  if (n.with_scale_factors) x_b += sd->B_sg * n.sg + sd->B_sa * n.sa;
+  const double tau = d.tau_s;
   const Eigen::Vector3d inner = n.p + n.v_inertial * tau + n.C * x_b;
-  Eigen::Map<Eigen::Vector3d>{residuals} = r_.SC * inner + r_.offset;
-  if (jacobians == nullptr) return;
+  Eigen::Map<Eigen::Vector3d> res(residual);
+  res = r_.SC * inner + r_.offset;
+  // The correlated error term + diag(1/sigma) (w_k e_k + w_k1 e_k+1) (GnssResidual).
+  const Eigen::Vector3d w_k = r_.error_weight_k * r_.error_inv_sigma_enu;
+  const Eigen::Vector3d w_k1 = r_.error_weight_k1 * r_.error_inv_sigma_enu;
+  if (num_error_blocks >= 1) res += w_k.cwiseProduct(Eigen::Map<const Eigen::Vector3d>(x[5]));
+  if (num_error_blocks >= 2) res += w_k1.cwiseProduct(Eigen::Map<const Eigen::Vector3d>(x[6]));
+  if (J == nullptr) return;
+  Eigen::Map<RowMajorX> Jm(J, 3, cols);
   const Eigen::Matrix3d SCC = r_.SC * n.C;
+  // d(C Exp(d) x_b)/dd = -C [x_b]x (right perturbation, Forster 2017 eq. 9).
+  Jm.block<3, 3>(0, 0) = -SCC * Skew(x_b);
+  Jm.block<3, 3>(0, 3) = tau * r_.SC;
+  Jm.block<3, 3>(0, 6) = r_.SC * (Eigen::Matrix3d::Identity() + tau * Skew(EarthRate_e()));
+  Jm.block<3, 3>(0, 9) = SCC * d.B_g;
+  Jm.block<3, 3>(0, 12) = SCC * d.B_a;
+  int c = kTangentPerBlock * kNodeBlocks;
+  if (num_error_blocks >= 1) {
+    Jm.block<3, 3>(0, c) = w_k.asDiagonal();
+    c += kTangentPerBlock;
+  }
+  if (num_error_blocks >= 2) {
+    Jm.block<3, 3>(0, c) = w_k1.asDiagonal();
+    c += kTangentPerBlock;
+  }
+  if (n.with_scale_factors) {
+    Jm.block<3, 3>(0, c) = SCC * sd->B_sg;
+    Jm.block<3, 3>(0, c + kTangentPerBlock) = SCC * sd->B_sa;
+  }
+}
+
+/// Writes the tangent Jacobian T (rows x 3 per block) as the blocks' Ceres Jacobians, rows
+/// `row0` .. `row0 + T.rows() - 1` of each (row-major, num_rows rows): the quaternion's ambient
+/// one T_phi 4 PlusJacobian^T (AmbientFromTangentJacobian), the others as they are.
+template <typename Tangent>
+void WriteBlockJacobians(const Tangent& T, const NodeValues& n, int num_blocks, int row0, double** jacobians) {
+  const Eigen::Index rows = T.rows();
   if (jacobians[0] != nullptr) {
-    // d(C Exp(d) x_b)/dd = -C [x_b]x (right perturbation, Forster 2017 eq. 9); ambient as in
-    // AmbientFromTangentJacobian, with the node's Plus Jacobian computed once.
-    const Eigen::Matrix3d J = -SCC * Skew(x_b);
-    Eigen::Map<RowMajor34>{jacobians[0]} = 4.0 * J * n.plus_jacobian.transpose();
+    Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, 4, Eigen::RowMajor>>(jacobians[0] + 4 * row0, rows, 4) =
+        4.0 * T.leftCols(kTangentPerBlock) * n.plus_jacobian.transpose();
   }
-  if (jacobians[1] != nullptr) Eigen::Map<RowMajor33>{jacobians[1]} = tau * r_.SC;
-  if (jacobians[2] != nullptr) {
-    Eigen::Map<RowMajor33>{jacobians[2]} = r_.SC * (Eigen::Matrix3d::Identity() + tau * Skew(EarthRate_e()));
+  for (int b = 1; b < num_blocks; ++b) {
+    if (jacobians[b] == nullptr) continue;
+    Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>>(jacobians[b] + 3 * row0, rows, 3) =
+        T.middleCols(kTangentPerBlock * b, kTangentPerBlock);
   }
-  if (jacobians[3] != nullptr) Eigen::Map<RowMajor33>{jacobians[3]} = SCC * r_.B_g;
-  if (jacobians[4] != nullptr) Eigen::Map<RowMajor33>{jacobians[4]} = SCC * r_.B_a;
-  if (scale_jacobians == nullptr) return;
-  if (scale_jacobians[0] != nullptr) Eigen::Map<RowMajor33>{scale_jacobians[0]} = SCC * r_.B_sg;
-  if (scale_jacobians[1] != nullptr) Eigen::Map<RowMajor33>{scale_jacobians[1]} = SCC * r_.B_sa;
 }
 
 }  // namespace
 
 bool GnssFactor::Evaluate(double const* const* x, double* residuals, double** jacobians) const {
-  EvaluateFix(r_, NodeValues(x), residuals, jacobians);
+  const NodeValues node(x);
+  constexpr int kCols = kTangentPerBlock * kNodeBlocks;
+  Eigen::Matrix<double, 3, kCols, Eigen::RowMajor> J;
+  EvaluateFix(r_, nullptr, r_, node, x, 0, residuals, jacobians != nullptr ? J.data() : nullptr, kCols);
+  if (jacobians != nullptr) WriteBlockJacobians(J, node, kNodeBlocks, 0, jacobians);
   return true;
 }
 
-GnssNodeFactor::GnssNodeFactor(std::vector<GnssResidual> fixes, const ceres::LossFunction* loss, int num_error_blocks,
-                               bool with_scale_factors)
-    : fixes_(std::move(fixes)), loss_(loss), num_error_blocks_(num_error_blocks), with_scale_factors_(with_scale_factors) {
-  set_num_residuals(static_cast<int>(3 * fixes_.size()));
+GnssNodeFactor::GnssNodeFactor(std::shared_ptr<const GnssNodeDisplacements> displacements,
+                               std::vector<uint32_t> index, std::vector<GnssFixTerms> terms,
+                               const ceres::LossFunction* loss, int num_error_blocks, bool with_scale_factors,
+                               GnssNodeRows rows)
+    : displacements_(std::move(displacements)),
+      index_(std::move(index)),
+      terms_(std::move(terms)),
+      loss_(loss),
+      num_error_blocks_(num_error_blocks),
+      with_scale_factors_(with_scale_factors) {
+  Configure(rows);
+}
+
+GnssNodeFactor::GnssNodeFactor(const std::vector<GnssResidual>& fixes, const ceres::LossFunction* loss,
+                               int num_error_blocks, bool with_scale_factors, GnssNodeRows rows)
+    : loss_(loss), num_error_blocks_(num_error_blocks), with_scale_factors_(with_scale_factors) {
+  auto displacements = std::make_shared<GnssNodeDisplacements>();
+  for (const GnssResidual& f : fixes) {
+    index_.push_back(static_cast<uint32_t>(displacements->at.size()));
+    displacements->at.push_back(f);
+    displacements->scale.push_back(f);
+    terms_.push_back(f);
+  }
+  displacements_ = std::move(displacements);
+  Configure(rows);
+}
+
+void GnssNodeFactor::Configure(GnssNodeRows rows) {
+  if (displacements_ == nullptr || index_.size() != terms_.size() ||
+      (with_scale_factors_ && displacements_->scale.size() != displacements_->at.size())) {
+    throw std::invalid_argument("GnssNodeFactor: displacements, indices and terms do not match");
+  }
+  for (const uint32_t i : index_) {
+    if (i >= displacements_->at.size()) throw std::invalid_argument("GnssNodeFactor: displacement index out of range");
+  }
   *mutable_parameter_block_sizes() = {4, 3, 3, 3, 3};
   for (int b = 0; b < num_error_blocks_; ++b) mutable_parameter_block_sizes()->push_back(3);
   if (with_scale_factors_) {
     mutable_parameter_block_sizes()->push_back(3);
     mutable_parameter_block_sizes()->push_back(3);
   }
+  tangent_size_ = kTangentPerBlock * static_cast<int>(parameter_block_sizes().size());
+  const int per_fix_rows = static_cast<int>(3 * terms_.size());
+  compressed_ = rows == GnssNodeRows::kCompressed && per_fix_rows > tangent_size_ + 1;
+  set_num_residuals(compressed_ ? tangent_size_ + 1 : per_fix_rows);
 }
 
 namespace {
 
-/// Adds the correlated error term of fix r to its whitened residual (blocks 5, 6: e_k, e_k+1).
-void AddErrorTerm(const GnssResidual& r, double const* const* x, int num_error_blocks, double* residual) {
-  Eigen::Map<Eigen::Vector3d> res(residual);
-  if (num_error_blocks >= 1) res += r.error_weight_k * r.error_inv_sigma_enu.cwiseProduct(Eigen::Map<const Eigen::Vector3d>(x[5]));
-  if (num_error_blocks >= 2) res += r.error_weight_k1 * r.error_inv_sigma_enu.cwiseProduct(Eigen::Map<const Eigen::Vector3d>(x[6]));
+/// Fix i's residual and tangent Jacobian (J: nullptr for none) with the per-fix loss:
+/// r' = g(s) r, J' = g J + 2 g'(s) r r^T J, g = sqrt(rho(s)/s) (rho(0)/0 -> rho'(0) = 1 for
+/// Ceres' losses).
+void FixRowsWithLoss(const GnssDisplacement& d, const GnssScaleDisplacement* sd, const GnssFixTerms& t,
+                     const NodeValues& node, double const* const* x, int num_error_blocks,
+                     const ceres::LossFunction* loss, double* residual, double* J, int cols) {
+  EvaluateFix(d, sd, t, node, x, num_error_blocks, residual, J, cols);
+  if (loss == nullptr) return;
+  Eigen::Map<Eigen::Vector3d> r(residual);
+  const double s = r.squaredNorm();
+  double rho[3];
+  loss->Evaluate(s, rho);
+  if (!(s > 0.0) || rho[0] == s) return;  // g = 1, g' = 0
+  const double g = std::sqrt(rho[0] / s);
+  const double two_dg = (rho[1] * s - rho[0]) / (s * s * g);  // 2 dg/ds
+  if (J != nullptr) {
+    Eigen::Map<RowMajorX> Jm(J, 3, cols);
+    const Eigen::RowVectorXd rTJ = r.transpose() * Jm;
+    Jm = g * Jm + two_dg * r * rTJ;
+  }
+  r *= g;
 }
 
 }  // namespace
 
 Eigen::Vector3d GnssNodeFactor::RawResidual(size_t i, double const* const* x) const {
   Eigen::Vector3d r;
-  EvaluateFix(fixes_[i], NodeValues(x, with_scale_factors_ ? 5 + num_error_blocks_ : -1), r.data(), nullptr);
-  AddErrorTerm(fixes_[i], x, num_error_blocks_, r.data());
+  const uint32_t k = index_[i];
+  const NodeValues node(x, with_scale_factors_ ? kNodeBlocks + num_error_blocks_ : -1);
+  EvaluateFix(displacements_->at[k], with_scale_factors_ ? &displacements_->scale[k] : nullptr, terms_[i], node, x,
+              num_error_blocks_, r.data(), nullptr, tangent_size_);
   return r;
 }
 
 bool GnssNodeFactor::Evaluate(double const* const* x, double* residuals, double** jacobians) const {
-  // Blocks: node 0-4, error states 5 .. 4 + num_error_blocks_, then s_g, s_a.
-  constexpr int kSizes[9] = {4, 3, 3, 3, 3, 3, 3, 3, 3};
-  double J_storage[3 * 28];
-  double* J[9] = {J_storage,      J_storage + 12, J_storage + 21, J_storage + 30, J_storage + 39,
-                  J_storage + 48, J_storage + 57, J_storage + 66, J_storage + 75};
-  const int scale_block = with_scale_factors_ ? 5 + num_error_blocks_ : -1;
-  const int num_blocks = 5 + num_error_blocks_ + (with_scale_factors_ ? 2 : 0);
-  const NodeValues node(x, scale_block);
-  double* J_scale[2] = {with_scale_factors_ ? J[5 + num_error_blocks_] : nullptr,
-                        with_scale_factors_ ? J[6 + num_error_blocks_] : nullptr};
-  for (size_t i = 0; i < fixes_.size(); ++i) {
-    Eigen::Map<Eigen::Vector3d> r(residuals + 3 * i);
-    const GnssResidual& fix = fixes_[i];
-    EvaluateFix(fix, node, r.data(), jacobians != nullptr ? J : nullptr,
-                jacobians != nullptr && with_scale_factors_ ? J_scale : nullptr);
-    AddErrorTerm(fix, x, num_error_blocks_, r.data());
-    if (jacobians != nullptr && num_error_blocks_ >= 1) {
-      Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>{J[5]} =
-          (fix.error_weight_k * fix.error_inv_sigma_enu).asDiagonal();
+  const int num_blocks = static_cast<int>(parameter_block_sizes().size());
+  const NodeValues node(x, with_scale_factors_ ? kNodeBlocks + num_error_blocks_ : -1);
+  const int cols = tangent_size_;
+  const size_t n = terms_.size();
+  // Fix i's loss-corrected rows (J: nullptr for none).
+  auto fix_rows = [&](size_t i, double* r, double* J) {
+    const uint32_t k = index_[i];
+    FixRowsWithLoss(displacements_->at[k], with_scale_factors_ ? &displacements_->scale[k] : nullptr, terms_[i], node,
+                    x, num_error_blocks_, loss_, r, J, cols);
+  };
+  if (!compressed_) {
+    // Per fix: 3 rows each, written as they come.
+    Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::RowMajor> J(3, cols);
+    for (size_t i = 0; i < n; ++i) {
+      fix_rows(i, residuals + 3 * i, jacobians != nullptr ? J.data() : nullptr);
+      if (jacobians != nullptr) WriteBlockJacobians(J, node, num_blocks, static_cast<int>(3 * i), jacobians);
     }
-    if (jacobians != nullptr && num_error_blocks_ >= 2) {
-      Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>{J[6]} =
-          (fix.error_weight_k1 * fix.error_inv_sigma_enu).asDiagonal();
+    return true;
+  }
+  const int rows = num_residuals();
+  Eigen::Map<Eigen::VectorXd> out(residuals, rows);
+  if (jacobians == nullptr) {
+    // The cost only: (|r|, 0, ..., 0).
+    double squared = 0.0;
+    for (size_t i = 0; i < n; ++i) {
+      Eigen::Vector3d r;
+      fix_rows(i, r.data(), nullptr);
+      squared += r.squaredNorm();
     }
-    // Per-fix loss: r' = g(s) r, g = sqrt(rho(s)/s) (rho(0)/0 -> rho'(0) = 1 for Ceres' losses).
-    double g = 1.0, two_dg = 0.0;
-    if (loss_ != nullptr) {
-      const double s = r.squaredNorm();
-      double rho[3];
-      loss_->Evaluate(s, rho);
-      if (s > 0.0 && rho[0] != s) {
-        g = std::sqrt(rho[0] / s);
-        two_dg = (rho[1] * s - rho[0]) / (s * s * g);  // 2 dg/ds
-      }
-    }
-    const Eigen::Vector3d r_raw = r;
-    r = g * r_raw;
-    if (jacobians == nullptr) continue;
-    for (int b = 0; b < num_blocks; ++b) {
-      if (jacobians[b] == nullptr) continue;
-      const Eigen::Map<const Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::RowMajor>> Ji(J[b], 3, kSizes[b]);
-      Eigen::Map<Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::RowMajor>> out(jacobians[b] + 3 * i * kSizes[b], 3,
-                                                                                 kSizes[b]);
-      if (two_dg == 0.0) {
-        out = g * Ji;
-      } else {
-        out = g * Ji + two_dg * r_raw * (r_raw.transpose() * Ji);
-      }
+    out.setZero();
+    out(0) = std::sqrt(squared);
+    return true;
+  }
+  const Eigen::Index m = static_cast<Eigen::Index>(3 * n);
+  RowMajorX J(m, cols);
+  Eigen::VectorXd r(m);
+  for (size_t i = 0; i < n; ++i) {
+    fix_rows(i, r.data() + 3 * i, J.row(3 * i).data());
+  }
+  const double r_squared = r.squaredNorm();
+  // R^T R = J^T J by Cholesky of the Gram matrix (~half the flops of a QR of the 3n x n_t J);
+  // r_c = R^-T J^T r solves R^T r_c = J^T r.
+  Eigen::MatrixXd R(cols, cols);
+  Eigen::VectorXd r_c(cols);
+  double rho_squared = -1.0;
+  {
+    Eigen::MatrixXd H = Eigen::MatrixXd::Zero(cols, cols);
+    H.selfadjointView<Eigen::Lower>().rankUpdate(J.transpose());
+    const Eigen::LLT<Eigen::MatrixXd, Eigen::Lower> llt(H);
+    if (llt.info() == Eigen::Success) {
+      R = llt.matrixU();
+      r_c = llt.matrixL().solve(J.transpose() * r);
+      rho_squared = r_squared - r_c.squaredNorm();
     }
   }
+  // A Gram matrix singular to working precision (a column of zeros, e.g. v at tau = 0 only)
+  // fails the Cholesky or loses |r_c| <= |r|: the Householder QR of [J r] instead, whose last
+  // column is [r_c; rho] with R^T R = J^T J, R^T r_c = J^T r, |r_c|^2 + rho^2 = |r|^2 for any rank.
+  constexpr double kCostTolerance = 1e-12;  // relative: |r_c|^2 may exceed |r|^2 only by rounding
+  if (rho_squared < -kCostTolerance * r_squared) {
+    Eigen::MatrixXd A(m, cols + 1);
+    A.leftCols(cols) = J;
+    A.col(cols) = r;
+    const Eigen::HouseholderQR<Eigen::MatrixXd> qr(A);
+    const Eigen::MatrixXd upper = qr.matrixQR().topRows(cols + 1).triangularView<Eigen::Upper>();
+    R = upper.topLeftCorner(cols, cols);
+    r_c = upper.col(cols).head(cols);
+    rho_squared = upper(cols, cols) * upper(cols, cols);
+  }
+  out.head(cols) = r_c;
+  out(cols) = std::sqrt(std::max(0.0, rho_squared));
+  RowMajorX T = RowMajorX::Zero(rows, cols);  // the last row: zero Jacobian
+  T.topRows(cols) = R;
+  WriteBlockJacobians(T, node, num_blocks, 0, jacobians);
   return true;
 }
 

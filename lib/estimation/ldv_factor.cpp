@@ -42,10 +42,11 @@ void LdvAffineSums::Add(double w, const LdvEpochTerms& e) {
 
 void LdvBeamSums::Add(double measured, const LdvEpochTerms& epoch, bool continues_run) {
   if (!continues_run || run_count_ == 0) {
-    Finish();
-    run_first_ = epoch;
+    CloseRun();
+    if (run_ends_.empty()) run_ends_.resize(2);
+    run_ends_[0] = epoch;
   }
-  run_last_ = epoch;
+  run_ends_[1] = epoch;
   ++run_count_;
   ++count;
   sum_measured += measured;
@@ -68,15 +69,24 @@ void LdvBeamSums::Add(double measured, double tau_s, const Eigen::Matrix3d& delt
   Add(measured, LdvEpochTerms(e), continues_run);
 }
 
-void LdvBeamSums::Finish() {
+void LdvBeamSums::CloseRun() {
   // sum over the run of dv/dt(t_j) = N_r (v_last - v_first) / (t_last - t_first) (docs/smoother.md §4.4).
-  const double span = run_last_.tau_s - run_first_.tau_s;
-  if (run_count_ >= 2 && span > 0.0) {
-    const double w = run_count_ / span;
-    rate.Add(w, run_last_);
-    rate.Add(-w, run_first_);
+  if (run_count_ >= 2) {
+    const LdvEpochTerms& first = run_ends_[0];
+    const LdvEpochTerms& last = run_ends_[1];
+    const double span = last.tau_s - first.tau_s;
+    if (span > 0.0) {
+      const double w = run_count_ / span;
+      rate.Add(w, last);
+      rate.Add(-w, first);
+    }
   }
   run_count_ = 0;
+}
+
+void LdvBeamSums::Finish() {
+  CloseRun();
+  std::vector<LdvEpochTerms>().swap(run_ends_);
 }
 
 namespace {

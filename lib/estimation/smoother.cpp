@@ -21,6 +21,7 @@
 #include "ldvcal/geodesy/coordinates.h"
 #include "ldvcal/sensors/janus_ldv.h"
 #include "smoother_covariance.h"
+#include "smoother_drive.h"
 #include "smoother_outputs.h"
 #include "smoother_problem.h"
 
@@ -157,69 +158,77 @@ struct GuessSource {
   std::future<SmootherInitialGuess>* pending = nullptr;
 };
 
-SmootherRun RunSmootherImpl(const Dataset& d, const SmootherOptions& o, GuessSource guess, ProgressCallback progress);
+void SolveDriveImpl(DriveSolve* ds, GuessSource guess);
 
 }  // namespace
 
 SmootherRun RunSmoother(const Dataset& d, const SmootherOptions& o, ProgressCallback progress) {
-  if (o.initialization == SmootherInitialization::kKalmanFilter) {
-    // Method A's closed-loop trajectory, biases and calibration (paper §2.2), run on a thread of
-    // its own while this one preintegrates the IMU (InitialParameters): the preintegration
-    // needs only a bias linearisation point, and zero is within the re-linearisation thresholds
-    // of a navigation-grade IMU's biases (it is redone at the filter's biases where it is not).
-    // The filter is sequential, so the two overlap on two cores (docs/smoother.md §7). With
-    // num_threads = 1 (e.g. Monte Carlo runs side by side) it runs first, on this thread.
-    const auto filter_guess = [&d] {
-      const KalmanRun kf = RunKalmanCalibration(d);
-      SmootherInitialGuess guess;
-      guess.trajectory = kf.trajectory;
-      guess.gyro_bias_b_radps = kf.gyro_bias_b_radps;
-      guess.accel_bias_b_mps2 = kf.accel_bias_b_mps2;
-      guess.calibration = kf.result.calibration;
-      return guess;
-    };
-    if (o.num_threads <= 1) {
-      const Clock::time_point t0 = Clock::now();
-      const SmootherInitialGuess guess = filter_guess();
-      const double t_kf = SecondsSince(t0);
-      SmootherRun run = RunSmootherImpl(d, o, guess.trajectory.empty() ? GuessSource{} : GuessSource{&guess, nullptr},
-                                        std::move(progress));
-      run.summary.time_initialization_s += t_kf;
-      run.summary.time_total_s += t_kf;
-      run.result.runtime_s = run.summary.time_total_s;
-      run.result.summary["time_initialization_s"] = run.summary.time_initialization_s;
-      return run;
-    }
-    std::future<SmootherInitialGuess> filter = std::async(std::launch::async, filter_guess);
-    return RunSmootherImpl(d, o, {nullptr, &filter}, std::move(progress));
-  }
-  return RunSmootherImpl(d, o, {}, std::move(progress));
+  const std::unique_ptr<DriveSolve> ds = SolveDrive(d, o, nullptr, std::move(progress));
+  FinishDrive(ds.get());
+  return std::move(ds->run);
 }
 
 SmootherRun RunSmoother(const Dataset& d, const SmootherOptions& o, const SmootherInitialGuess& guess,
                         ProgressCallback progress) {
   if (guess.trajectory.empty()) throw InputError("smoother: the initial guess has no trajectory");
-  return RunSmootherImpl(d, o, {&guess, nullptr}, std::move(progress));
+  const std::unique_ptr<DriveSolve> ds = SolveDrive(d, o, &guess, std::move(progress));
+  FinishDrive(ds.get());
+  return std::move(ds->run);
 }
 
-namespace {
+namespace smoother {
 
-/// What the solve passes carry from one call to the next: the preintegration, the rejected
-/// fixes and the assembled problem (kept for the covariance and the outputs).
-struct PassState {
-  std::vector<IntervalData> intervals;
-  std::vector<bool> rejected;
-  std::vector<std::unique_ptr<ceres::Manifold>> manifolds;
-  BuiltProblem built;
-  So3RightManifold so3;
-  std::unique_ptr<ceres::LossFunction> loss;
-  /// Fixes were rejected after the last solve and not yet solved without (resolve_outliers off).
-  bool pending_rejections = false;
-  /// The filter's initial values, still being computed: adopted after the first build
-  /// (AdoptFilterGuess); the DGPS start's warning is kept for the case the filter gives none.
-  std::future<SmootherInitialGuess>* pending_guess = nullptr;
-  std::string dgps_start_warning;
-};
+DriveSolve::DriveSolve(const Dataset& dataset, const SmootherOptions& o, ProgressCallback progress)
+    : d(dataset),
+      options(o),
+      layout(MakeLayout(dataset.imu, o.node_interval_s)),
+      times(MakeSensorTimes(dataset)),
+      c{dataset, options, layout, Eigen::Vector3d::Zero(), {}, {}, {}, 1.0},
+      t_start(Clock::now()),
+      report([progress = std::move(progress)](double f) {
+        if (progress) progress(f);
+      }) {}
+
+std::unique_ptr<DriveSolve> SolveDrive(const Dataset& d, const SmootherOptions& o, const SmootherInitialGuess* guess,
+                                       ProgressCallback progress) {
+  std::string why;
+  if (!o.IsValid(&why)) throw InputError("smoother options: " + why);
+  if (d.imu.size() < 3) throw InputError("smoother: the dataset has no IMU data");
+  if (d.gnss.empty()) throw InputError("smoother: the dataset has no DGPS data");
+  auto ds = std::make_unique<DriveSolve>(d, o, std::move(progress));
+  if (guess != nullptr || o.initialization != SmootherInitialization::kKalmanFilter) {
+    SolveDriveImpl(ds.get(), {guess, nullptr});
+    return ds;
+  }
+  // Method A's closed-loop trajectory, biases and calibration (paper §2.2), run on a thread of
+  // its own while this one preintegrates the IMU (InitialParameters): the preintegration
+  // needs only a bias linearisation point, and zero is within the re-linearisation thresholds
+  // of a navigation-grade IMU's biases (it is redone at the filter's biases where it is not).
+  // The filter is sequential, so the two overlap on two cores (docs/smoother.md §7). With
+  // num_threads = 1 (e.g. Monte Carlo runs side by side) it runs first, on this thread.
+  const auto filter_guess = [&d] {
+    const KalmanRun kf = RunKalmanCalibration(d);
+    SmootherInitialGuess g;
+    g.trajectory = kf.trajectory;
+    g.gyro_bias_b_radps = kf.gyro_bias_b_radps;
+    g.accel_bias_b_mps2 = kf.accel_bias_b_mps2;
+    g.calibration = kf.result.calibration;
+    return g;
+  };
+  if (o.num_threads <= 1) {
+    const SmootherInitialGuess g = filter_guess();
+    ds->run.summary.time_initialization_s += SecondsSince(ds->t_start);
+    SolveDriveImpl(ds.get(), g.trajectory.empty() ? GuessSource{} : GuessSource{&g, nullptr});
+    return ds;
+  }
+  ds->filter = std::async(std::launch::async, filter_guess);
+  SolveDriveImpl(ds.get(), {nullptr, &ds->filter});
+  return ds;
+}
+
+}  // namespace smoother
+
+namespace {
 
 bool AdoptFilterGuess(const Context& c, const SensorTimes& times, PassState* s, Parameters* x, SmootherRun* run);
 
@@ -462,14 +471,15 @@ Eigen::Vector3d MedianTotalSigma(const Dataset& d) {
 
 /// The DGPS fixes' differences from the solved trajectory, predicted antenna position - fix, per
 /// ENU axis at the used fixes' epochs: under the Gauss-Markov model the trajectory follows the
-/// IMU and LDV at the scale of tau, so these are the DGPS error itself (white and correlated).
+/// IMU and LDV at the scale of tau, so these are the DGPS error (white and correlated) but for
+/// the part of its slow error the trajectory and the calibration took (FitGnssModelByEm).
 void DgpsMinusTrajectory(const BuiltProblem& built, const Dataset& d, const std::vector<bool>& rejected,
                          std::vector<double>* time_s, std::vector<double> series[3]) {
   std::vector<std::pair<double, Eigen::Vector3d>> rows;
   for (const auto& g : built.gnss) {
     for (size_t f = 0; f < g.fixes.size(); ++f) {
       if (rejected[g.fixes[f]]) continue;  // rejected after the last solve
-      const GnssResidual& fix = g.factor->fixes()[f];
+      const GnssFixTerms& fix = g.factor->fix_terms(f);
       Eigen::Vector3d e = Eigen::Vector3d::Zero();
       const int error_blocks = g.factor->num_error_blocks();
       if (error_blocks >= 1) e += fix.error_weight_k * Eigen::Map<const Eigen::Vector3d>(g.blocks[5]);
@@ -488,14 +498,146 @@ void DgpsMinusTrajectory(const BuiltProblem& built, const Dataset& d, const std:
   }
 }
 
+/// The EM update of the DGPS error model about the solved problem (docs/smoother.md §5.3): the
+/// expected complete-data log-likelihood, with the posterior covariance of the error states and
+/// of each fix's prediction from the chain elimination's backward pass (chain_covariance.h),
+/// maximised over sigma_m, tau (FitGaussMarkovChainMoments) and the white sigma per axis,
+///   sigma_w^2 = mean over the used fixes of E[(fix - prediction - e(t))^2] - the bridge's part,
+///   E[(.)^2] = residual^2 + the posterior variance of the prediction,
+/// the white sigma as a fraction of each fix's total (as SetGnssWhitening applies it). The
+/// series about the solution alone (DgpsMinusTrajectory) has lost what the trajectory and the
+/// calibration took of the slow error; the posterior covariance is that part. Returns false
+/// (fit untouched) where the chain elimination gives no posterior (not a chain, rank deficient).
+bool FitGnssModelByEm(const Context& c, const PassState& s, Parameters* x, GaussMarkovFit* fit) {
+  const BuiltProblem& built = s.built;
+  const size_t n = x->gnss_error.size();
+  if (n < 3) return false;
+  ChainLayout chain;
+  AppendChainNodes(*x, &chain);
+  for (const auto& b : StaticBlocks(x, c.options)) chain.statics.push_back(b.first);
+  ChainPosteriorRequest request;
+  for (size_t k = 0; k + 1 < n; ++k) request.block_pairs.emplace_back(x->gnss_error[k].data(), x->gnss_error[k + 1].data());
+  for (const auto& g : built.gnss) request.residual_leverages.push_back(g.id);
+  ChainCovarianceOptions options;
+  options.num_threads = c.options.num_threads;
+  ChainPosteriorResult posterior;
+  if (!ComputeChainMarginalCovariance(*built.problem, chain, options, &request, &posterior).ok) return false;
+
+  GaussMarkovChainMoments moments;
+  moments.time_s = c.layout.time_s;
+  for (int a = 0; a < 3; ++a) {
+    moments.second[a].resize(n);
+    moments.lag_one[a].resize(n - 1);
+  }
+  for (size_t k = 0; k + 1 < n; ++k) {
+    const Eigen::MatrixXd& P = posterior.block_pair_covariance[k];  // [e_k; e_k+1]
+    const Eigen::Vector3d e0 = Vec(x->gnss_error[k]), e1 = Vec(x->gnss_error[k + 1]);
+    for (int a = 0; a < 3; ++a) {
+      moments.second[a][k] = e0(a) * e0(a) + P(a, a);
+      moments.lag_one[a][k] = e0(a) * e1(a) + P(a, 3 + a);
+      if (k + 2 == n) moments.second[a][k + 1] = e1(a) * e1(a) + P(3 + a, 3 + a);
+    }
+  }
+  GaussMarkovFit out =
+      FitGaussMarkovChainMoments(moments, c.options.gnss_markov_min_tau_s, c.options.gnss_markov_max_tau_s);
+
+  // The white part, as a fraction of each fix's total sigma per axis.
+  const GnssNoiseModel& m = c.gnss_model;
+  const std::vector<double>& t = c.layout.time_s;
+  Eigen::Vector3d sum_ratio2 = Eigen::Vector3d::Zero();
+  int used = 0;
+  for (size_t j = 0; j < built.gnss.size(); ++j) {
+    const auto& g = built.gnss[j];
+    // The block's leverage tr(P J^T J), spread evenly over its fixes and axes (its rows may be
+    // compressed: gnss_factor.h). Per axis it is nearly even (realistic seed 1, per fix: 0.0203,
+    // 0.0214, 0.0214 for E, N, U).
+    const double leverage = posterior.residual_leverage[j] / (3.0 * static_cast<double>(g.fixes.size()));
+    for (size_t f = 0; f < g.fixes.size(); ++f) {
+      if (s.rejected[g.fixes[f]]) continue;
+      const GnssSample& fix = c.d.gnss[g.fixes[f]];
+      const Eigen::Vector3d r = g.factor->RawResidual(f, g.blocks.data());
+      const size_t k = static_cast<size_t>(std::upper_bound(t.begin(), t.end(), fix.time_s) - t.begin()) - 1;
+      const double interval = k + 1 < t.size() ? t[k + 1] - t[k] : 0.0;
+      const GaussMarkovBridge bridge = GaussMarkovBridge::At(fix.time_s - t[std::min(k, t.size() - 1)], interval, m.markov_tau_s);
+      for (int a = 0; a < 3; ++a) {
+        const double sigma = g.sigma_enu[f](a);
+        const double expected2 = sigma * sigma * (r(a) * r(a) + leverage);
+        const double white2 = expected2 - bridge.variance_fraction * m.markov_sigma_enu_m(a) * m.markov_sigma_enu_m(a);
+        sum_ratio2(a) += white2 / (fix.sigma_enu_m(a) * fix.sigma_enu_m(a));
+      }
+      ++used;
+    }
+  }
+  if (used == 0) return false;
+  for (int a = 0; a < 3; ++a) {
+    const double ratio = std::sqrt(std::max(sum_ratio2(a) / used, 0.0));
+    out.white_sigma(a) = ratio * m.median_total_sigma_enu_m(a);
+    // A variance from `used` squares: its relative 1-sigma sqrt(2 / used), the sigma's
+    // 1 / sqrt(2 used) (the complete-data information, as for the chain).
+    out.white_sigma_sigma(a) = out.white_sigma(a) / std::sqrt(2.0 * used);
+  }
+  *fit = out;
+  return true;
+}
+
+/// The values of a model, without its per-fix sigmas (SquaremStep's iterates).
+GnssNoiseModel ModelValues(const GnssNoiseModel& used) {
+  GnssNoiseModel m;
+  m.markov = used.markov;
+  m.markov_sigma_enu_m = used.markov_sigma_enu_m;
+  m.markov_tau_s = used.markov_tau_s;
+  m.white_sigma_at_median_enu_m = used.white_sigma_at_median_enu_m;
+  m.median_total_sigma_enu_m = used.median_total_sigma_enu_m;
+  return m;
+}
+/// The values of `used` with those `fit` gives.
+GnssNoiseModel ModelOf(const GaussMarkovFit& fit, const GnssNoiseModel& used) {
+  GnssNoiseModel m = ModelValues(used);
+  m.markov_sigma_enu_m = fit.markov_sigma;
+  m.markov_tau_s = fit.tau_s;
+  m.white_sigma_at_median_enu_m = fit.white_sigma;
+  return m;
+}
+
+/// EM converges linearly, and slowly where much of the information is missing: on the 300-s
+/// stress drive each round took tau only ~half the way on to its limit (195, 247, 272, 286, 293,
+/// 298 s over six rounds, seed 1). From three successive EM values the SQUAREM step (Varadhan &
+/// Roland 2008, scheme S3) goes on along the sequence to where its geometric convergence leads:
+///   r = theta_1 - theta_0,  v = theta_2 - 2 theta_1 + theta_0,  alpha = -|r| / |v|,
+///   theta' = theta_0 - 2 alpha r + alpha^2 v,
+/// in (log tau, log sigma_m, log sigma_w); alpha = -1 is theta_2 itself. alpha is kept in
+/// [-kMaxSquaremStep, -1] and tau in the options' range, so a step never goes back nor far past
+/// what the sequence shows.
+GnssNoiseModel SquaremStep(const std::vector<GnssNoiseModel>& iterates, double min_tau_s, double max_tau_s) {
+  constexpr double kMaxSquaremStep = 4.0;
+  auto as_vector = [](const GnssNoiseModel& m) {
+    Eigen::Matrix<double, 7, 1> z;
+    z(0) = std::log(m.markov_tau_s);
+    z.segment<3>(1) = m.markov_sigma_enu_m.array().log();
+    z.segment<3>(4) = m.white_sigma_at_median_enu_m->array().log();
+    return z;
+  };
+  const Eigen::Matrix<double, 7, 1> z0 = as_vector(iterates[0]), z1 = as_vector(iterates[1]), z2 = as_vector(iterates[2]);
+  const Eigen::Matrix<double, 7, 1> r = z1 - z0, v = z2 - 2.0 * z1 + z0;
+  const double alpha = v.norm() > 0.0 ? std::clamp(-r.norm() / v.norm(), -kMaxSquaremStep, -1.0) : -1.0;
+  const Eigen::Matrix<double, 7, 1> z = z0 - 2.0 * alpha * r + alpha * alpha * v;
+  GnssNoiseModel out = iterates[2];
+  out.markov_tau_s = std::clamp(std::exp(z(0)), min_tau_s, max_tau_s);
+  out.markov_sigma_enu_m = z.segment<3>(1).array().exp();
+  out.white_sigma_at_median_enu_m = Eigen::Vector3d(z.segment<3>(4).array().exp());
+  return out;
+}
+
 /// The DGPS error model stage (docs/smoother.md §5.3). Declared (dataset.yaml): the
 /// correlated part with its values. Unknown: kAuto first solves under the white model and
 /// keeps it if its DGPS residuals pass the whiteness test; otherwise the error states go in and
 /// the drive is solved with a first guess of sigma and tau, the white and correlated sigmas and
-/// tau are fitted by maximum likelihood to the DGPS-minus-trajectory series, and the drive
-/// solved again until they settle. The residuals about a white solution understate the
-/// correlated part (the trajectory follows it); about the Gauss-Markov solution the IMU and LDV
-/// hold the trajectory and the series is the DGPS error itself.
+/// tau are fitted by maximum likelihood to the DGPS-minus-trajectory series, and the drive is
+/// solved again and the values updated by EM over the error states (FitGnssModelByEm, with
+/// SquaremStep after two EM rounds) until they settle. The residuals about a white solution
+/// understate the correlated part (the trajectory follows it); about the Gauss-Markov solution
+/// the series still lacks what the trajectory took of the slow error, which EM's posterior
+/// covariance restores.
 void SolveWithGnssModel(const SensorTimes& times, Context* c, PassState* s, Parameters* x, SmootherRun* run,
                         const std::function<void(double)>& report) {
   const SmootherOptions& o = c->options;
@@ -552,6 +694,7 @@ void SolveWithGnssModel(const SensorTimes& times, Context* c, PassState* s, Para
   GaussMarkovFit fit;
   bool settled = declared;
   std::vector<double> t_fix, series[3];
+  std::vector<GnssNoiseModel> em_iterates;  // successive EM values, for SquaremStep
   for (int round = 0; round < o.gnss_model_max_rounds; ++round) {
     SetGnssWhitening(c);
     // The first round of an estimation is never the last (below): it need not converge fully.
@@ -560,14 +703,35 @@ void SolveWithGnssModel(const SensorTimes& times, Context* c, PassState* s, Para
                 fit_only ? kFitRoundFunctionTolerance : kFinalFunctionTolerance);
     ++run->summary.gnss_model_rounds;
     if (!estimating) break;
-    DgpsMinusTrajectory(s->built, c->d, s->rejected, &t_fix, series);
-    fit = FitGaussMarkovPlusWhite(t_fix, series, o.gnss_markov_min_tau_s, o.gnss_markov_max_tau_s);
+    // The first round (from generic values) by the maximum likelihood of the DGPS-minus-trajectory
+    // series, which lands near the values from any start but short of them (the trajectory and the
+    // calibration took part of the slow error); the rounds after by EM over the error states from
+    // there, which does not lose that part (FitGnssModelByEm).
+    const bool em = round > 0 && FitGnssModelByEm(*c, *s, x, &fit);
+    if (!em) {
+      DgpsMinusTrajectory(s->built, c->d, s->rejected, &t_fix, series);
+      fit = FitGaussMarkovPlusWhite(t_fix, series, o.gnss_markov_min_tau_s, o.gnss_markov_max_tau_s);
+      em_iterates.clear();
+    }
     const double d_tau = std::abs(fit.tau_s - m.markov_tau_s) / m.markov_tau_s;
     const double d_sigma =
         ((fit.markov_sigma - m.markov_sigma_enu_m).cwiseAbs().array() / m.markov_sigma_enu_m.array().max(1e-9))
             .maxCoeff();
     settled = d_tau < o.gnss_model_tolerance && d_sigma < o.gnss_model_tolerance;
     if (settled && !s->pending_rejections && !fit_only) break;  // m holds the values the solution used
+    if (em) {
+      // The values this round used and the EM step from them: EM iterates while each round uses
+      // the previous round's fit. Three make an extrapolated step (SquaremStep).
+      if (em_iterates.empty()) em_iterates.push_back(ModelValues(m));
+      em_iterates.push_back(ModelOf(fit, m));
+    }
+    if (!settled && em_iterates.size() == 3) {
+      const GnssNoiseModel next = SquaremStep(em_iterates, o.gnss_markov_min_tau_s, o.gnss_markov_max_tau_s);
+      fit.markov_sigma = next.markov_sigma_enu_m;
+      fit.tau_s = next.markov_tau_s;
+      fit.white_sigma = *next.white_sigma_at_median_enu_m;
+      em_iterates = {next};
+    }
     m.markov_sigma_enu_m = fit.markov_sigma;
     m.markov_tau_s = fit.tau_s;
     m.white_sigma_at_median_enu_m = fit.white_sigma;
@@ -649,35 +813,26 @@ void WarnOfCorrelatedResiduals(SmootherRun* run) {
   run->result.summary["max_sigma_optimism_factor"] = worst;
 }
 
-SmootherRun RunSmootherImpl(const Dataset& d, const SmootherOptions& o, GuessSource guess, ProgressCallback progress) {
-  const Clock::time_point t_start = Clock::now();
-  const std::function<void(double)> report = [&progress](double f) {
-    if (progress) progress(f);
-  };
-  std::string why;
-  if (!o.IsValid(&why)) throw InputError("smoother options: " + why);
-  if (d.imu.size() < 3) throw InputError("smoother: the dataset has no IMU data");
-  if (d.gnss.empty()) throw InputError("smoother: the dataset has no DGPS data");
-
-  SmootherRun run;
+void SolveDriveImpl(DriveSolve* ds, GuessSource guess) {
+  const Dataset& d = ds->d;
+  const SmootherOptions& o = ds->options;
+  Context& c = ds->c;
+  PassState& s = ds->s;
+  SmootherRun& run = ds->run;
   run.result.method = "smoother";
-  const NodeLayout layout = MakeLayout(d.imu, o.node_interval_s);
-  const size_t n = layout.time_s.size();
-  const SensorTimes times = MakeSensorTimes(d);
-  Context c{d, o, layout, Eigen::Vector3d::Zero(), {}, {}, {}, 1.0};
   c.detected_stops = DetectedStops(d, o);  // static factors there too (docs/smoother.md §6.1)
   c.fixes_e.reserve(d.gnss.size());
   for (const auto& g : d.gnss) c.fixes_e.push_back(geodesy::EcefFromGeodetic({g.lat_rad, g.lon_rad, g.height_m}));
   c.sigma_f_hz = FrequencyNoise_hz(d.config.ldv.velocity_noise_mps, d.config.ldv.wavelength_m,
                                    d.config.ldv.design_tilt_rad);
 
-  PassState s;
-  Parameters x = InitialParameters(guess, times, &c, &s, &run);
-  report(0.15);
+  ds->x = InitialParameters(guess, ds->times, &c, &s, &run);
+  Parameters& x = ds->x;
+  ds->report(0.15);
   if (o.gnss_loss == RobustLoss::kHuber) s.loss = std::make_unique<ceres::HuberLoss>(o.gnss_loss_scale);
   if (o.gnss_loss == RobustLoss::kCauchy) s.loss = std::make_unique<ceres::CauchyLoss>(o.gnss_loss_scale);
   s.rejected.assign(d.gnss.size(), false);
-  SolveWithGnssModel(times, &c, &s, &x, &run, report);
+  SolveWithGnssModel(ds->times, &c, &s, &x, &run, ds->report);
   NoteImuAndLdvModel(x, d, &run);
   run.summary.rejected_gnss_epochs = static_cast<int>(std::count(s.rejected.begin(), s.rejected.end(), true));
   run.summary.gnss_epochs_used = s.built.gnss_fixes;
@@ -685,25 +840,50 @@ SmootherRun RunSmootherImpl(const Dataset& d, const SmootherOptions& o, GuessSou
   run.summary.detected_stops = c.detected_stops;
   run.summary.zero_velocity_factors = s.built.zero_velocity_factors;
   run.summary.zero_rotation_factors = s.built.zero_rotation_factors;
-  run.summary.num_nodes = static_cast<int>(n);
-  report(0.85);
+  run.summary.num_nodes = static_cast<int>(ds->layout.time_s.size());
+  ds->report(0.85);
+}
 
-  Clock::time_point t0 = Clock::now();
-  const StaticCovariance sc = ComputeStaticCovariance(&s.built, &x, o, &s.manifolds, &run.result.warnings);
-  run.summary.time_covariance_s = SecondsSince(t0);
+}  // namespace
+
+namespace smoother {
+
+int SolveAssembled(ceres::Problem* problem, const SmootherOptions& o, bool* converged, std::string* report) {
+  const SolveOutcome so = Solve(problem, o, nullptr, kFinalFunctionTolerance);
+  *converged = so.converged;
+  *report = so.report;
+  return so.iterations;
+}
+
+void FinishDrive(DriveSolve* ds, const StaticCovariance* given) {
+  const Dataset& d = ds->d;
+  const SmootherOptions& o = ds->options;
+  const NodeLayout& layout = ds->layout;
+  PassState& s = ds->s;
+  Parameters& x = ds->x;
+  SmootherRun& run = ds->run;
+  const size_t n = layout.time_s.size();
+  StaticCovariance computed;
+  if (given == nullptr) {
+    const Clock::time_point t0 = Clock::now();
+    computed = ComputeStaticCovariance(&s.built, &x, o, &s.manifolds, &run.result.warnings);
+    run.summary.time_covariance_s = SecondsSince(t0);
+  }
+  const StaticCovariance& sc = given != nullptr ? *given : computed;
 
   WriteParameters(x, o, sc, &run.result);
   WriteAssumptions(d, o, x, &run.result);
   ApplyBeamTiltCheck(d, o, &run.result);
   run.gyro_bias_b_radps = Vec(x.bg[0]);
   run.accel_bias_b_mps2 = Vec(x.ba[0]);
+  run.trajectory.clear();
   run.trajectory.reserve(n);
-  for (size_t k = 0; k < n; ++k) run.trajectory.push_back(NavFromEcef(NodeState(x, c.origin, k, layout.time_s[k])));
+  for (size_t k = 0; k < n; ++k) run.trajectory.push_back(NavFromEcef(NodeState(x, ds->c.origin, k, layout.time_s[k])));
   run.residuals = ResidualStatistics(s.built, d);
   if (run.result.whiteness.empty()) run.result.whiteness = ResidualWhitenessTests(s.built, layout, d);
   WarnOfCorrelatedResiduals(&run);
 
-  run.summary.time_total_s = SecondsSince(t_start);
+  run.summary.time_total_s = SecondsSince(ds->t_start);
   CalibrationResult& res = run.result;
   res.runtime_s = run.summary.time_total_s;
   const std::map<std::string, double> summary = {
@@ -726,11 +906,10 @@ SmootherRun RunSmootherImpl(const Dataset& d, const SmootherOptions& o, GuessSou
       {"time_initialization_s", run.summary.time_initialization_s},
       {"time_solve_s", run.summary.time_solve_s},
       {"time_covariance_s", run.summary.time_covariance_s}};
-  res.summary.insert(summary.begin(), summary.end());
+  for (const auto& [key, value] : summary) res.summary[key] = value;
   if (!run.summary.converged) res.warnings.push_back("smoother: Ceres did not report convergence: " + run.summary.solver_report);
-  report(1.0);
-  return run;
+  ds->report(1.0);
 }
 
-}  // namespace
+}  // namespace smoother
 }  // namespace ldvcal

@@ -51,10 +51,12 @@ class LinearizedNodeFactor final : public ceres::SizedCostFunction<15, 4, 3, 3, 
 };
 
 /// The problem ceres::Covariance works on: the solved problem's blocks, factors and manifolds,
-/// with each node's DGPS block (3 rows per fix, twenty fixes a node at 10 Hz) replaced by one
-/// LinearizedNodeFactor carrying the same loss-corrected information. The covariance is the
-/// same (the test SmootherCovariance.CompressedDgpsGivesTheSameSigmas checks it); the QR has 4x
-/// fewer rows. The linearised factors are owned by *owned.
+/// with each node's DGPS block replaced by one LinearizedNodeFactor carrying the same
+/// loss-corrected information. The covariance is the same (the test
+/// SmootherCovariance.CompressedDgpsGivesTheSameSigmas checks it). Since the DGPS blocks are
+/// themselves compressed (GnssNodeRows::kCompressed: 16 rows a node instead of 3 per fix) this
+/// saves only their last, zero row; per fix (3 per fix, twenty fixes a node at 10 Hz) the QR
+/// had 4x fewer rows. The linearised factors are owned by *owned.
 std::unique_ptr<ceres::Problem> CovarianceProblem(const BuiltProblem& built, bool compress_gnss,
                                                   std::vector<std::unique_ptr<ceres::CostFunction>>* owned) {
   ceres::Problem& P = *built.problem;
@@ -88,7 +90,7 @@ std::unique_ptr<ceres::Problem> CovarianceProblem(const BuiltProblem& built, boo
   if (!compress_gnss) return cp;
   for (const auto& node : built.gnss) {
     if (node.blocks.size() != 5) continue;
-    const Eigen::Index rows = static_cast<Eigen::Index>(3 * node.fixes.size());
+    const Eigen::Index rows = node.factor->num_residuals();  // 3 per fix, or compressed (gnss_factor.h)
     // The block's Jacobian (the per-fix loss is inside GnssNodeFactor), in the tangent space.
     using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
     RowMajor Jq(rows, 4), J[4] = {RowMajor(rows, 3), RowMajor(rows, 3), RowMajor(rows, 3), RowMajor(rows, 3)};
@@ -111,21 +113,16 @@ std::unique_ptr<ceres::Problem> CovarianceProblem(const BuiltProblem& built, boo
 
 }  // namespace
 
-StaticCovariance ComputeStaticCovariance(BuiltProblem* built_problem, Parameters* x_in, const SmootherOptions& o,
-                                         std::vector<std::unique_ptr<ceres::Manifold>>* manifolds,
-                                         std::vector<std::string>* warnings) {
-  BuiltProblem& built = *built_problem;
+std::vector<std::pair<double*, int>> StaticBlocks(Parameters* x_in, const SmootherOptions& o) {
   Parameters& x = *x_in;
-  const size_t n = x.q.size();
-  ceres::Problem& P = *built.problem;
   // The static bias blocks: the constant biases or the turn-on biases of a wander.
   double* const gyro_static = const_cast<double*>(x.GyroStatic());
   double* const accel_static = const_cast<double*>(x.AccelStatic());
   const bool const_bias = gyro_static != nullptr && accel_static != nullptr;
   // Stacked ambient vector: misalignment(3) tilt(2) lever(3) tau(1) bg(3) ba(3) s_g(3) s_a(3).
-  std::vector<std::pair<double*, int>> blocks = {{x.misalignment.data(), 3}, {x.tilt.data(), 2}};
-  if (o.estimate_lever_arm) blocks.push_back({x.lever.data(), 3});
-  if (o.estimate_ldv_time_offset) blocks.push_back({x.time_offset.data(), 1});
+  std::vector<std::pair<double*, int>> blocks = {{x.Misalignment(), 3}, {x.Tilt(), 2}};
+  if (o.estimate_lever_arm) blocks.push_back({x.Lever(), 3});
+  if (o.estimate_ldv_time_offset) blocks.push_back({x.TimeOffset(), 1});
   if (const_bias) {
     blocks.push_back({gyro_static, 3});
     blocks.push_back({accel_static, 3});
@@ -133,21 +130,36 @@ StaticCovariance ComputeStaticCovariance(BuiltProblem* built_problem, Parameters
   // The IMU scale factors, each sensor's where it has a prior (the other is held).
   if (x.scale_factors && x.sg_prior_sigma > 0.0) blocks.push_back({x.sg.data(), 3});
   if (x.scale_factors && x.sa_prior_sigma > 0.0) blocks.push_back({x.sa.data(), 3});
+  return blocks;
+}
+
+void AppendChainNodes(const Parameters& x, ChainLayout* chain) {
+  // Node k's attitude, velocity, position (and biases under the random walk or a wander, and
+  // the correlated DGPS error).
+  for (size_t k = 0; k < x.q.size(); ++k) {
+    std::vector<const double*> node = {x.q[k].data(), x.v[k].data(), x.p[k].data()};
+    if (x.bg.size() > 1) node.push_back(x.bg[k].data());
+    if (x.ba.size() > 1) node.push_back(x.ba[k].data());
+    if (!x.gnss_error.empty()) node.push_back(x.gnss_error[k].data());
+    chain->nodes.push_back(std::move(node));
+  }
+}
+
+StaticCovariance ComputeStaticCovariance(BuiltProblem* built_problem, Parameters* x_in, const SmootherOptions& o,
+                                         std::vector<std::unique_ptr<ceres::Manifold>>* manifolds,
+                                         std::vector<std::string>* warnings) {
+  BuiltProblem& built = *built_problem;
+  Parameters& x = *x_in;
+  ceres::Problem& P = *built.problem;
+  std::vector<std::pair<double*, int>> blocks = StaticBlocks(&x, o);
   std::vector<int> offset(blocks.size(), 0);
   int dim = 0;
   for (size_t i = 0; i < blocks.size(); ++i) {
     offset[i] = dim;
     dim += blocks[i].second;
   }
-  // The chain: node k's attitude, velocity, position (and biases under the random walk).
   ChainLayout chain;
-  chain.nodes.resize(n);
-  for (size_t k = 0; k < n; ++k) {
-    chain.nodes[k] = {x.q[k].data(), x.v[k].data(), x.p[k].data()};
-    if (x.bg.size() > 1) chain.nodes[k].push_back(x.bg[k].data());
-    if (x.ba.size() > 1) chain.nodes[k].push_back(x.ba[k].data());
-    if (!x.gnss_error.empty()) chain.nodes[k].push_back(x.gnss_error[k].data());
-  }
+  AppendChainNodes(x, &chain);
   for (const auto& b : blocks) chain.statics.push_back(b.first);
   bool use_chain = o.covariance_algorithm == SmootherCovarianceAlgorithm::kChainElimination;
   std::vector<std::unique_ptr<ceres::CostFunction>> linearized_factors;
@@ -211,11 +223,11 @@ StaticCovariance ComputeStaticCovariance(BuiltProblem* built_problem, Parameters
     // (The solve is over: P is only evaluated from here on.)
     ceres::Problem& Q = use_chain ? P : ceres_problem();
     manifolds->push_back(std::make_unique<ceres::SubsetManifold>(3, std::vector<int>{1, 2}));
-    Q.SetManifold(x.misalignment.data(), manifolds->back().get());
+    Q.SetManifold(x.Misalignment(), manifolds->back().get());
     manifolds->push_back(std::make_unique<ceres::SubsetManifold>(2, std::vector<int>{1}));
-    Q.SetManifold(x.tilt.data(), manifolds->back().get());
-    if (o.estimate_lever_arm) Q.SetParameterBlockConstant(x.lever.data());
-    if (o.estimate_ldv_time_offset) Q.SetParameterBlockConstant(x.time_offset.data());
+    Q.SetManifold(x.Tilt(), manifolds->back().get());
+    if (o.estimate_lever_arm) Q.SetParameterBlockConstant(x.Lever());
+    if (o.estimate_ldv_time_offset) Q.SetParameterBlockConstant(x.TimeOffset());
     have_cov = compute_covariance(&cov);
     optional_dropped = true;
     warnings->push_back(

@@ -9,6 +9,7 @@
 #include <utility>
 #include <vector>
 
+#include "ldvcal/estimation/chain_covariance.h"
 #include "smoother_problem.h"
 
 namespace ldvcal::smoother {
@@ -25,6 +26,12 @@ struct StaticCovariance {
   bool optional_dropped = false;
   std::string message;  ///< why not ok
 };
+
+/// The static blocks of one drive in the stacked order above (the LDV blocks through x's
+/// accessors: a joint calibration's shared ones where set).
+std::vector<std::pair<double*, int>> StaticBlocks(Parameters* x, const SmootherOptions& o);
+/// Appends x's nodes (their blocks as ComputeChainMarginalCovariance's layout wants them).
+void AppendChainNodes(const Parameters& x, ChainLayout* chain);
 
 /// Computes the covariance of the static blocks of the solved problem `built` (its values in
 /// *x). May change manifolds of *built's problem (only evaluated from here on). Warnings go to

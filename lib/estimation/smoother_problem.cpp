@@ -40,25 +40,40 @@ void PreintegrateInterval(const Dataset& d, const NodeLayout& layout, const Sens
   const size_t n_nodes = layout.time_s.size();
   const double t_k = layout.time_s[k];
   *out = IntervalData{};
+  // Filled here, then shared read-only with the node's factors (IntervalData::gnss).
+  auto displacements = std::make_shared<GnssNodeDisplacements>();
   if (k + 1 == n_nodes) {  // the last node: only fixes at its own epoch
     auto lo = std::lower_bound(times.gnss_s.begin(), times.gnss_s.end(), t_k - kSameTime_s);
     const Eigen::Matrix3d I = Eigen::Matrix3d::Identity(), Z = Eigen::Matrix3d::Zero();
     for (; lo != times.gnss_s.end() && *lo <= t_k + kSameTime_s; ++lo) {
-      out->gnss.emplace_back(static_cast<size_t>(lo - times.gnss_s.begin()),
-                             GnssResidual::Displacement(0.0, I, Eigen::Vector3d::Zero(), Z, Z, Z, bg, ba,
-                                                                  d.config.gnss.lever_arm_b_m));
+      const GnssResidual r = GnssResidual::Displacement(0.0, I, Eigen::Vector3d::Zero(), Z, Z, Z, bg, ba,
+                                                        d.config.gnss.lever_arm_b_m);
+      out->gnss.fix.push_back(static_cast<size_t>(lo - times.gnss_s.begin()));
+      displacements->at.push_back(r);
+      if (scale_factors) displacements->scale.push_back(r);
     }
+    out->gnss.displacements = std::move(displacements);
     return;
   }
   const double t_k1 = layout.time_s[k + 1];
   size_t jg = std::lower_bound(times.gnss_s.begin(), times.gnss_s.end(), t_k - kSameTime_s) - times.gnss_s.begin();
   const size_t jg_end =
       std::lower_bound(times.gnss_s.begin(), times.gnss_s.end(), t_k1 - kSameTime_s) - times.gnss_s.begin();
-  size_t jl = std::upper_bound(times.ldv_s.begin(), times.ldv_s.end(), t_k + kSameTime_s) - times.ldv_s.begin();
-  const size_t jl_end =
-      std::upper_bound(times.ldv_s.begin(), times.ldv_s.end(), t_k1 + kSameTime_s) - times.ldv_s.begin();
+  // The LDV times are read from the samples themselves (no copy of 8 bytes a row: 29 MB at 10 h).
+  const std::vector<LdvSample>& ldv = d.ldv.samples;
+  auto ldv_time_s = [&ldv](size_t j) { return ldv[j].time_s; };
+  auto first_ldv_after = [&ldv](double t) {
+    return static_cast<size_t>(
+        std::upper_bound(ldv.begin(), ldv.end(), t, [](double x, const LdvSample& s) { return x < s.time_s; }) -
+        ldv.begin());
+  };
+  size_t jl = first_ldv_after(t_k + kSameTime_s);
+  const size_t jl_end = first_ldv_after(t_k1 + kSameTime_s);
   const bool static_interval = InStatic(d.config.alignment, t_k) && InStatic(d.config.alignment, t_k1);
-  out->gnss.reserve(jg_end - jg);  // ~20 fixes of ~1 kB each per interval: no regrowth
+  // ~20 fixes per interval: no regrowth.
+  out->gnss.fix.reserve(jg_end - jg);
+  displacements->at.reserve(jg_end - jg);
+  if (scale_factors) displacements->scale.reserve(jg_end - jg);
 
   ImuPreintegrator integ(bg, ba, noise, coning_sculling, true);
   auto add_ldv = [&](size_t j, double tau, const Eigen::Matrix3d& dR, const Eigen::Vector3d& dv,
@@ -66,7 +81,7 @@ void PreintegrateInterval(const Dataset& d, const NodeLayout& layout, const Sens
     if (static_interval) return;
     // A lost sample (f = 0, SPEC §3) or a missing row ends a run of consecutive epochs (the
     // time-offset rate term, LdvBeamSums); it is never used as a zero speed.
-    const bool next_row = j > 0 && times.ldv_s[j] - times.ldv_s[j - 1] < 1.5 * times.ldv_nominal_dt_s;
+    const bool next_row = j > 0 && ldv_time_s(j) - ldv_time_s(j - 1) < 1.5 * times.ldv_nominal_dt_s;
     double value[2] = {0.0, 0.0};
     const bool valid[2] = {LdvValue(d.ldv, j, 0, &value[0]), LdvValue(d.ldv, j, 1, &value[1])};
     if (!valid[0] && !valid[1]) return;
@@ -109,21 +124,23 @@ void PreintegrateInterval(const Dataset& d, const NodeLayout& layout, const Sens
         dR = integ.delta_R();
         dp = integ.delta_p_m();
       }
-      out->gnss.emplace_back(jg, GnssResidual::Displacement(
-                                     tau, dR, dp, integ.d_R_d_bg(), integ.d_p_d_bg(), integ.d_p_d_ba(),
-                                     integ.gyro_bias_lin_radps(), integ.accel_bias_lin_mps2(),
-                                     d.config.gnss.lever_arm_b_m, integ.d_R_d_sg(), integ.d_p_d_sg(),
-                                     integ.d_p_d_sa()));
+      const GnssResidual r = GnssResidual::Displacement(
+          tau, dR, dp, integ.d_R_d_bg(), integ.d_p_d_bg(), integ.d_p_d_ba(), integ.gyro_bias_lin_radps(),
+          integ.accel_bias_lin_mps2(), d.config.gnss.lever_arm_b_m, integ.d_R_d_sg(), integ.d_p_d_sg(),
+          integ.d_p_d_sa());
+      out->gnss.fix.push_back(jg);
+      displacements->at.push_back(r);
+      if (scale_factors) displacements->scale.push_back(r);
     }
-    for (; jl < jl_end && times.ldv_s[jl] < t1 - kSameTime_s; ++jl) {
-      const double alpha = std::max(0.0, (times.ldv_s[jl] - t0) / inc.dt_s);
+    for (; jl < jl_end && ldv_time_s(jl) < t1 - kSameTime_s; ++jl) {
+      const double alpha = std::max(0.0, (ldv_time_s(jl) - t0) / inc.dt_s);
       Eigen::Matrix3d dR;
       Eigen::Vector3d dv, dp;
       integ.PartialDeltas(inc, alpha, &dR, &dv, &dp);
-      add_ldv(jl, times.ldv_s[jl] - t_k, dR, dv, dp, omega);
+      add_ldv(jl, ldv_time_s(jl) - t_k, dR, dv, dp, omega);
     }
     integ.Integrate(inc, i >= 1 ? &prev : nullptr);
-    if (jl < jl_end && times.ldv_s[jl] <= t1 + kSameTime_s) {
+    if (jl < jl_end && ldv_time_s(jl) <= t1 + kSameTime_s) {
       // The body rate at the epoch t1 itself: the mean of the two IMU intervals around it
       // (second-order accurate; one interval's rate is the rate half an interval earlier).
       Eigen::Vector3d omega_t1 = omega;
@@ -131,14 +148,15 @@ void PreintegrateInterval(const Dataset& d, const NodeLayout& layout, const Sens
         const ImuIncrement after = Increment(d.imu, i + 1, layout.nominal_dt_s);
         omega_t1 = (inc.dtheta_rad + after.dtheta_rad) / (inc.dt_s + after.dt_s);
       }
-      for (; jl < jl_end && times.ldv_s[jl] <= t1 + kSameTime_s; ++jl) {
-        add_ldv(jl, times.ldv_s[jl] - t_k, integ.delta_R(), integ.delta_v_mps(), integ.delta_p_m(), omega_t1);
+      for (; jl < jl_end && ldv_time_s(jl) <= t1 + kSameTime_s; ++jl) {
+        add_ldv(jl, ldv_time_s(jl) - t_k, integ.delta_R(), integ.delta_v_mps(), integ.delta_p_m(), omega_t1);
       }
     }
   }
   out->beam[0].Finish();
   out->beam[1].Finish();
   out->imu = integ.Result();
+  out->gnss.displacements = std::move(displacements);
 }
 
 }  // namespace
@@ -175,11 +193,15 @@ NodeLayout MakeLayout(const std::vector<ImuSample>& imu, double interval_s) {
 
 SensorTimes MakeSensorTimes(const Dataset& d) {
   SensorTimes times;
-  for (const auto& s : d.ldv.samples) times.ldv_s.push_back(s.time_s);
+  // Sized up front (push_back rounds the capacity up to a power of two). The LDV times are not
+  // copied: PreintegrateInterval reads them from the samples (docs/results.md, "Memory on long
+  // drives (session 6)": the copy held 33.5 MB on a 10-h drive).
+  times.gnss_s.reserve(d.gnss.size());
   for (const auto& g : d.gnss) times.gnss_s.push_back(g.time_s);
-  if (times.ldv_s.size() > 2) {
+  const std::vector<LdvSample>& ldv = d.ldv.samples;
+  if (ldv.size() > 2) {
     std::vector<double> dts;
-    for (size_t i = 1; i < std::min<size_t>(times.ldv_s.size(), 1001); ++i) dts.push_back(times.ldv_s[i] - times.ldv_s[i - 1]);
+    for (size_t i = 1; i < std::min<size_t>(ldv.size(), 1001); ++i) dts.push_back(ldv[i].time_s - ldv[i - 1].time_s);
     std::nth_element(dts.begin(), dts.begin() + dts.size() / 2, dts.end());
     times.ldv_nominal_dt_s = dts[dts.size() / 2];
   }
@@ -329,20 +351,20 @@ void AddStaticBlocks(const Context& c, Parameters* x, ceres::Problem* problem,
   const SmootherOptions& o = c.options;
   ceres::Problem& P = *problem;
   // Calibration blocks; roll is never observable from beams in the Y-Z plane (SPEC §2).
-  P.AddParameterBlock(x->misalignment.data(), 3);
+  P.AddParameterBlock(x->Misalignment(), 3);
   std::vector<int> fixed_mis = {2};
   if (!o.estimate_pitch_misalignment) fixed_mis.push_back(1);
   manifolds->push_back(std::make_unique<ceres::SubsetManifold>(3, fixed_mis));
-  P.SetManifold(x->misalignment.data(), manifolds->back().get());
-  P.AddParameterBlock(x->tilt.data(), 2);
+  P.SetManifold(x->Misalignment(), manifolds->back().get());
+  P.AddParameterBlock(x->Tilt(), 2);
   if (!o.estimate_beam_tilts) {
     manifolds->push_back(std::make_unique<ceres::SubsetManifold>(2, std::vector<int>{1}));
-    P.SetManifold(x->tilt.data(), manifolds->back().get());
+    P.SetManifold(x->Tilt(), manifolds->back().get());
   }
-  P.AddParameterBlock(x->lever.data(), 3);
-  if (!o.estimate_lever_arm) P.SetParameterBlockConstant(x->lever.data());
-  P.AddParameterBlock(x->time_offset.data(), 1);
-  if (!o.estimate_ldv_time_offset) P.SetParameterBlockConstant(x->time_offset.data());
+  P.AddParameterBlock(x->Lever(), 3);
+  if (!o.estimate_lever_arm) P.SetParameterBlockConstant(x->Lever());
+  P.AddParameterBlock(x->TimeOffset(), 1);
+  if (!o.estimate_ldv_time_offset) P.SetParameterBlockConstant(x->TimeOffset());
   AddGnssErrorPriors(c, x, &P);
   if (x->scale_factors) {
     // Zero-mean priors of the declared 1-sigma; a sensor without one keeps s = 0.
@@ -388,8 +410,8 @@ void AddLdvFactor(const Context& c, const IntervalData& iv, size_t k, const std:
   ctx.wavelength_m = c.d.config.ldv.wavelength_m;
   ctx.design_tilt_rad = c.d.config.ldv.design_tilt_rad;
   std::vector<double*> blocks = {x->q[k].data(),         x->v[k].data(),    x->Bg(k),
-                                 x->Ba(k),               x->misalignment.data(), x->tilt.data(),
-                                 x->lever.data(),        x->time_offset.data()};
+                                 x->Ba(k),               x->Misalignment(), x->Tilt(),
+                                 x->Lever(),             x->TimeOffset()};
   const bool sf = x->scale_factors;
   if (sf) {
     blocks.push_back(x->sg.data());
@@ -452,31 +474,39 @@ void AddGnssNodeFactor(const Context& c, const IntervalData& iv, size_t k,
     node.blocks.push_back(x->gnss_error[k].data());
     if (k + 1 < n) node.blocks.push_back(x->gnss_error[k + 1].data());
   }
-  std::vector<GnssResidual> residuals;
-  residuals.reserve(iv.gnss.size());
-  node.fixes.reserve(iv.gnss.size());
-  node.sigma_enu.reserve(iv.gnss.size());
-  for (const auto& [fix, displacement] : iv.gnss) {
+  // The factor refers to the interval's displacements and keeps per fix only what this build
+  // adds (GnssFixTerms).
+  const std::vector<GnssDisplacement>& at = iv.gnss.displacements->at;
+  std::vector<uint32_t> index;
+  std::vector<GnssFixTerms> terms;
+  index.reserve(at.size());
+  terms.reserve(at.size());
+  node.fixes.reserve(at.size());
+  node.sigma_enu.reserve(at.size());
+  for (size_t j = 0; j < at.size(); ++j) {
+    const size_t fix = iv.gnss.fix[j];
     if (rejected[fix]) continue;
-    residuals.push_back(displacement);
-    residuals.back().SetFix(c.origin, c.fixes_e[fix], c.gnss_whitening[fix], G_k, dG, T);
+    GnssFixTerms& t = terms.emplace_back();
+    t.Set(at[j].tau_s, c.origin, c.fixes_e[fix], c.gnss_whitening[fix], G_k, dG, T);
     if (markov) {
       const GaussMarkovBridge bridge =
-          GaussMarkovBridge::At(displacement.tau_s, k + 1 < n ? T : 0.0, c.gnss_model.markov_tau_s);
-      residuals.back().error_inv_sigma_enu = c.gnss_model.white_sigma_enu_m[fix].cwiseInverse();
-      residuals.back().error_weight_k = bridge.w0;
-      residuals.back().error_weight_k1 = bridge.w1;
+          GaussMarkovBridge::At(at[j].tau_s, k + 1 < n ? T : 0.0, c.gnss_model.markov_tau_s);
+      t.error_inv_sigma_enu = c.gnss_model.white_sigma_enu_m[fix].cwiseInverse();
+      t.error_weight_k = bridge.w0;
+      t.error_weight_k1 = bridge.w1;
     }
+    index.push_back(static_cast<uint32_t>(j));
     node.fixes.push_back(fix);
     node.sigma_enu.push_back(markov ? c.gnss_model.white_sigma_enu_m[fix] : c.d.gnss[fix].sigma_enu_m);
   }
-  if (residuals.empty()) return;
+  if (terms.empty()) return;
   const int error_blocks = static_cast<int>(node.blocks.size()) - 5;
   if (x->scale_factors) {
     node.blocks.push_back(x->sg.data());
     node.blocks.push_back(x->sa.data());
   }
-  auto* factor = new GnssNodeFactor(std::move(residuals), gnss_loss, error_blocks, x->scale_factors);
+  auto* factor = new GnssNodeFactor(iv.gnss.displacements, std::move(index), std::move(terms), gnss_loss, error_blocks,
+                                    x->scale_factors, GnssNodeRows::kCompressed);
   node.factor = factor;
   node.id = b->problem->AddResidualBlock(factor, nullptr, node.blocks);
   b->gnss_fixes += static_cast<int>(node.fixes.size());
@@ -485,17 +515,22 @@ void AddGnssNodeFactor(const Context& c, const IntervalData& iv, size_t k,
 
 }  // namespace
 
-BuiltProblem BuildProblem(const Context& c, const std::vector<IntervalData>& intervals,
-                          const std::vector<bool>& rejected, Parameters* x, ceres::Manifold* so3,
-                          ceres::LossFunction* gnss_loss, std::vector<std::unique_ptr<ceres::Manifold>>* manifolds) {
-  const SmootherOptions& o = c.options;
-  const size_t n = c.layout.time_s.size();
-  BuiltProblem b;
+std::shared_ptr<ceres::Problem> NewSmootherProblem() {
   ceres::Problem::Options po;
   po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   po.enable_fast_removal = false;
-  b.problem = std::make_unique<ceres::Problem>(po);
+  return std::make_shared<ceres::Problem>(po);
+}
+
+BuiltProblem BuildProblem(const Context& c, const std::vector<IntervalData>& intervals,
+                          const std::vector<bool>& rejected, Parameters* x, ceres::Manifold* so3,
+                          ceres::LossFunction* gnss_loss, std::vector<std::unique_ptr<ceres::Manifold>>* manifolds,
+                          std::shared_ptr<ceres::Problem> into) {
+  const SmootherOptions& o = c.options;
+  const size_t n = c.layout.time_s.size();
+  BuiltProblem b;
+  b.problem = into != nullptr ? std::move(into) : NewSmootherProblem();
   ceres::Problem& P = *b.problem;
 
   // Gravitation at each node's current position (re-linearised every build).
@@ -557,20 +592,25 @@ void DropRejectedFixes(const std::vector<bool>& rejected, ceres::LossFunction* g
       kept.push_back(std::move(node));
       continue;
     }
-    std::vector<GnssResidual> residuals;
+    // The kept fixes' build terms, on the same (shared) displacements.
+    std::vector<uint32_t> index;
+    std::vector<GnssFixTerms> terms;
     BuiltProblem::Gnss replacement{nullptr, nullptr, node.blocks, {}, {}};
     for (size_t i = 0; i < node.fixes.size(); ++i) {
       if (rejected[node.fixes[i]]) continue;
-      residuals.push_back(node.factor->fixes()[i]);
+      index.push_back(node.factor->displacement_index(i));
+      terms.push_back(node.factor->fix_terms(i));
       replacement.fixes.push_back(node.fixes[i]);
       replacement.sigma_enu.push_back(node.sigma_enu[i]);
     }
     b->gnss_fixes -= static_cast<int>(node.fixes.size() - replacement.fixes.size());
     const int error_blocks = node.factor->num_error_blocks();
     const bool sf = node.factor->with_scale_factors();
+    const std::shared_ptr<const GnssNodeDisplacements> displacements = node.factor->displacements();
     b->problem->RemoveResidualBlock(node.id);  // deletes node.factor
-    if (residuals.empty()) continue;
-    auto* factor = new GnssNodeFactor(std::move(residuals), gnss_loss, error_blocks, sf);
+    if (terms.empty()) continue;
+    auto* factor = new GnssNodeFactor(displacements, std::move(index), std::move(terms), gnss_loss, error_blocks, sf,
+                                      GnssNodeRows::kCompressed);
     replacement.factor = factor;
     replacement.id = b->problem->AddResidualBlock(factor, nullptr, replacement.blocks);
     kept.push_back(std::move(replacement));

@@ -45,12 +45,17 @@ NodeLayout MakeLayout(const std::vector<ImuSample>& imu, double interval_s);
 struct IntervalData {
   PreintegratedImu imu;  // node k -> k+1 (absent for the last node)
   LdvBeamSums beam[2];   // frequency mode: beams 1, 2; speed mode: beam[0]
-  // Fix index and GnssResidual::Displacement at it (what the preintegration to it gives).
-  std::vector<std::pair<size_t, GnssResidual>> gnss;
+  // The interval's fixes: their indices into Dataset::gnss and GnssResidual::Displacement at
+  // each (what the preintegration to it gives, B_sg, B_sa only with the scale factors), shared
+  // with the node's GnssNodeFactor: one copy, not one here and one in the factor.
+  struct Gnss {
+    std::vector<size_t> fix;
+    std::shared_ptr<const GnssNodeDisplacements> displacements = std::make_shared<const GnssNodeDisplacements>();
+  } gnss;
 };
 
 struct SensorTimes {
-  std::vector<double> ldv_s, gnss_s;
+  std::vector<double> gnss_s;  // the LDV rows' times are read from Dataset::ldv (no copy)
   double ldv_nominal_dt_s = 0.01;  // median spacing of the LDV rows
 };
 SensorTimes MakeSensorTimes(const Dataset& d);
@@ -96,6 +101,19 @@ struct Parameters {
   bool scale_factors = false;
   /// The 1-sigma of their zero-mean priors (dataset.yaml); 0: that sensor's block is held at 0.
   double sg_prior_sigma = 0.0, sa_prior_sigma = 0.0;
+  /// Joint calibration of several drives (joint_smoother.h): the LDV blocks this drive shares
+  /// with the others, held by the joint problem's owner; null: this drive's own arrays above.
+  struct SharedLdvBlocks {
+    double* misalignment = nullptr;
+    double* tilt = nullptr;
+    double* lever = nullptr;
+    double* time_offset = nullptr;
+  } shared;
+  /// The LDV blocks the factors use: the shared ones where set, else this drive's own.
+  double* Misalignment() { return shared.misalignment != nullptr ? shared.misalignment : misalignment.data(); }
+  double* Tilt() { return shared.tilt != nullptr ? shared.tilt : tilt.data(); }
+  double* Lever() { return shared.lever != nullptr ? shared.lever : lever.data(); }
+  double* TimeOffset() { return shared.time_offset != nullptr ? shared.time_offset : time_offset.data(); }
   double* Bg(size_t k) { return bg.size() == 1 ? bg[0].data() : bg[k].data(); }
   double* Ba(size_t k) { return ba.size() == 1 ? ba[0].data() : ba[k].data(); }
   /// The drive's static gyro / accelerometer bias block (the constant bias, or the turn-on
@@ -127,10 +145,11 @@ struct GnssNoiseModel {
 
 /// One assembled problem and what is needed to read its residuals back.
 struct BuiltProblem {
-  std::unique_ptr<ceres::Problem> problem;
+  /// Shared by the drives of a joint calibration (joint_smoother.h), one per drive otherwise.
+  std::shared_ptr<ceres::Problem> problem;
   struct Imu { ceres::ResidualBlockId id; const ImuFactor* factor; std::vector<double*> blocks; };
   struct Ldv { ceres::ResidualBlockId id; double sigma_mean[3]; int n_res; size_t node; };  // sigma 0: unused
-  // One residual block per node with all its fixes (GnssNodeFactor, 3 rows per fix).
+  // One residual block per node with all its fixes (GnssNodeFactor, compressed rows).
   struct Gnss {
     ceres::ResidualBlockId id;
     const GnssNodeFactor* factor;
@@ -161,13 +180,19 @@ struct Context {
   std::vector<StopInterval> detected_stops = {};
 };
 
+/// An empty problem as the smoother's builds use it: manifolds and losses owned by the caller
+/// (PassState), fast removal off (only DropRejectedFixes removes, a few blocks per pass).
+std::shared_ptr<ceres::Problem> NewSmootherProblem();
+
 /// The whitening of every fix under `model` (its white sigma), into c->gnss_whitening.
 void SetGnssWhitening(Context* c);
 
-/// Builds the whole problem at the current values of *x (gravitation at the node positions).
+/// Builds the whole problem at the current values of *x (gravitation at the node positions),
+/// into `into` where given (a joint calibration's one problem for all drives), else a new one.
 BuiltProblem BuildProblem(const Context& c, const std::vector<IntervalData>& intervals,
                           const std::vector<bool>& rejected, Parameters* x, ceres::Manifold* so3,
-                          ceres::LossFunction* gnss_loss, std::vector<std::unique_ptr<ceres::Manifold>>* manifolds);
+                          ceres::LossFunction* gnss_loss, std::vector<std::unique_ptr<ceres::Manifold>>* manifolds,
+                          std::shared_ptr<ceres::Problem> into = nullptr);
 
 /// Removes newly rejected DGPS fixes from an assembled problem: each node block that lost a fix
 /// is replaced by one without it (dropped if none is left). The other factors, their

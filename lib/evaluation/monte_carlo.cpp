@@ -50,6 +50,10 @@ MethodRunRecord MakeRecord(Method method, std::uint64_t seed, const Dataset& dat
   rec.seed = seed;
   rec.method = method;
   rec.summary = r.summary;
+  for (const NoiseModelValue& v : r.noise_model) {
+    rec.summary[kNoiseModelPrefix + v.name] = v.value;
+    if (std::isfinite(v.sigma)) rec.summary[kNoiseModelPrefix + v.name + kNoiseModelSigmaSuffix] = v.sigma;
+  }
   const std::map<std::string, double> reference =
       ReferenceValues(method, data.truth_values, data.config.ldv.design_tilt_rad);
   for (const std::string& name : EvaluatedParameterNames()) {

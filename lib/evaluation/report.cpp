@@ -1,8 +1,12 @@
 #include "ldvcal/evaluation/report.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
+#include <map>
 #include <nlohmann/json.hpp>
+#include <utility>
 
 namespace ldvcal::evaluation {
 namespace {
@@ -40,6 +44,52 @@ bool HaveCrlb(const MonteCarloResult& result) {
     if (std::isfinite(p.crlb_sigma)) return true;
   }
   return false;
+}
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+bool IsNoiseModelSigmaKey(const std::string& key) {
+  return key.size() > kNoiseModelSigmaSuffix.size() &&
+         key.compare(key.size() - kNoiseModelSigmaSuffix.size(), std::string::npos, kNoiseModelSigmaSuffix) == 0;
+}
+
+// The noise-model values over the runs (where any run has one): per method and name, the mean
+// and the spread of the value, the mean reported sigma of an estimated one. The spread against
+// the mean sigma says whether the estimator's own sigma is honest; the mean against the
+// scenario's value, its bias.
+std::string NoiseModelMarkdown(const MonteCarloResult& result) {
+  struct Sums {
+    int n = 0, n_sigma = 0;
+    double sum = 0.0, sum2 = 0.0, sum_sigma = 0.0;
+  };
+  std::map<std::pair<std::string, std::string>, Sums> sums;  // (method, name)
+  for (const MethodRunRecord& rec : result.runs) {
+    if (!rec.ok) continue;
+    for (const auto& [key, value] : rec.summary) {
+      if (key.rfind(kNoiseModelPrefix, 0) != 0 || IsNoiseModelSigmaKey(key) || !std::isfinite(value)) continue;
+      Sums& s = sums[{MethodName(rec.method), key.substr(kNoiseModelPrefix.size())}];
+      ++s.n;
+      s.sum += value;
+      s.sum2 += value * value;
+      const auto sigma = rec.summary.find(key + kNoiseModelSigmaSuffix);
+      if (sigma != rec.summary.end() && std::isfinite(sigma->second)) {
+        ++s.n_sigma;
+        s.sum_sigma += sigma->second;
+      }
+    }
+  }
+  if (sums.empty()) return "";
+  std::string md = "\n| method | noise-model value | runs | mean | spread | mean σ (estimated) |\n"
+                   "| --- | --- | ---: | ---: | ---: | ---: |\n";
+  for (const auto& [key, s] : sums) {
+    const double mean = s.sum / s.n;
+    const double spread = s.n > 1 ? std::sqrt(std::max(0.0, (s.sum2 - s.n * mean * mean) / (s.n - 1))) : kNaN;
+    md += "| " + key.first + " | " + key.second + " | " + std::to_string(s.n) + " | " + Md(mean) + " | " + Md(spread) +
+          " | " + (s.n_sigma > 0 ? Md(s.sum_sigma / s.n_sigma) : std::string("–")) + " |\n";
+  }
+  md += "\nNoise-model values: what each run's smoother used (calibration.json `noise_model`; given or estimated, "
+        "noise_model.csv per run); spread = their sample standard deviation over the runs.\n";
+  return md;
 }
 
 }  // namespace
@@ -173,7 +223,24 @@ std::string SummaryMarkdown(const MonteCarloResult& result, const std::string& c
         "[95 %] = where a correct σ lands with probability 0.95 for this many runs";
   md += crlb ? "; CRLB σ = the Cramér–Rao bound for the smoother's noise model (ldvcal/evaluation/crlb.h).\n"
              : ".\n";
+  md += NoiseModelMarkdown(result);
   return md;
+}
+
+std::string NoiseModelCsv(const MonteCarloResult& result) {
+  std::string csv = "# ldvcal montecarlo, scenario " + result.scenario +
+                    ": the noise-model values each run used (calibration.json noise_model; estimated ones with "
+                    "their sigma)\nseed,method,name,value,sigma\n";
+  for (const MethodRunRecord& rec : result.runs) {
+    if (!rec.ok) continue;
+    for (const auto& [key, value] : rec.summary) {
+      if (key.rfind(kNoiseModelPrefix, 0) != 0 || IsNoiseModelSigmaKey(key)) continue;
+      const auto sigma = rec.summary.find(key + kNoiseModelSigmaSuffix);
+      csv += std::to_string(rec.seed) + "," + MethodName(rec.method) + "," + key.substr(kNoiseModelPrefix.size()) +
+             "," + Csv(value) + "," + Csv(sigma == rec.summary.end() ? kNaN : sigma->second) + "\n";
+    }
+  }
+  return csv;
 }
 
 }  // namespace ldvcal::evaluation

@@ -40,6 +40,70 @@ std::string IdentifiedAs(const CalibrationResult& result, const std::string& nam
   return it == result.identified_as.end() ? std::string() : ", \"identified_as\": " + JsonString(it->second);
 }
 
+// The "joint" object of a joint calibration (docs/joint-calibration.md), nested at depth 1.
+std::string JointJson(const JointCalibration& joint) {
+  const auto number = [](double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); };
+  const auto parameters = [&number](const std::vector<CalibrationParameter>& list) {
+    Json out = Json::object();
+    for (const CalibrationParameter& p : list) {
+      out[p.name] = {{"value", number(p.value)}, {"sigma", number(p.sigma)}, {"observable", p.observable}};
+    }
+    return out;
+  };
+  const auto noise_model = [&number](const std::vector<NoiseModelValue>& list) {
+    Json out = Json::object();
+    for (const NoiseModelValue& v : list) {
+      out[v.name] = {{"value", number(v.value)}, {"sigma", number(v.sigma)}, {"source", v.source}};
+    }
+    return out;
+  };
+  Json j = Json::object();
+  j["per_drive"] = joint.per_drive;
+  Json drives = Json::array();
+  for (const JointDriveSummary& d : joint.drives) {
+    Json residuals = Json::array();
+    for (const JointDriveSummary::Residual& r : d.residuals) {
+      residuals.push_back({{"sensor", r.sensor},
+                           {"count", r.count},
+                           {"rms_raw", number(r.rms_raw)},
+                           {"unit", r.unit},
+                           {"rms_normalised", number(r.rms_normalised)},
+                           {"max_abs_normalised", number(r.max_abs_normalised)}});
+    }
+    drives.push_back({{"label", d.label},
+                      {"distance_km", number(d.distance_km)},
+                      {"gnss_epochs_used", d.gnss_epochs_used},
+                      {"rejected_gnss_epochs", d.rejected_gnss_epochs},
+                      {"alone", parameters(d.alone)},
+                      {"joint", parameters(d.joint)},
+                      {"residuals", residuals},
+                      {"noise_model", noise_model(d.noise_model)}});
+  }
+  j["drives"] = drives;
+  const JointAgreement& a = joint.agreement;
+  Json per_parameter = Json::object();
+  for (std::size_t i = 0; i < a.parameters.size(); ++i) {
+    per_parameter[a.parameters[i]] = {{"chi2", number(a.chi2_per_parameter[i])},
+                                      {"p_value", number(a.p_value_per_parameter[i])}};
+  }
+  j["agreement"] = {{"parameters", a.parameters},
+                    {"chi2", number(a.chi2)},
+                    {"dof", a.dof},
+                    {"p_value", number(a.p_value)},
+                    {"alpha", number(a.alpha)},
+                    {"consistent", a.consistent},
+                    {"per_parameter", per_parameter},
+                    {"verdict", a.verdict}};
+  std::string text = j.dump(2, ' ', false, Json::error_handler_t::replace);
+  // Indent the nested lines by the two spaces of depth 1.
+  std::string out;
+  for (char c : text) {
+    out += c;
+    if (c == '\n') out += "  ";
+  }
+  return out;
+}
+
 // ---------------------------------------------------------------- reading
 
 class JsonReader {
@@ -255,6 +319,7 @@ std::string CalibrationToJson(const CalibrationResult& result) {
     }
     text += "\n  ]";
   }
+  if (result.joint) text += ",\n  \"joint\": " + JointJson(*result.joint);
   text += "\n}\n";
   return text;
 }

@@ -275,6 +275,51 @@ std::string Row(const std::vector<std::string>& cells) {
   return row + "\n";
 }
 
+// §3.1 of a joint calibration (docs/joint-calibration.md): each drive alone, and the agreement
+// test of its alone estimates about the joint one.
+std::string JointSection(const JointCalibration& joint) {
+  std::string md = "\n### 3.1 Joint calibration of " + std::to_string(joint.drives.size()) + " drives\n\n";
+  std::string per_drive;
+  for (const std::string& b : joint.per_drive) per_drive += (per_drive.empty() ? "" : ", ") + b;
+  md += "One problem over every drive: the LDV parameters shared" +
+        (per_drive.empty() ? std::string() : " but " + per_drive + " (each drive its own; above, the last drive's)") +
+        ", each drive its own trajectory, IMU biases and DGPS error model. Each drive alone:\n\n";
+  std::vector<std::string> names;
+  for (const CalibrationParameter& p : joint.drives.front().alone) {
+    if (p.name.rfind("gyro_", 0) != 0 && p.name.rfind("accel_", 0) != 0) names.push_back(p.name);
+  }
+  std::vector<std::string> head = {"drive", "km", "DGPS RMS (normalised, joint)"};
+  for (const std::string& n : names) head.push_back("`" + n + "` ± 1σ");
+  md += Row(head) + Row(std::vector<std::string>(head.size(), "---"));
+  for (const JointDriveSummary& d : joint.drives) {
+    std::string gnss_rms;
+    for (const JointDriveSummary::Residual& res : d.residuals) {
+      if (res.sensor == "gnss") gnss_rms = Num(res.rms_normalised, "%.3f");
+    }
+    std::vector<std::string> row = {"`" + d.label + "`", Num(d.distance_km, "%.1f"), gnss_rms};
+    for (const std::string& n : names) {
+      std::string cell;
+      for (const CalibrationParameter& p : d.alone) {
+        if (p.name == n) cell = ValueAtSigma(p.value, p.sigma) + " ± " + Num(p.sigma, "%.3g");
+      }
+      row.push_back(cell);
+    }
+    md += Row(row);
+  }
+  const JointAgreement& a = joint.agreement;
+  md += "\nAgreement test (χ² of the drives' alone estimates about the joint one, each with its own covariance; "
+        "(drives − 1) × parameters degrees of freedom): χ² = " + Num(a.chi2, "%.4g") + " on " + std::to_string(a.dof) +
+        " dof, p = " + Num(a.p_value, "%.3g") + " (level " + Num(a.alpha, "%.3g") + "). **" +
+        (a.consistent ? std::string("Consistent") : std::string("NOT consistent")) + "**: " + a.verdict + ".\n";
+  if (!a.parameters.empty()) {
+    md += "\n" + Row({"parameter", "χ² over the drives", "p"}) + Row({"---", "---", "---"});
+    for (size_t i = 0; i < a.parameters.size(); ++i) {
+      md += Row({"`" + a.parameters[i] + "`", Num(a.chi2_per_parameter[i], "%.4g"), Num(a.p_value_per_parameter[i], "%.3g")});
+    }
+  }
+  return md;
+}
+
 std::string FigureBlock(int number, const ReportFigure& f, const std::string& error) {
   std::string data;
   for (const std::string& file : f.data_files) data += (data.empty() ? "" : ", ") + ("`" + file + "`");
@@ -893,6 +938,7 @@ ReportOutcome WriteCalibrationReport(const std::string& directory, const Calibra
           " (calibration.json `assumptions`); each parameter is what its name says under them:\n\n";
     for (const std::string& a : r.assumptions) md += "- " + a + "\n";
   }
+  if (r.joint) md += JointSection(*r.joint);
   md += "\nFrames (SPEC §2): n = East-North-Up; b = IMU body, X right, Y forward, Z up; m = LDV frame, Y_m along "
         "the direction of travel, beams in its Y-Z plane at the design angle θd = " +
         Num(d.config.ldv.design_tilt_rad * kRadToDeg, "%.3g") + " deg from Y_m (fore beam forward-down, aft beam "

@@ -23,3 +23,11 @@ target_compile_definitions(ldvcal_test_apps_plausibility PRIVATE
   LDVCAL_CLI="$<TARGET_FILE:ldvcal_cli>")
 add_dependencies(ldvcal_test_apps_plausibility ldvcal_cli)
 gtest_discover_tests(ldvcal_test_apps_plausibility DISCOVERY_TIMEOUT 60 PROPERTIES LABELS apps)
+
+# `ldvcal calibrate DIR1 DIR2 --method smoother` end to end (docs/joint-calibration.md).
+add_test(NAME apps.JointCalibrateCli.SmokeTest
+  COMMAND ${CMAKE_COMMAND} -DLDVCAL=$<TARGET_FILE:ldvcal_cli>
+    -DSCENARIO=${PROJECT_SOURCE_DIR}/tests/data/evaluation/tiny.yaml
+    -DOUT=${CMAKE_CURRENT_BINARY_DIR}/joint_calibrate
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/joint_calibrate_cli.cmake)
+set_tests_properties(apps.JointCalibrateCli.SmokeTest PROPERTIES LABELS apps TIMEOUT 300)

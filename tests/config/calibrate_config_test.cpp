@@ -75,6 +75,9 @@ kf:
   history_interval_s: 0.5
   zupt_at_detected_stops: true
   zupt_sigma_mps: 0.01
+joint:
+  per_drive: [misalignment, lever_arm]
+  agreement_alpha: 0.05
 noise:
   gyro_bias_dph: 0.003
   gyro_arw_dpsh: 0.001
@@ -169,6 +172,8 @@ TEST(CalibrateConfig, EveryKeyIsParsedIntoSiUnits) {
   EXPECT_FALSE(c.smoother.use_detected_stops);
   EXPECT_TRUE(c.kalman.zupt_at_detected_stops);
   EXPECT_EQ(c.kalman.zupt_sigma_mps, 0.01);
+  EXPECT_EQ(c.joint.per_drive, (std::vector<JointBlock>{JointBlock::kMisalignment, JointBlock::kLeverArm}));
+  EXPECT_EQ(c.joint.agreement_alpha, 0.05);
   // The dataset.yaml units (SPEC §3) converted to SI: deg/h, deg/sqrt(h), micro-g, micro-g/sqrt(Hz).
   EXPECT_DOUBLE_EQ(*c.overrides.gyro_bias_radps, 0.003 * kDegToRad / 3600.0);
   EXPECT_DOUBLE_EQ(*c.overrides.gyro_arw_radpsqrts, 0.001 * kDegToRad / 60.0);
@@ -290,7 +295,7 @@ TEST(CalibrateConfig, UnknownKeysAndSectionsAreErrorsWithTheirLine) {
   EXPECT_EQ(ErrorOf("smoother:\n  node_interval_s: 2\n  node_intervl_s: 3\n"),
             "cfg.yaml:3: unknown key 'smoother.node_intervl_s'");
   EXPECT_THAT(ErrorOf("# comment\nsmother:\n  node_interval_s: 2\n"),
-              StartsWith("cfg.yaml:2: unknown section 'smother' (expected estimate, smoother, kf, noise, lever_arms)"));
+              StartsWith("cfg.yaml:2: unknown section 'smother' (expected estimate, smoother, kf, joint, noise, lever_arms)"));
   EXPECT_EQ(ErrorOf("kf:\n  update_interval_s: 0.1\n  update_interval_s: 0.2\n"),
             "cfg.yaml:3: duplicate key 'kf.update_interval_s'");
   EXPECT_THAT(ErrorOf("- a\n- b\n"), StartsWith("cfg.yaml:1: expected the sections"));
@@ -326,6 +331,18 @@ TEST(CalibrateConfig, BadValuesAreErrorsWithTheirLine) {
   EXPECT_THAT(ErrorOf("smoother:\n  node_interval_s: [1\n"), HasSubstr("invalid YAML"));
   // Zero is allowed where the library allows it.
   EXPECT_EQ(ErrorOf("kf:\n  ldv_cross_track_sigma_mps: 0\nsmoother:\n  max_iterations: 0\n"), "");
+}
+
+TEST(CalibrateConfig, JointBlocksAreNamedOnceEachFromTheList) {
+  EXPECT_EQ(ErrorOf("joint:\n  per_drive: [tilt_error, time_offset]\n"), "");
+  EXPECT_EQ(ErrorOf("joint:\n  per_drive: []\n"), "");
+  EXPECT_EQ(ErrorOf("joint:\n  per_drive: [heading]\n"),
+            "cfg.yaml:2: joint.per_drive[0] must be one of misalignment, tilt_error, lever_arm, time_offset");
+  EXPECT_EQ(ErrorOf("joint:\n  per_drive: [tilt_error,\n    tilt_error]\n"),
+            "cfg.yaml:3: joint.per_drive names tilt_error twice");
+  EXPECT_THAT(ErrorOf("joint:\n  per_drive: misalignment\n"),
+              StartsWith("cfg.yaml:2: joint.per_drive must be a list of blocks"));
+  EXPECT_EQ(ErrorOf("joint:\n  agreement_alpha: 0.7\n"), "cfg.yaml:2: joint.agreement_alpha must be in (0, 0.5], found 0.7");
 }
 
 TEST(CalibrateConfig, MissingFileIsAnInputError) {

@@ -10,3 +10,5 @@ ldvcal_add_test(estimation residual_whiteness_test.cpp)
 ldvcal_add_test(estimation beam_tilt_check_test.cpp smoother_identifiability_test.cpp)
 # The smoother's static factors in the stops found in the data, and the filter's ZUPTs there.
 ldvcal_add_test(estimation smoother_stops_test.cpp kf_stops_test.cpp)
+# Several drives in one problem: the shared LDV parameters and the agreement test.
+ldvcal_add_test(estimation joint_smoother_test.cpp)

@@ -167,6 +167,94 @@ TEST(ChainCovariance, EqualsCeresDenseSvdOnARandomChain) {
   EXPECT_GT(r.min_pivot, 1e-6);
 }
 
+// The backward pass: every node's marginal and lag-one cross covariance, a node against a static
+// block, and each residual block's leverage tr(P J^T J) = sum of diag(J P J^T), against
+// ceres::Covariance (dense SVD, exact) of the same blocks; the static block's covariance is
+// unchanged by asking.
+TEST(ChainCovariance, BackwardPassGivesTheNodesPosteriorAsCeresDenseSvd) {
+  RandomChain chain;
+  ChainPosteriorRequest request;
+  for (int k = 0; k + 1 < RandomChain::kNodes; ++k) {
+    request.block_pairs.emplace_back(chain.x[k].data(), chain.x[k + 1].data());
+  }
+  request.block_pairs.emplace_back(chain.x[7].data(), chain.b.data());   // a node with a static block
+  request.block_pairs.emplace_back(chain.x[29].data(), chain.x[29].data());  // the last node alone
+  std::vector<ceres::ResidualBlockId> ids;
+  chain.problem.GetResidualBlocks(&ids);
+  request.residual_leverages = ids;  // the linking, the node-static and the static-only blocks
+  ChainPosteriorResult posterior;
+  const ChainCovarianceResult r =
+      ComputeChainMarginalCovariance(chain.problem, chain.Layout(), {}, &request, &posterior);
+  ASSERT_TRUE(r.ok) << r.message;
+  const ChainCovarianceResult plain = ComputeChainMarginalCovariance(chain.problem, chain.Layout());
+  EXPECT_EQ((r.covariance - plain.covariance).cwiseAbs().maxCoeff(), 0.0);
+  ASSERT_EQ(posterior.block_pair_covariance.size(), request.block_pairs.size());
+  for (int k = 0; k + 1 < RandomChain::kNodes; ++k) {
+    const Eigen::MatrixXd ref =
+        CeresCovariance(&chain.problem, {{chain.x[k].data(), 3}, {chain.x[k + 1].data(), 3}}, ceres::DENSE_SVD);
+    EXPECT_LT(MaxNormalisedDifference(posterior.block_pair_covariance[static_cast<size_t>(k)], ref), 1e-9) << "node " << k;
+  }
+  const size_t node_static = RandomChain::kNodes - 1, last = RandomChain::kNodes;
+  EXPECT_LT(MaxNormalisedDifference(posterior.block_pair_covariance[node_static],
+                                    CeresCovariance(&chain.problem, {{chain.x[7].data(), 3}, {chain.b.data(), 2}},
+                                                    ceres::DENSE_SVD)),
+            1e-9);
+  const Eigen::MatrixXd last_ref = CeresCovariance(&chain.problem, {{chain.x[29].data(), 3}}, ceres::DENSE_SVD);
+  Eigen::MatrixXd last_twice(6, 6);  // [x_29; x_29]
+  last_twice << last_ref, last_ref, last_ref, last_ref;
+  EXPECT_LT(MaxNormalisedDifference(posterior.block_pair_covariance[last], last_twice), 1e-9);
+  // Leverages: J (ambient) times the ambient joint covariance of the block's parameters (the held
+  // coordinate of a has zero variance there, so the tangent and ambient forms agree).
+  ASSERT_EQ(posterior.residual_leverage.size(), ids.size());
+  double worst = 0.0;
+  for (size_t i = 0; i < ids.size(); ++i) {
+    std::vector<double*> blocks;
+    chain.problem.GetParameterBlocksForResidualBlock(ids[i], &blocks);
+    std::vector<std::pair<double*, int>> free;
+    std::vector<RowMajorMatrix> jac_storage;
+    const ceres::CostFunction* f = chain.problem.GetCostFunctionForResidualBlock(ids[i]);
+    const int m = f->num_residuals();
+    std::vector<double*> jac;
+    for (double* blk : blocks) {
+      jac_storage.emplace_back(m, chain.problem.ParameterBlockSize(blk));
+      jac.push_back(jac_storage.back().data());
+    }
+    Eigen::VectorXd res(m);
+    ASSERT_TRUE(f->Evaluate(blocks.data(), res.data(), jac.data()));
+    RowMajorMatrix J(m, 0);
+    for (size_t b = 0; b < blocks.size(); ++b) {
+      if (chain.problem.IsParameterBlockConstant(blocks[b])) continue;
+      free.emplace_back(blocks[b], chain.problem.ParameterBlockSize(blocks[b]));
+      RowMajorMatrix wider(m, J.cols() + jac_storage[b].cols());
+      wider << J, jac_storage[b];
+      J = wider;
+    }
+    const Eigen::MatrixXd C = CeresCovariance(&chain.problem, free, ceres::DENSE_SVD);
+    const double ref = (J * C * J.transpose()).trace();
+    ASSERT_GT(ref, 0.0);
+    worst = std::max(worst, std::abs(posterior.residual_leverage[i] - ref) / ref);
+  }
+  EXPECT_LT(worst, 1e-8);
+}
+
+TEST(ChainCovariance, BackwardPassRefusesWhatItCannotGive) {
+  RandomChain chain;
+  ChainPosteriorRequest request;
+  request.block_pairs.emplace_back(chain.x[3].data(), chain.x[5].data());
+  ChainPosteriorResult posterior;
+  const ChainCovarianceResult r =
+      ComputeChainMarginalCovariance(chain.problem, chain.Layout(), {}, &request, &posterior);
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.message.find("more than one node apart"), std::string::npos) << r.message;
+  std::vector<ceres::ResidualBlockId> ids;
+  chain.problem.GetResidualBlocks(&ids);
+  ChainPosteriorRequest twice;
+  twice.residual_leverages = {ids[3], ids[3]};
+  const ChainCovarianceResult t = ComputeChainMarginalCovariance(chain.problem, chain.Layout(), {}, &twice, &posterior);
+  EXPECT_FALSE(t.ok);
+  EXPECT_NE(t.message.find("listed twice"), std::string::npos) << t.message;
+}
+
 TEST(ChainCovariance, ThreadsGiveTheSameBits) {
   RandomChain chain;
   ChainCovarianceOptions one;

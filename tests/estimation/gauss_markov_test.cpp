@@ -136,6 +136,172 @@ TEST(GaussMarkov, FitRecoversKnownSigmaAndTauWithoutBias) {
   }
 }
 
+// The chain's M-step on exactly known states (no posterior variance: the moments are the states'
+// products) is the maximum likelihood of the AR(1) at the node epochs: no bias beyond its spread
+// on long chains at the realistic and the long tau, and the reported sigma of the fit near the
+// spread over seeds.
+TEST(GaussMarkovChainMoments, FitOfKnownStatesRecoversSigmaAndTau) {
+  for (const double tau : {60.0, 300.0}) {
+    constexpr int kSeeds = 8, kNodes = 20000;
+    constexpr double dt = 2.0;
+    const Eigen::Vector3d sigma(0.3, 0.3, 0.5);
+    std::vector<double> tau_hat, sigma_hat, tau_sd;
+    for (int seed = 1; seed <= kSeeds; ++seed) {
+      std::mt19937_64 rng(2000 + seed);
+      std::normal_distribution<double> normal;
+      const GaussMarkovStep step = GaussMarkovStep::Over(dt, tau);
+      GaussMarkovChainMoments m;
+      Eigen::Vector3d e(sigma(0) * normal(rng), sigma(1) * normal(rng), sigma(2) * normal(rng));
+      for (int k = 0; k < kNodes; ++k) {
+        if (k > 0) {
+          Eigen::Vector3d next;
+          for (int a = 0; a < 3; ++a) next(a) = step.phi * e(a) + sigma(a) * step.noise_factor * normal(rng);
+          for (int a = 0; a < 3; ++a) m.lag_one[a].push_back(e(a) * next(a));
+          e = next;
+        }
+        m.time_s.push_back(k * dt);
+        for (int a = 0; a < 3; ++a) m.second[a].push_back(e(a) * e(a));
+      }
+      const GaussMarkovFit fit = FitGaussMarkovChainMoments(m, 1.0, 3600.0);
+      tau_hat.push_back(fit.tau_s);
+      tau_sd.push_back(fit.tau_sigma_s);
+      sigma_hat.push_back(fit.markov_sigma(2) / sigma(2));
+      EXPECT_GT(fit.markov_sigma_sigma(0), 0.0);
+    }
+    double mt = 0.0, ms = 0.0, msd = 0.0, st = 0.0, ss = 0.0;
+    for (int i = 0; i < kSeeds; ++i) {
+      mt += tau_hat[i] / kSeeds;
+      ms += sigma_hat[i] / kSeeds;
+      msd += tau_sd[i] / kSeeds;
+    }
+    for (int i = 0; i < kSeeds; ++i) {
+      st += (tau_hat[i] - mt) * (tau_hat[i] - mt) / (kSeeds - 1);
+      ss += (sigma_hat[i] - ms) * (sigma_hat[i] - ms) / (kSeeds - 1);
+    }
+    st = std::sqrt(st);
+    ss = std::sqrt(ss);
+    std::printf("tau %.0f: tau %.1f (spread %.1f, fit sigma %.1f), sigma_u / truth %.4f (spread %.4f)\n", tau, mt, st,
+                msd, ms, ss);
+    EXPECT_LT(std::abs(mt - tau), 3.0 * st / std::sqrt(double(kSeeds)) + 0.01 * tau);
+    EXPECT_LT(std::abs(ms - 1.0), 3.0 * ss / std::sqrt(double(kSeeds)) + 0.01);
+    EXPECT_GT(msd, 0.5 * st);
+    EXPECT_LT(msd, 2.0 * st);
+  }
+}
+
+// EM over error states observed through white noise, y_k = e_k + w_k (one axis per ENU axis, one
+// observation per node): the E-step is the exact Rauch-Tung-Striebel smoother of the chain, the
+// M-step FitGaussMarkovChainMoments with sigma_w^2 = mean((y - mean)^2 + variance). EM's fixed
+// point is a stationary point of the marginal likelihood, so it must agree with the direct maximum
+// likelihood of y (FitGaussMarkovPlusWhite, the prediction-error decomposition). The same
+// iteration without the posterior covariances (an AR(1) fitted to the smoothed means) is what
+// docs/smoother.md §5.3 found diverging: tau grows and sigma_w collapses.
+struct ChainEmResult {
+  double tau = 0.0;
+  Eigen::Vector3d markov, white;
+};
+ChainEmResult ChainEm(const std::vector<double>& t, const std::vector<double> y[3], bool with_covariance, int rounds) {
+  const size_t n = t.size();
+  ChainEmResult theta{60.0, Eigen::Vector3d::Constant(0.3), Eigen::Vector3d::Constant(0.3)};
+  for (int round = 0; round < rounds; ++round) {
+    GaussMarkovChainMoments m;
+    m.time_s = t;
+    Eigen::Vector3d white2 = Eigen::Vector3d::Zero();
+    for (int a = 0; a < 3; ++a) {
+      const double q = theta.markov(a) * theta.markov(a), r = theta.white(a) * theta.white(a);
+      std::vector<double> mf(n), Pf(n), Pp(n), phi(n, 1.0);
+      for (size_t k = 0; k < n; ++k) {
+        double mp = 0.0, P = q;
+        if (k > 0) {
+          const GaussMarkovStep step = GaussMarkovStep::Over(t[k] - t[k - 1], theta.tau);
+          phi[k] = step.phi;
+          mp = step.phi * mf[k - 1];
+          P = step.phi * step.phi * Pf[k - 1] + q * step.noise_factor * step.noise_factor;
+        }
+        Pp[k] = P;
+        const double K = P / (P + r);
+        mf[k] = mp + K * (y[a][k] - mp);
+        Pf[k] = (1.0 - K) * P;
+      }
+      std::vector<double> ms(mf), Ps(Pf), lag(n, 0.0);
+      for (size_t k = n - 1; k-- > 0;) {
+        const double J = Pf[k] * phi[k + 1] / Pp[k + 1];
+        ms[k] = mf[k] + J * (ms[k + 1] - phi[k + 1] * mf[k]);
+        Ps[k] = Pf[k] + J * J * (Ps[k + 1] - Pp[k + 1]);
+        lag[k] = J * Ps[k + 1];
+      }
+      m.second[a].resize(n);
+      m.lag_one[a].resize(n - 1);
+      for (size_t k = 0; k < n; ++k) {
+        m.second[a][k] = ms[k] * ms[k] + (with_covariance ? Ps[k] : 0.0);
+        if (k + 1 < n) m.lag_one[a][k] = ms[k] * ms[k + 1] + (with_covariance ? lag[k] : 0.0);
+        const double res = y[a][k] - ms[k];
+        white2(a) += (res * res + (with_covariance ? Ps[k] : 0.0)) / double(n);
+      }
+    }
+    const GaussMarkovFit fit = FitGaussMarkovChainMoments(m, 1.0, 3600.0);
+    theta.tau = fit.tau_s;
+    theta.markov = fit.markov_sigma;
+    theta.white = white2.cwiseSqrt();
+  }
+  return theta;
+}
+
+TEST(GaussMarkovChainMoments, EmWithThePosteriorCovarianceReachesTheMaximumLikelihood) {
+  std::mt19937_64 rng(31);
+  std::normal_distribution<double> normal;
+  const double dt = 2.0, tau = 300.0;
+  const Eigen::Vector3d markov(0.3, 0.3, 0.5), white(0.3, 0.3, 0.5);
+  const GaussMarkovStep step = GaussMarkovStep::Over(dt, tau);
+  std::vector<double> t, y[3];
+  Eigen::Vector3d e(markov(0) * normal(rng), markov(1) * normal(rng), markov(2) * normal(rng));
+  for (int k = 0; k < 6000; ++k) {
+    if (k > 0) {
+      for (int a = 0; a < 3; ++a) e(a) = step.phi * e(a) + markov(a) * step.noise_factor * normal(rng);
+    }
+    t.push_back(k * dt);
+    for (int a = 0; a < 3; ++a) y[a].push_back(e(a) + white(a) * normal(rng));
+  }
+  const GaussMarkovFit ml = FitGaussMarkovPlusWhite(t, y, 1.0, 3600.0);
+  const ChainEmResult em = ChainEm(t, y, /*with_covariance=*/true, 300);
+  auto nll = [&](double tau_s, const Eigen::Vector3d& m, const Eigen::Vector3d& w) {
+    double f = 0.0;
+    for (int a = 0; a < 3; ++a) f += GaussMarkovPlusWhiteNll(t, y[a], m(a), w(a), tau_s);
+    return f;
+  };
+  const double nll_em = nll(em.tau, em.markov, em.white);
+  std::printf("ML tau %.1f +- %.1f sigma_m %.3f %.3f %.3f (NLL %.3f); EM tau %.1f sigma_m %.3f %.3f %.3f white %.3f %.3f "
+              "%.3f (NLL %.3f)\n",
+              ml.tau_s, ml.tau_sigma_s, ml.markov_sigma(0), ml.markov_sigma(1), ml.markov_sigma(2),
+              nll(ml.tau_s, ml.markov_sigma, ml.white_sigma), em.tau, em.markov(0), em.markov(1), em.markov(2),
+              em.white(0), em.white(1), em.white(2), nll_em);
+  // A maximum of the marginal likelihood: at least as high as the direct fit's (whose coordinate
+  // descent stops ~0.7 short on this series), and no 1 % step of any parameter raises it.
+  EXPECT_LE(nll_em, nll(ml.tau_s, ml.markov_sigma, ml.white_sigma) + 1e-3);
+  // At a maximum a 1 % step raises the NLL by ~0.5 (0.01 / relative sigma)^2 (0.003 for tau, up to
+  // 0.05 for sigma_w here); off it, by the direct fit's 0.7, some step lowers it by more than kFlat.
+  constexpr double kStep = 0.01, kFlat = 2e-3;
+  for (double f : {1.0 - kStep, 1.0 + kStep}) {
+    EXPECT_GT(nll(em.tau * f, em.markov, em.white), nll_em - kFlat) << f;
+    for (int a = 0; a < 3; ++a) {
+      Eigen::Vector3d m = em.markov, w = em.white;
+      m(a) *= f;
+      EXPECT_GT(nll(em.tau, m, em.white), nll_em - kFlat) << a << " " << f;
+      w(a) *= f;
+      EXPECT_GT(nll(em.tau, em.markov, w), nll_em - kFlat) << a << " " << f;
+    }
+  }
+  // The same values as the direct fit, within its 1-sigma.
+  EXPECT_NEAR(em.tau, ml.tau_s, ml.tau_sigma_s);
+  for (int a = 0; a < 3; ++a) {
+    EXPECT_NEAR(em.markov(a), ml.markov_sigma(a), ml.markov_sigma_sigma(a)) << a;
+    EXPECT_NEAR(em.white(a), ml.white_sigma(a), ml.white_sigma_sigma(a)) << a;
+  }
+  // Without the covariances the iteration runs away from it.
+  const ChainEmResult means_only = ChainEm(t, y, /*with_covariance=*/false, 30);
+  EXPECT_GT(means_only.tau, ml.tau_s + 3.0 * ml.tau_sigma_s);
+}
+
 // The likelihood prefers the true split: all-white and all-correlated models of the same
 // total fit a correlated series worse.
 TEST(GaussMarkov, LikelihoodIsBestNearTheTruth) {

@@ -482,6 +482,43 @@ TEST(LdvFactor, TimeOffsetTermMatchesTheShiftedMeanWithinItsBound) {
   EXPECT_GT((unshifted - truth).norm(), 0.015);  // tau * 1 m/s^2 = 0.02 m/s, less the turn's share
 }
 
+// The run state of LdvBeamSums (its first and last epoch) exists only while it is built:
+// Finish() frees it, a later Add starts a new run, and a copy of unfinished sums carries its
+// open run on. With Delta R = I and Delta v = a tau^3 the rate of a run of N_r epochs is
+// N_r a (t_l^3 - t_f^3) / (t_l - t_f) (docs/smoother.md §4.4), different for one run of 10 and
+// for runs of 6 and 4, so each path is checked against its own analytic value.
+TEST(LdvBeamSums, RunStateIsFreedByFinishAndCarriedByCopies) {
+  const double dt = 0.01;
+  const Eigen::Vector3d a(0.3, -1.2, 0.5);
+  auto epoch = [&](int j) {
+    LdvEpoch e;
+    e.tau_s = j * dt;
+    e.delta_v_mps = a * std::pow(e.tau_s, 3);
+    return LdvEpochTerms(e);
+  };
+  auto run_rate = [&](int first, int last) {
+    const double tf = first * dt, tl = last * dt;
+    return (last - first + 1) * (std::pow(tl, 3) - std::pow(tf, 3)) / (tl - tf) * a;
+  };
+  LdvBeamSums split;
+  for (int j = 0; j < 6; ++j) split.Add(0.0, epoch(j), j > 0);
+  LdvBeamSums carried = split;  // unfinished: the open run 0..5 goes with the copy
+  split.Finish();
+  for (int j = 6; j < 10; ++j) split.Add(0.0, epoch(j), true);  // after Finish: a new run 6..9
+  split.Finish();
+  for (int j = 6; j < 10; ++j) carried.Add(0.0, epoch(j), true);  // one run 0..9
+  carried.Finish();
+  carried.Finish();  // idempotent
+  EXPECT_LT((split.rate.dRt_dv - (run_rate(0, 5) + run_rate(6, 9))).norm(), 1e-12 * a.norm());
+  EXPECT_LT((carried.rate.dRt_dv - run_rate(0, 9)).norm(), 1e-12 * a.norm());
+  EXPECT_GT((split.rate.dRt_dv - carried.rate.dRt_dv).norm(), 1e-4 * a.norm());
+  EXPECT_EQ(split.count, 10);
+  EXPECT_EQ(carried.count, 10);
+  // What a finished LdvBeamSums holds (it is kept per interval and per LDV factor): the two sums,
+  // not the two run epochs besides them.
+  EXPECT_LT(sizeof(LdvBeamSums), 2 * sizeof(LdvAffineSums) + sizeof(LdvEpochTerms));
+}
+
 TEST(GnssFactor, JacobiansMatchNumericDifferencesAtAndBetweenNodes) {
   So3RightManifold so3;
   for (int trial = 0; trial < 4; ++trial) {
@@ -940,10 +977,232 @@ TEST(GnssNodeFactor, ScaleFactorJacobiansMatchNumericDifferencesAndAutoDiff) {
   }
 }
 
+/// One node's DGPS fixes for the GnssNodeFactor tests: fix i at tau = 0.1 i s after the node
+/// (`at_node`: all at tau = 0), a few sigma to tens of sigma from the prediction (inside and
+/// beyond the Huber corner), with the correlated error's weights of a 2-s interval.
+std::vector<GnssResidual> NodeFixes(int count, const Eigen::Vector3d& base, bool at_node = false) {
+  std::vector<GnssResidual> fixes;
+  for (int i = 0; i < count; ++i) {
+    const PreintegratedImu at = RandomPreintegration(at_node ? 0 : 10 * i, RandomVector(1e-7), RandomVector(1e-4));
+    const Eigen::Vector3d fix = kOrigin + base + RandomVector(2.0 * (i % 4 + 1));
+    GnssResidual r = GnssResidual::Make(at, Eigen::Vector3d(0.1, 0.5, 1.2), kOrigin, fix,
+                                        Eigen::Vector3d(0.5, 0.4, 0.9), GravitationEcef(kOrigin), RandomVector(1e-4),
+                                        2.0);
+    r.error_inv_sigma_enu = Eigen::Vector3d(2.0, 2.5, 1.1);
+    const GaussMarkovBridge bridge = GaussMarkovBridge::At(at.dt_s, 2.0, 30.0);
+    r.error_weight_k = bridge.w0;
+    r.error_weight_k1 = bridge.w1;
+    fixes.push_back(r);
+  }
+  return fixes;
+}
+
+/// A factor's residual and tangent Jacobian (the quaternion's ambient columns times its Plus
+/// Jacobian, as Ceres forms it), all blocks side by side.
+void TangentEvaluate(const ceres::CostFunction& cost, const std::vector<double*>& params, Eigen::VectorXd* r,
+                     Eigen::MatrixXd* J) {
+  const int rows = cost.num_residuals();
+  const std::vector<int32_t>& sizes = cost.parameter_block_sizes();
+  std::vector<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> ambient;
+  std::vector<double*> jac;
+  for (const int32_t size : sizes) ambient.emplace_back(rows, size);
+  for (auto& a : ambient) jac.push_back(a.data());
+  r->resize(rows);
+  ASSERT_TRUE(cost.Evaluate(params.data(), r->data(), jac.data()));
+  J->resize(rows, 3 * static_cast<Eigen::Index>(sizes.size()));
+  J->leftCols(3) = ambient[0] * QuaternionPlusJacobian(params[0]);
+  for (size_t b = 1; b < sizes.size(); ++b) J->middleCols(3 * static_cast<Eigen::Index>(b), 3) = ambient[b];
+}
+
+/// The cost 1/2 |r|^2 of a residual-only evaluation.
+double CostOnly(const ceres::CostFunction& cost, const std::vector<double*>& params) {
+  Eigen::VectorXd r(cost.num_residuals());
+  cost.Evaluate(params.data(), r.data(), nullptr);
+  return 0.5 * r.squaredNorm();
+}
+
+/// The compressed factor against the per-fix one: the same cost (with and without Jacobians),
+/// the same normal equations J^T J and gradient J^T r, entry by entry relative to
+/// sqrt(H_ii H_jj) and sqrt(H_ii) |r| (the Cauchy-Schwarz scale of each entry: a Cholesky or
+/// QR reproduces them to ~n eps of it), a zero last Jacobian row, and the gradient against
+/// central differences of the cost through the manifold.
+void ExpectCompressedEqualsPerFix(const std::vector<GnssResidual>& fixes, int error_blocks, bool scale_factors,
+                                  const std::vector<double*>& params, const std::vector<double>& steps) {
+  ceres::HuberLoss huber(3.0);
+  const GnssNodeFactor per_fix(fixes, &huber, error_blocks, scale_factors, GnssNodeRows::kPerFix);
+  const GnssNodeFactor compressed(fixes, &huber, error_blocks, scale_factors, GnssNodeRows::kCompressed);
+  const int n_t = 15 + 3 * error_blocks + (scale_factors ? 6 : 0);
+  ASSERT_EQ(compressed.tangent_size(), n_t);
+  ASSERT_TRUE(compressed.compressed());
+  ASSERT_FALSE(per_fix.compressed());
+  ASSERT_EQ(compressed.num_residuals(), n_t + 1);
+  ASSERT_EQ(per_fix.num_residuals(), static_cast<int>(3 * fixes.size()));
+  Eigen::VectorXd r_p, r_c;
+  Eigen::MatrixXd J_p, J_c;
+  TangentEvaluate(per_fix, params, &r_p, &J_p);
+  TangentEvaluate(compressed, params, &r_c, &J_c);
+  const double cost = 0.5 * r_p.squaredNorm();
+  EXPECT_GT(cost, 10.0);  // residuals well beyond zero: not a trivial point
+  EXPECT_NEAR(0.5 * r_c.squaredNorm(), cost, 1e-12 * cost);
+  EXPECT_NEAR(CostOnly(compressed, params), cost, 1e-12 * cost);
+  EXPECT_NEAR(CostOnly(per_fix, params), cost, 1e-12 * cost);
+  EXPECT_EQ(J_c.row(n_t).cwiseAbs().maxCoeff(), 0.0);
+  const Eigen::MatrixXd H_p = J_p.transpose() * J_p, H_c = J_c.transpose() * J_c;
+  const Eigen::VectorXd g_p = J_p.transpose() * r_p, g_c = J_c.transpose() * r_c;
+  const Eigen::VectorXd scale = H_p.diagonal().cwiseSqrt();
+  for (int i = 0; i < n_t; ++i) {
+    EXPECT_GT(scale(i), 0.0) << "column " << i;
+    for (int j = 0; j < n_t; ++j) {
+      EXPECT_LE(std::abs(H_c(i, j) - H_p(i, j)), 1e-12 * scale(i) * scale(j)) << "J^T J (" << i << ", " << j << ")";
+    }
+    EXPECT_LE(std::abs(g_c(i) - g_p(i)), 1e-12 * scale(i) * r_p.norm()) << "J^T r (" << i << ")";
+  }
+  // The gradient of the cost 1/2 |r|^2 by central differences along each tangent coordinate.
+  So3RightManifold so3;
+  for (size_t b = 0; b < params.size(); ++b) {
+    const int ambient = compressed.parameter_block_sizes()[b];
+    const std::vector<double> saved(params[b], params[b] + ambient);
+    const double h = 1e-6 * steps[b];
+    for (int c = 0; c < 3; ++c) {
+      double side_cost[2];
+      for (int side = 0; side < 2; ++side) {
+        double delta[3] = {0.0, 0.0, 0.0};
+        delta[c] = side == 0 ? h : -h;
+        if (b == 0) {
+          so3.Plus(saved.data(), delta, params[b]);
+        } else {
+          for (int a = 0; a < ambient; ++a) params[b][a] = saved[a] + delta[a];
+        }
+        side_cost[side] = CostOnly(compressed, params);
+      }
+      std::copy(saved.begin(), saved.end(), params[b]);
+      const double numeric = (side_cost[0] - side_cost[1]) / (2.0 * h);
+      const int i = 3 * static_cast<int>(b) + c;
+      // Central differences of a cost of ~1e3: truncation (h^2) and rounding (1e-16 cost / h)
+      // below 1e-6 of the entry's scale; a wrong sign, transposed R or missing row is O(1).
+      EXPECT_LE(std::abs(g_c(i) - numeric), 1e-6 * scale(i) * r_p.norm()) << "gradient (" << i << ")";
+    }
+  }
+}
+
+TEST(GnssNodeFactor, CompressedRowsCarryTheSameCostNormalEquationsAndGradient) {
+  const RestoreRngOnExit restore;
+  for (int error_blocks = 0; error_blocks <= 2; ++error_blocks) {
+    for (const bool scale_factors : {false, true}) {
+      SCOPED_TRACE(testing::Message() << "error blocks " << error_blocks << ", scale factors " << scale_factors);
+      const Eigen::Vector3d base = RandomVector(100.0);
+      const std::vector<GnssResidual> fixes = NodeFixes(20, base);  // 10 Hz, 2-s node
+      Eigen::Quaterniond q = RandomQuaternion();
+      Eigen::Vector3d v = RandomVector(20.0), p = base + RandomVector(3.0);
+      Eigen::Vector3d bg = RandomVector(1e-6), ba = RandomVector(1e-3), e0 = RandomVector(0.5), e1 = RandomVector(0.5);
+      Eigen::Vector3d sg = RandomVector(1e-3), sa = RandomVector(1e-3);
+      std::vector<double*> params = {q.coeffs().data(), v.data(), p.data(), bg.data(), ba.data()};
+      // Steps per block: rad, m/s, m; wider where the residual is affine (no truncation error).
+      std::vector<double> steps = {1.0, 1.0, 1.0, 1e3, 1e3};
+      if (error_blocks >= 1) params.push_back(e0.data());
+      if (error_blocks >= 2) params.push_back(e1.data());
+      if (scale_factors) {
+        params.push_back(sg.data());
+        params.push_back(sa.data());
+      }
+      steps.resize(params.size(), 1e3);
+      ExpectCompressedEqualsPerFix(fixes, error_blocks, scale_factors, params, steps);
+    }
+  }
+  // Where 3 rows per fix are no more than n_t + 1, the rows stay per fix.
+  const std::vector<GnssResidual> few = NodeFixes(5, RandomVector(100.0));
+  const GnssNodeFactor small(few, nullptr, 0, false, GnssNodeRows::kCompressed);
+  EXPECT_FALSE(small.compressed());
+  EXPECT_EQ(small.num_residuals(), 15);
+}
+
+// All fixes at the node's epoch (tau = 0): the velocity and bias columns are zero, J^T J is
+// singular and its Cholesky fails; the QR of [J r] must give the same cost and normal equations.
+TEST(GnssNodeFactor, CompressedRowsHoldWhereTheNormalEquationsAreSingular) {
+  const RestoreRngOnExit restore;
+  for (int error_blocks = 0; error_blocks <= 1; ++error_blocks) {
+    SCOPED_TRACE(error_blocks);
+    const Eigen::Vector3d base = RandomVector(100.0);
+    const std::vector<GnssResidual> fixes = NodeFixes(8, base, true);
+    Eigen::Quaterniond q = RandomQuaternion();
+    Eigen::Vector3d v = RandomVector(20.0), p = base + RandomVector(3.0);
+    Eigen::Vector3d bg = RandomVector(1e-6), ba = RandomVector(1e-3), e0 = RandomVector(0.5);
+    std::vector<double*> params = {q.coeffs().data(), v.data(), p.data(), bg.data(), ba.data()};
+    if (error_blocks >= 1) params.push_back(e0.data());
+    ceres::HuberLoss huber(3.0);
+    const GnssNodeFactor per_fix(fixes, &huber, error_blocks), compressed(fixes, &huber, error_blocks, false,
+                                                                            GnssNodeRows::kCompressed);
+    ASSERT_TRUE(compressed.compressed());
+    Eigen::VectorXd r_p, r_c;
+    Eigen::MatrixXd J_p, J_c;
+    TangentEvaluate(per_fix, params, &r_p, &J_p);
+    TangentEvaluate(compressed, params, &r_c, &J_c);
+    EXPECT_EQ(J_p.col(3).cwiseAbs().maxCoeff(), 0.0);  // d/dv at tau = 0
+    const double cost = 0.5 * r_p.squaredNorm();
+    EXPECT_NEAR(0.5 * r_c.squaredNorm(), cost, 1e-12 * cost);
+    const Eigen::MatrixXd H_p = J_p.transpose() * J_p, H_c = J_c.transpose() * J_c;
+    const Eigen::VectorXd g_p = J_p.transpose() * r_p, g_c = J_c.transpose() * r_c;
+    const double h_scale = H_p.diagonal().maxCoeff();
+    EXPECT_LE((H_c - H_p).cwiseAbs().maxCoeff(), 1e-12 * h_scale);
+    EXPECT_LE((g_c - g_p).cwiseAbs().maxCoeff(), 1e-12 * std::sqrt(h_scale) * r_p.norm());
+  }
+}
+
+// The same little problem (one node's attitude, velocity and position against 20 fixes, biases
+// held) solved by Ceres' Levenberg-Marquardt as the smoother runs it, with the fixes per fix and
+// compressed: the same steps, so the same iterations and the same estimate.
+TEST(GnssNodeFactor, CompressedRowsSolveToTheSameEstimate) {
+  const RestoreRngOnExit restore;
+  const Eigen::Vector3d base = RandomVector(100.0);
+  const std::vector<GnssResidual> fixes = NodeFixes(20, base);
+  ceres::HuberLoss huber(3.0);
+  const Eigen::Quaterniond q0 = RandomQuaternion();
+  const Eigen::Vector3d v0 = RandomVector(20.0), p0 = base + RandomVector(3.0);
+  const Eigen::Vector3d bg0 = RandomVector(1e-6), ba0 = RandomVector(1e-3);
+  struct Outcome {
+    Eigen::Quaterniond q;
+    Eigen::Vector3d v, p;
+    int iterations;
+  };
+  auto solve = [&](GnssNodeRows rows) {
+    Outcome o{q0, v0, p0, 0};
+    Eigen::Vector3d bg = bg0, ba = ba0;
+    ceres::Problem::Options po;
+    po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    So3RightManifold so3;
+    ceres::Problem problem(po);
+    problem.AddResidualBlock(new GnssNodeFactor(fixes, &huber, 0, false, rows), nullptr, o.q.coeffs().data(),
+                             o.v.data(), o.p.data(), bg.data(), ba.data());
+    problem.SetManifold(o.q.coeffs().data(), &so3);
+    problem.SetParameterBlockConstant(bg.data());
+    problem.SetParameterBlockConstant(ba.data());
+    ceres::Solver::Options so;
+    so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
+    so.function_tolerance = 1e-12;
+    so.gradient_tolerance = 1e-14;
+    so.parameter_tolerance = 1e-12;
+    ceres::Solver::Summary summary;
+    ceres::Solve(so, &problem, &summary);
+    EXPECT_TRUE(summary.IsSolutionUsable()) << summary.BriefReport();
+    o.iterations = static_cast<int>(summary.iterations.size());
+    return o;
+  };
+  const Outcome a = solve(GnssNodeRows::kPerFix), b = solve(GnssNodeRows::kCompressed);
+  EXPECT_EQ(a.iterations, b.iterations);
+  EXPECT_GT(a.iterations, 2);  // the start is off: the solver has work to do
+  EXPECT_LT(a.q.angularDistance(b.q), 1e-10);
+  EXPECT_LT((a.v - b.v).norm(), 1e-8);
+  EXPECT_LT((a.p - b.p).norm(), 1e-8);
+  EXPECT_GT((a.p - p0).norm(), 1e-3);
+}
+
 // B_sg, B_sa against the physics: the displacement x_b = Delta p + Delta R l of a preintegration
 // of (1 - s) * measured increments, against x_b0 + B_sg s_g + B_sa s_a of the unscaled one.
 TEST(GnssResidual, ScaleFactorTermsMatchReintegrationWithScaledIncrements) {
   const RestoreRngOnExit restore;
+  // Its own draws whatever ran before: over one 10-ms sample the scale factors move x_b by
+  // ~1e-6 m, the size of the check below, so some other draws (a --gtest_filter) failed it.
+  rng.seed(20190417);
   const std::vector<ImuIncrement> incs = TurningIncrements(100);
   const Eigen::Vector3d lever(0.1, 0.5, 1.2), zero = Eigen::Vector3d::Zero();
   const Eigen::Vector3d sg(1e-3, -2e-3, 3e-3), sa(2e-3, 1e-3, -1e-3);

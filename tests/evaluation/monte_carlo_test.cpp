@@ -222,6 +222,33 @@ TEST(MonteCarlo, SummaryOfHandMadeRecordsAndReports) {
   EXPECT_NE(md.find("| kf | heading_misalignment_deg | 2 (+1 unobs.) |"), std::string::npos) << md;
   EXPECT_EQ(md.find("CRLB σ |"), std::string::npos);  // no bound attached: no columns
   EXPECT_NE(SummaryCsv(r).find("kf,heading_misalignment_deg,2,1,1,1.1,"), std::string::npos);
+  EXPECT_EQ(md.find("noise-model value"), std::string::npos);  // no run carries one: no table
+}
+
+// The noise-model values a run used travel in its summary (MakeRecord) and come out per run in
+// noise_model.csv and as mean / spread / mean sigma in summary.md.
+TEST(MonteCarloReport, NoiseModelValuesPerRunAndOverTheRuns) {
+  MonteCarloResult r;
+  r.scenario = "s";
+  for (std::uint64_t seed : {1u, 2u}) {
+    MethodRunRecord rec;
+    rec.seed = seed;
+    rec.method = Method::kSmoother;
+    rec.summary[kNoiseModelPrefix + "gnss_markov_tau_s"] = seed == 1 ? 50.0 : 70.0;
+    rec.summary[kNoiseModelPrefix + "gnss_markov_tau_s" + kNoiseModelSigmaSuffix] = seed == 1 ? 8.0 : 12.0;
+    rec.summary[kNoiseModelPrefix + "bias_correlation_s"] = 3600.0;  // given: no sigma
+    rec.summary["iterations"] = 7.0;                                 // not a noise-model value
+    r.runs.push_back(rec);
+  }
+  const std::string csv = NoiseModelCsv(r);
+  EXPECT_NE(csv.find("\n1,smoother,gnss_markov_tau_s,50,8\n"), std::string::npos) << csv;
+  EXPECT_NE(csv.find("\n2,smoother,bias_correlation_s,3600,nan\n"), std::string::npos) << csv;
+  EXPECT_EQ(csv.find("iterations"), std::string::npos);
+  EXPECT_EQ(csv.find(".sigma"), std::string::npos);
+  const std::string md = SummaryMarkdown(r, "");
+  // mean 60, spread sqrt(((50-60)^2 + (70-60)^2) / 1) = 14.1, mean sigma 10.
+  EXPECT_NE(md.find("| smoother | gnss_markov_tau_s | 2 | 60 | 14.1 | 10 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| smoother | bias_correlation_s | 2 | 3.6e+03 | 0 | – |"), std::string::npos) << md;
 }
 
 }  // namespace

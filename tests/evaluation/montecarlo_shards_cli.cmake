@@ -2,7 +2,7 @@
 # cmake -P):  -DLDVCAL=<ldvcal executable> -DSCENARIO=<tiny.yaml> -DOUT=<scratch directory>
 # A campaign of 5 runs (smoother and kf, Cramér-Rao bound on) is run whole with 2 threads and as
 # 4 shards of 1, 1, 1 and 2 runs with 1 thread each; the merge of the shards, given in shuffled
-# order, must write the same files: runs.csv and summary.csv byte for byte, summary.json,
+# order, must write the same files: runs.csv, summary.csv, noise_model.csv byte for byte, summary.json,
 # summary.md and campaign.json once the runtime fields (docs/evaluation.md §7: command, threads,
 # wall times, the methods' time_*_s) are taken out. Bad input (missing, repeated or foreign
 # shards, a bad --shard) must fail with one line on stderr, a non-zero status and no output.
@@ -21,17 +21,12 @@ function(run_ok)
 endfunction()
 
 # Fails with one line on stderr and writes no summary into `out_dir`.
+include("${CMAKE_CURRENT_LIST_DIR}/../cli_run.cmake")
 function(run_bad out_dir)
-  execute_process(COMMAND "${LDVCAL}" ${ARGN} RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
-  string(STRIP "${err}" err)
-  string(FIND "${err}" "\n" newline)
-  if(rc EQUAL 0 OR err STREQUAL "" OR NOT newline EQUAL -1)
-    message(FATAL_ERROR "'${ARGN}': status ${rc}, stderr '${err}' (want one line and a failure)")
-  endif()
+  ldvcal_run_bad(${ARGN})
   if(EXISTS "${out_dir}/summary.md" OR EXISTS "${out_dir}/campaign.json")
     message(FATAL_ERROR "'${ARGN}' wrote into ${out_dir}")
   endif()
-  message(STATUS "rejected as expected: ${err}")
 endfunction()
 
 run_ok(montecarlo ${campaign} --threads 2 --out "${OUT}/whole" --quiet)
@@ -51,7 +46,7 @@ foreach(pair "1;1" "2;1" "3;1" "4;2")
   endif()
 endforeach()
 
-foreach(f runs.csv summary.csv)
+foreach(f runs.csv summary.csv noise_model.csv)
   file(READ "${OUT}/whole/${f}" a)
   file(READ "${OUT}/merged/${f}" b)
   if(NOT a STREQUAL b)

@@ -70,6 +70,46 @@ TEST(CalibrationJson, HasTheSpecKeys) {
   EXPECT_EQ(json["warnings"][1], "quote \" and \\ and é");
 }
 
+// A joint calibration's "joint" object (docs/joint-calibration.md): written where set, nested
+// valid JSON, NaN as null; the reader keeps reading the top level (what dead reckoning applies).
+TEST(CalibrationJson, JointSectionIsWrittenAndTheTopLevelStillReads) {
+  CalibrationResult result = SmootherResult();
+  EXPECT_FALSE(nlohmann::json::parse(CalibrationToJson(result)).contains("joint"));
+  JointCalibration joint;
+  joint.per_drive = {"misalignment"};
+  JointDriveSummary drive;
+  drive.label = "runs/day1";
+  drive.alone = {{"heading_misalignment_deg", 1.01, 0.002, true}, {"tilt_error_deg", 0.9996, kNaN, false}};
+  drive.joint = drive.alone;
+  drive.residuals = {{"gnss", "m", 2400, 0.42, 0.99, 4.1}};
+  drive.noise_model = {{"gnss_markov_tau_s", 61.0, 4.0, "estimated"}};
+  drive.distance_km = 81.5;
+  joint.drives = {drive, drive};
+  joint.drives[1].label = "runs/day2";
+  joint.agreement.parameters = {"tilt_error_deg"};
+  joint.agreement.chi2 = 0.5;
+  joint.agreement.dof = 1;
+  joint.agreement.p_value = 0.48;
+  joint.agreement.chi2_per_parameter = {0.5};
+  joint.agreement.p_value_per_parameter = {0.48};
+  joint.agreement.verdict = "the 2 drives agree";
+  result.joint = joint;
+  const std::string text = CalibrationToJson(result);
+  const nlohmann::json json = nlohmann::json::parse(text);
+  EXPECT_EQ(json["joint"]["per_drive"], nlohmann::json({"misalignment"}));
+  EXPECT_EQ(json["joint"]["drives"][1]["label"], "runs/day2");
+  EXPECT_EQ(json["joint"]["drives"][0]["alone"]["heading_misalignment_deg"]["sigma"], 0.002);
+  EXPECT_TRUE(json["joint"]["drives"][0]["alone"]["tilt_error_deg"]["sigma"].is_null());
+  EXPECT_EQ(json["joint"]["drives"][0]["residuals"][0]["rms_normalised"], 0.99);
+  EXPECT_EQ(json["joint"]["drives"][0]["noise_model"]["gnss_markov_tau_s"]["source"], "estimated");
+  EXPECT_EQ(json["joint"]["agreement"]["dof"], 1);
+  EXPECT_EQ(json["joint"]["agreement"]["consistent"], true);
+  EXPECT_EQ(json["joint"]["agreement"]["per_parameter"]["tilt_error_deg"]["p_value"], 0.48);
+  const CalibrationResult back = CalibrationFromJson(text, "joint.json");
+  EXPECT_EQ(back.parameters.size(), result.parameters.size());
+  EXPECT_EQ(Bits(back.Find("heading_misalignment_deg")->value), Bits(1.0021));
+}
+
 TEST(CalibrationJson, OneParameterAndOneMatrixRowPerLine) {
   const std::string text = CalibrationToJson(SmootherResult());
   EXPECT_THAT(text, ::testing::HasSubstr(

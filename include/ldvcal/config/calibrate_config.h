@@ -19,6 +19,7 @@
 #include <string_view>
 #include <vector>
 
+#include "ldvcal/estimation/joint_smoother.h"
 #include "ldvcal/estimation/kalman_calibrator.h"
 #include "ldvcal/estimation/smoother.h"
 #include "ldvcal/io/dataset.h"
@@ -68,6 +69,9 @@ struct CalibrateConfig {
   SmootherOptions smoother = CalibrateSmootherDefaults();
   /// Paper filter (methods "kf", "kf-veldiff"; section `kf`). `variant` is set by --method.
   KalmanOptions kalman;
+  /// Joint calibration of several drives (`calibrate DIR1 DIR2 ...`; section `joint`): the LDV
+  /// blocks each drive has its own of, and the agreement test's level.
+  JointCalibrationOptions joint;
   /// Sections `noise` and `lever_arms`.
   SensorOverrides overrides;
   /// Where the configuration came from ("defaults" or the file path), for the echo.

@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -44,6 +45,53 @@ struct LdvCalibration {
   double mean_tilt_error_rad() const { return 0.5 * (tilt_error_beam1_rad + tilt_error_beam2_rad); }
 };
 
+/// A joint calibration of several drives of one vehicle (joint_smoother.h; calibration.json
+/// "joint", docs/joint-calibration.md): what each drive gave alone and at the joint solution,
+/// and whether the drives agree with one calibration.
+struct JointDriveSummary {
+  std::string label;  ///< the drive's directory as given
+  /// The drive solved alone (its parameters, sigmas and warnings): the agreement test's input.
+  std::vector<CalibrationParameter> alone;
+  /// This drive's parameters at the joint solution with the joint covariance: the shared ones
+  /// equal the joint result's; the per-drive ones (JointCalibration::per_drive) its own.
+  std::vector<CalibrationParameter> joint;
+  /// Residual statistics per sensor at the joint solution (as SensorResidualStatistics).
+  struct Residual {
+    std::string sensor, unit;
+    int count = 0;
+    double rms_raw = 0.0, rms_normalised = 0.0, max_abs_normalised = 0.0;
+  };
+  std::vector<Residual> residuals;
+  std::vector<NoiseModelValue> noise_model;  ///< the noise model this drive was solved with
+  int gnss_epochs_used = 0;
+  int rejected_gnss_epochs = 0;
+  double distance_km = 0.0;
+};
+
+/// The agreement test of a joint calibration: chi^2 = sum_i (x_i - x)^T P_i^-1 (x_i - x) over the
+/// drives' alone estimates x_i (covariance P_i) of the shared parameters about the joint x,
+/// chi-square with (drives - 1) x parameters degrees of freedom where the drives share one
+/// calibration (docs/joint-calibration.md).
+struct JointAgreement {
+  std::vector<std::string> parameters;  ///< the shared, estimated parameters tested
+  double chi2 = 0.0;
+  int dof = 0;
+  double p_value = 1.0;   ///< P(chi-square(dof) >= chi2)
+  double alpha = 0.01;    ///< significance level: consistent when p_value >= alpha
+  bool consistent = true;
+  /// Per tested parameter: its own chi^2 over the drives (dof drives - 1) and p-value.
+  std::vector<double> chi2_per_parameter, p_value_per_parameter;
+  std::string verdict;  ///< one sentence
+};
+
+struct JointCalibration {
+  /// The LDV blocks each drive had its own of ("misalignment", "tilt_error", "lever_arm",
+  /// "time_offset"); the others are shared.
+  std::vector<std::string> per_drive;
+  std::vector<JointDriveSummary> drives;
+  JointAgreement agreement;
+};
+
 struct CalibrationResult {
   std::string method;  ///< "smoother", "kf", "kf-veldiff", "fixed-point"
   std::vector<CalibrationParameter> parameters;
@@ -68,6 +116,9 @@ struct CalibrationResult {
   std::vector<NoiseModelValue> noise_model;
   /// Whiteness of each sensor's normalised residuals at the solution (smoother).
   std::vector<ResidualWhiteness> whiteness;
+  /// Set by a joint calibration of several drives (the parameters are then the joint ones,
+  /// and a per-drive parameter the last drive's).
+  std::optional<JointCalibration> joint;
 
   /// The parameter with this name, or nullptr.
   const CalibrationParameter* Find(const std::string& name) const {

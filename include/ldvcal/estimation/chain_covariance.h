@@ -32,6 +32,7 @@
 
 #include <Eigen/Core>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace ldvcal::smoother {
@@ -62,11 +63,42 @@ struct ChainCovarianceResult {
   double min_pivot = 0.0;  ///< smallest scaled pivot met (diagnostic)
 };
 
+/// What of the nodes' posterior is wanted beside the static block's covariance. The forward
+/// elimination leaves at each node k the Gaussian conditional x_k | x_{k+1}, s = N(-A_k^-1 (B_k
+/// x_{k+1} + C_k s), A_k^-1); a backward pass from the static block's covariance (the
+/// Rauch-Tung-Striebel recursion in the information form of the square-root information smoother,
+/// Bierman 1977), with G_k = A_k^-1 [B_k C_k] and Y_{k+1} = Cov([x_{k+1}; s]),
+///   Cov(x_k, [x_{k+1}; s]) = -G_k Y_{k+1},   Var(x_k) = A_k^-1 + G_k Y_{k+1} G_k^T,
+/// gives the joint covariance of [x_k | x_{k+1} | s] at every node in linear time; only the
+/// requested parts are kept.
+struct ChainPosteriorRequest {
+  /// Pairs of blocks of one node or of consecutive nodes k, k + 1 (e.g. a state and its successor):
+  /// their joint tangent covariance (lag-one cross covariance included).
+  std::vector<std::pair<const double*, const double*>> block_pairs;
+  /// Residual blocks: the leverage of each, tr(P J^T J) = the sum over its rows of the posterior
+  /// variance of the row's prediction (diag(J P J^T)), with J the block's tangent Jacobian at the
+  /// solution and P the joint posterior covariance of its blocks: for whitened residuals, the
+  /// degrees of freedom the solution took from them. It depends on J^T J only (so it is the same
+  /// for a block that returns its rows compressed, gnss_factor.h). Kept from the forward pass.
+  std::vector<ceres::ResidualBlockId> residual_leverages;
+};
+
+struct ChainPosteriorResult {
+  /// Per requested pair, the (a + b) x (a + b) tangent covariance of [first; second].
+  std::vector<Eigen::MatrixXd> block_pair_covariance;
+  /// Per requested residual block, tr(P J^T J).
+  std::vector<double> residual_leverage;
+};
+
 /// Evaluates every residual block of `problem` at the current parameter values and returns the
 /// marginal covariance of `layout.statics`. ok = false with a message if the problem does not fit
 /// the layout (a block linking nodes more than one apart, a block of no node, a residual block with
-/// a LossFunction) or is rank deficient.
+/// a LossFunction) or is rank deficient. With `request` (and `posterior`), also what it asks of the
+/// nodes' posterior (ChainPosteriorRequest; a pair that is not within one node or two consecutive
+/// ones, or a residual block not in the problem or listed twice, makes the result not ok).
 ChainCovarianceResult ComputeChainMarginalCovariance(const ceres::Problem& problem, const ChainLayout& layout,
-                                                     const ChainCovarianceOptions& options = {});
+                                                     const ChainCovarianceOptions& options = {},
+                                                     const ChainPosteriorRequest* request = nullptr,
+                                                     ChainPosteriorResult* posterior = nullptr);
 
 }  // namespace ldvcal::smoother

@@ -80,4 +80,25 @@ GaussMarkovFit FitGaussMarkovPlusWhite(const std::vector<double>& time_s, const 
 double GaussMarkovPlusWhiteNll(const std::vector<double>& time_s, const std::vector<double>& y, double markov_sigma,
                                double white_sigma, double tau_s);
 
+/// The posterior second moments of a chain of error states e_k at node epochs t_k (per axis),
+/// E[e_k^2] = mean^2 + variance and E[e_k e_{k+1}] = mean_k mean_{k+1} + lag-one covariance: all
+/// the expected complete-data log-likelihood of the chain needs (EM; Shumway & Stoffer 1982,
+/// Dempster, Laird & Rubin 1977). The covariances make the difference: the posterior means alone
+/// are smoother than the process (their lag-one product is too large against their square), and
+/// an AR(1) fitted to them reads tau long and sigma short.
+struct GaussMarkovChainMoments {
+  std::vector<double> time_s;         ///< node epochs, increasing (n)
+  std::vector<double> second[3];      ///< E[e_k^2] per axis (n), m^2
+  std::vector<double> lag_one[3];     ///< E[e_k e_{k+1}] per axis (n - 1), m^2
+};
+/// The M-step of EM for the chain's sigma (per axis) and tau (one for all): the maximum of the
+/// expected complete-data log-likelihood of the stationary prior and the exact steps
+/// (GaussMarkovPriorFactor, GaussMarkovStepFactor) over the moments: per axis, for a given tau,
+///   sigma^2 = [E e_0^2 + sum_k (E e_{k+1}^2 - 2 phi_k E e_k e_{k+1} + phi_k^2 E e_k^2) / (1 - phi_k^2)] / n,
+/// and tau by golden sections in log tau on the profile, within [min_tau_s, max_tau_s]. Fills
+/// markov_sigma, tau_s and their 1-sigma (from the Hessian of the expected log-likelihood: the
+/// complete-data information, so a lower bound on their spread), samples = n; the white fields
+/// stay zero.
+GaussMarkovFit FitGaussMarkovChainMoments(const GaussMarkovChainMoments& moments, double min_tau_s, double max_tau_s);
+
 }  // namespace ldvcal::smoother

@@ -15,12 +15,45 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "ldvcal/estimation/ecef_earth.h"
 #include "ldvcal/estimation/preintegration.h"
 
 namespace ldvcal::smoother {
+
+/// The parts of one fix's residual (GnssResidual): what the preintegration to the fix gives,
+/// x_b = x_b0 + B_g b_g + B_a b_a (fixed per preintegration, shared between builds) ...
+struct GnssDisplacement {
+  double tau_s = 0.0;                              ///< t - t_k, s
+  Eigen::Vector3d x_b0 = Eigen::Vector3d::Zero();  ///< x_b at zero biases, m
+  Eigen::Matrix3d B_g = Eigen::Matrix3d::Zero();   ///< d x_b / d b_g, m per rad/s
+  Eigen::Matrix3d B_a = Eigen::Matrix3d::Zero();   ///< d x_b / d b_a, m per m/s^2
+};
+/// ... its scale-factor terms x_b += B_sg s_g + B_sa s_a (kept only where those are estimated) ...
+struct GnssScaleDisplacement {
+  Eigen::Matrix3d B_sg = Eigen::Matrix3d::Zero();  ///< d x_b / d s_g, m per unit scale factor
+  Eigen::Matrix3d B_sa = Eigen::Matrix3d::Zero();  ///< d x_b / d s_a, m per unit scale factor
+};
+/// ... and what depends on the fix and on the build (GnssResidual::SetFix): the whitening, the
+/// constant terms, the correlated error's weights.
+struct GnssFixTerms {
+  Eigen::Matrix3d SC = Eigen::Matrix3d::Identity();  ///< diag(1/sigma_enu) C_n_e C_e_i(tau), 1/m
+  Eigen::Vector3d offset = Eigen::Vector3d::Zero();  ///< whitened constant terms (see Make), -
+  /// The correlated DGPS error at the fix (gauss_markov.h), ENU: fix = truth + e(t) + white, with
+  /// e(t) = w_k e_k + w_k1 e_k+1 from the error states of nodes k, k + 1 (GaussMarkovBridge), so
+  /// the whitened residual gains + diag(error_inv_sigma) (w_k e_k + w_k1 e_k+1). Unused (zero
+  /// weights) under the white model.
+  Eigen::Vector3d error_inv_sigma_enu = Eigen::Vector3d::Zero();  ///< 1 / the white sigma, 1/m
+  double error_weight_k = 0.0, error_weight_k1 = 0.0;
+
+  /// Sets SC and offset for a fix tau_s after its node (GnssResidual::SetFix).
+  void Set(double tau_s, const Eigen::Vector3d& origin_e_m, const Eigen::Vector3d& fix_e_m,
+           const Eigen::Matrix3d& whitening, const Eigen::Vector3d& gravitation_k_e,
+           const Eigen::Vector3d& gravitation_change_e, double interval_s);
+};
 
 /// One fix's residual in the form the factors evaluate: with the antenna's displacement from
 /// node k in b_k, affine in the biases to first order (Forster 2017 eq. 44 for Delta p, and
@@ -32,24 +65,10 @@ namespace ldvcal::smoother {
 /// (used only by a GnssNodeFactor built with_scale_factors),
 /// the whitened residual is  SC (p_k + (v_k + omega_ie x p_k) tau + C_e_b,k x_b) + offset  with
 /// SC = diag(1/sigma_enu) C_n_e C_e_i(tau) and `offset` every constant term (origin, gravity,
-/// the fix). 34 numbers per fix instead of the whole preintegration: the 48 700 fixes of
-/// paper-sim are evaluated ~10 times per solve.
-struct GnssResidual {
-  double tau_s = 0.0;                                   ///< t - t_k, s
-  Eigen::Matrix3d SC = Eigen::Matrix3d::Identity();     ///< diag(1/sigma_enu) C_n_e C_e_i(tau), 1/m
-  Eigen::Vector3d offset = Eigen::Vector3d::Zero();     ///< whitened constant terms (see Make), -
-  Eigen::Vector3d x_b0 = Eigen::Vector3d::Zero();       ///< x_b at zero biases, m
-  Eigen::Matrix3d B_g = Eigen::Matrix3d::Zero();        ///< d x_b / d b_g, m per rad/s
-  Eigen::Matrix3d B_a = Eigen::Matrix3d::Zero();        ///< d x_b / d b_a, m per m/s^2
-  Eigen::Matrix3d B_sg = Eigen::Matrix3d::Zero();       ///< d x_b / d s_g, m per unit scale factor
-  Eigen::Matrix3d B_sa = Eigen::Matrix3d::Zero();       ///< d x_b / d s_a, m per unit scale factor
-  /// The correlated DGPS error at the fix (gauss_markov.h), ENU: fix = truth + e(t) + white, with
-  /// e(t) = w_k e_k + w_k1 e_k+1 from the error states of nodes k, k + 1 (GaussMarkovBridge), so
-  /// the whitened residual gains + diag(error_inv_sigma) (w_k e_k + w_k1 e_k+1). Unused (zero
-  /// weights) under the white model.
-  Eigen::Vector3d error_inv_sigma_enu = Eigen::Vector3d::Zero();  ///< 1 / the white sigma, 1/m
-  double error_weight_k = 0.0, error_weight_k1 = 0.0;
-
+/// the fix). 22 numbers per fix from the preintegration (+ 18 with the scale factors) and 17
+/// per build, instead of the whole preintegration: the 48 700 fixes of paper-sim are evaluated
+/// ~10 times per solve.
+struct GnssResidual : GnssDisplacement, GnssScaleDisplacement, GnssFixTerms {
   /// The one way a fix is built is Displacement (while preintegrating) then SetFix (per build).
   /// This convenience does both from a whole preintegration (tests and benchmarks): a fix at ECEF
   /// `fix_e_m` with ENU 1-sigma `sigma_enu_m`, tau = at.dt_s after node k, with gravitation G_k
@@ -125,35 +144,91 @@ class GnssFactor final : public ceres::SizedCostFunction<3, 4, 3, 3, 3, 3> {
   GnssResidual r_;
 };
 
-/// All DGPS fixes of one node interval as one residual block, 3 whitened rows per fix, blocks
-/// as GnssResidual, then (with the correlated error modelled) the error states e_k [3] and, but
-/// at the last node, e_k+1 [3], then (with_scale_factors) the IMU scale-factor errors s_g [3],
-/// s_a [3] (blocks 5 + num_error_blocks and 6 + num_error_blocks). One block per node instead of one per fix: at 10 Hz and 2-s nodes 20x fewer
-/// residual blocks for Ceres' per-block work (evaluation, J^T J assembly), the same cost.
+/// The displacement parts of one node interval's fixes, in time order: computed once per
+/// preintegration and shared (not copied) by the node's GnssNodeFactor and the factors that
+/// replace it (outlier passes, rebuilds at new gravitation or noise model).
+struct GnssNodeDisplacements {
+  std::vector<GnssDisplacement> at;
+  std::vector<GnssScaleDisplacement> scale;  ///< parallel to `at`; empty without scale factors
+};
+
+/// How a GnssNodeFactor presents its fixes to Ceres (docs/smoother.md §5, "Compressed rows").
+enum class GnssNodeRows {
+  /// 3 whitened, loss-corrected rows per fix: the residual whose Jacobian the tests check by
+  /// numeric differences.
+  kPerFix,
+  /// The same cost, J^T J and J^T r in n_t + 1 rows, n_t the block's tangent dimension (15, + 3
+  /// per error state, + 6 with the scale factors) instead of 3 per fix: ~3x less Jacobian for
+  /// Ceres to store (and to copy: Ceres 2.1 appends the LM diagonal to it, AppendRows). Used only
+  /// where it has fewer rows (3 n_fixes > n_t + 1), per fix otherwise.
+  kCompressed,
+};
+
+/// All DGPS fixes of one node interval as one residual block, blocks as GnssResidual, then
+/// (with the correlated error modelled) the error states e_k [3] and, but at the last node,
+/// e_k+1 [3], then (with_scale_factors) the IMU scale-factor errors s_g [3], s_a [3] (blocks
+/// 5 + num_error_blocks and 6 + num_error_blocks). One block per node instead of one per fix:
+/// at 10 Hz and 2-s nodes 20x fewer residual blocks for Ceres' per-block work (evaluation,
+/// J^T J assembly), the same cost.
 ///
 /// The robust loss stays per fix: each fix's whitened residual r (s = |r|^2) is returned as
 /// g(s) r with g = sqrt(rho(s) / s), so that the block's cost 1/2 sum |g r|^2 = 1/2 sum rho(s)
 /// is exactly what Ceres would give one block per fix with that loss; the Jacobian is the exact
 /// derivative g J + 2 g'(s) r r^T J (for Huber inliers g = 1, g' = 0: the plain fix).
+///
+/// kCompressed: with J (3 n_fixes x n_t, tangent, loss-corrected) and r the per-fix rows above,
+/// the block returns the rows of the triangular factor instead: J^T J = R^T R (Cholesky, or the
+/// Householder QR of [J r] where J^T J is singular to working precision), r_c = R^-T J^T r and
+/// one last row rho = sqrt(|r|^2 - |r_c|^2) with a zero Jacobian (r_c and rho are Q^T r for the
+/// orthogonal Q of J = Q R: an isometry of r), so that
+///   cost 1/2 (|r_c|^2 + rho^2) = 1/2 |r|^2,  gradient R^T r_c = J^T r,  Gauss-Newton R^T R = J^T J,
+/// which is all that Ceres' Levenberg-Marquardt (the step, the model's cost change, the Jacobi
+/// scaling and LM diagonal from J^T J's diagonal), ceres::Covariance and the chain covariance
+/// use: the solve and the sigmas are those of kPerFix. The quaternion's ambient Jacobian is
+/// R_phi 4 PlusJacobian^T (so3_manifold.h), as per fix. Q depends on x, so these rows'
+/// Jacobian is not their derivative: a per-row numeric-difference check does not apply (the
+/// tests check the cost, J^T J and J^T r against kPerFix and the gradient against numeric
+/// differences of the cost). A cost-only evaluation (no Jacobians) returns (|r|, 0, ..., 0),
+/// another isometry of r.
 class GnssNodeFactor final : public ceres::CostFunction {
  public:
-  /// `loss` (nullptr: none) is applied per fix and must outlive the factor (not owned).
-  /// `with_scale_factors`: x_b gains B_sg s_g + B_sa s_a (GnssResidual), two blocks appended.
-  GnssNodeFactor(std::vector<GnssResidual> fixes, const ceres::LossFunction* loss, int num_error_blocks = 0,
-                 bool with_scale_factors = false);
+  /// The smoother's: fix i is displacement index[i] of `displacements` (shared with the
+  /// preintegration, not copied) with terms[i]. `loss` (nullptr: none) is applied per fix and
+  /// must outlive the factor (not owned). `with_scale_factors`: x_b gains B_sg s_g + B_sa s_a
+  /// (displacements->scale, which must then be filled), two blocks appended.
+  GnssNodeFactor(std::shared_ptr<const GnssNodeDisplacements> displacements, std::vector<uint32_t> index,
+                 std::vector<GnssFixTerms> terms, const ceres::LossFunction* loss, int num_error_blocks,
+                 bool with_scale_factors, GnssNodeRows rows);
+  /// From whole residuals, fix i = fixes[i] (tests, benchmarks).
+  GnssNodeFactor(const std::vector<GnssResidual>& fixes, const ceres::LossFunction* loss, int num_error_blocks = 0,
+                 bool with_scale_factors = false, GnssNodeRows rows = GnssNodeRows::kPerFix);
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
   /// The whitened residual of fix i without the loss (outlier test, statistics).
   Eigen::Vector3d RawResidual(size_t i, double const* const* parameters) const;
-  size_t num_fixes() const { return fixes_.size(); }
-  const std::vector<GnssResidual>& fixes() const { return fixes_; }
+  size_t num_fixes() const { return terms_.size(); }
+  /// Fix i's build terms (SC, offset, the correlated error's weights) and its displacement.
+  const GnssFixTerms& fix_terms(size_t i) const { return terms_[i]; }
+  uint32_t displacement_index(size_t i) const { return index_[i]; }
+  const std::shared_ptr<const GnssNodeDisplacements>& displacements() const { return displacements_; }
   int num_error_blocks() const { return num_error_blocks_; }
   bool with_scale_factors() const { return with_scale_factors_; }
+  /// Whether the rows are the compressed ones (kCompressed and fewer rows that way).
+  bool compressed() const { return compressed_; }
+  /// n_t: the tangent dimension of the blocks, 15 + 3 num_error_blocks (+ 6 with scale factors).
+  int tangent_size() const { return tangent_size_; }
 
  private:
-  std::vector<GnssResidual> fixes_;
+  /// Checks the fixes against the displacements, sets the blocks and the rows.
+  void Configure(GnssNodeRows rows);
+
+  std::shared_ptr<const GnssNodeDisplacements> displacements_;
+  std::vector<uint32_t> index_;
+  std::vector<GnssFixTerms> terms_;
   const ceres::LossFunction* loss_;
   int num_error_blocks_;
   bool with_scale_factors_;
+  int tangent_size_ = 0;
+  bool compressed_ = false;
 };
 
 }  // namespace ldvcal::smoother

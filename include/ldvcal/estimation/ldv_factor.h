@@ -60,6 +60,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cmath>
+#include <vector>
 
 #include "ldvcal/estimation/preintegration.h"
 #include "ldvcal/geodesy/earth.h"
@@ -146,11 +147,17 @@ struct LdvBeamSums {
   void Add(double measured, double tau_s, const Eigen::Matrix3d& delta_R, const Eigen::Vector3d& delta_v_mps,
            const Eigen::Vector3d& delta_p_m, const Eigen::Matrix3d& d_R_d_bg, const Eigen::Matrix3d& d_v_d_bg,
            const Eigen::Matrix3d& d_v_d_ba, const Eigen::Vector3d& omega_ib_radps, bool continues_run = false);
-  /// Closes the open run into `rate`; call once after the interval's last Add (idempotent).
+  /// Closes the open run into `rate` and frees the run's state; call once after the interval's
+  /// last Add (idempotent; a later Add starts a new run).
   void Finish();
 
  private:
-  LdvEpochTerms run_first_, run_last_;
+  /// Adds the open run to `rate` and empties it (keeps run_ends_' storage for the next run).
+  void CloseRun();
+  /// The open run's first and last epoch ([0], [1]) while the sums are being built, empty once
+  /// finished: two LdvEpochTerms are 1408 bytes, 40 % of the sums, and a finished LdvBeamSums is
+  /// held by each interval and each LDV factor (docs/smoother.md §4.4).
+  std::vector<LdvEpochTerms> run_ends_;
   int run_count_ = 0;
 };
 

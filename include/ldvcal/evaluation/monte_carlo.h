@@ -95,6 +95,12 @@ struct ParameterRecord {
 };
 
 /// One method on one seed.
+/// The keys under which a record's summary carries the noise-model values its run used
+/// (CalibrationResult::noise_model): kNoiseModelPrefix + name, and + kNoiseModelSigmaSuffix for
+/// the sigma of an estimated one. In the summary, they travel through campaign.json and merge.
+inline const std::string kNoiseModelPrefix = "noise_model.";
+inline const std::string kNoiseModelSigmaSuffix = ".sigma";
+
 struct MethodRunRecord {
   std::uint64_t seed = 0;
   Method method = Method::kSmoother;
@@ -106,7 +112,8 @@ struct MethodRunRecord {
   /// (errors against the reference), and its dimension; NaN / 0 without a usable covariance.
   double joint_nees = 0.0;
   int joint_dimension = 0;
-  std::map<std::string, double> summary;  ///< the method's CalibrationResult::summary
+  /// The method's CalibrationResult::summary, and its noise_model under kNoiseModelPrefix.
+  std::map<std::string, double> summary;
 };
 
 /// Statistics of one parameter of one method over the runs.

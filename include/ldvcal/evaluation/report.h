@@ -24,8 +24,13 @@ std::string SummaryCsv(const MonteCarloResult& result);
 /// as the command that produced it.
 std::string SummaryJson(const MonteCarloResult& result, const std::string& command);
 
+/// One row per (seed, method, noise-model value the run used): seed, method, name (with its
+/// unit, e.g. gnss_markov_tau_s), value, sigma (of an estimated value; nan where given). From
+/// the records' summary keys kNoiseModelPrefix + name (and + kNoiseModelSigmaSuffix).
+std::string NoiseModelCsv(const MonteCarloResult& result);
+
 /// Markdown: a heading line, the per-parameter table (CRLB columns where a bound was attached)
-/// and the per-method table. `command` (may be empty) is quoted as the producing command.
+/// and the per-method table, then the noise-model values over the runs where there are any. `command` (may be empty) is quoted as the producing command.
 std::string SummaryMarkdown(const MonteCarloResult& result, const std::string& command);
 
 }  // namespace ldvcal::evaluation
