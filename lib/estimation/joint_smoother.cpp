@@ -226,6 +226,80 @@ CalibrationResult TopLevelResult(const SmootherRun& last) {
   return out;
 }
 
+/// The joint result (the last drive's LDV parameters at the joint solution), each drive's summary,
+/// the agreement test and the assumptions, into run->result.
+void SummarizeJoint(const SmootherOptions& o, const JointCalibrationOptions& j, JointSmootherRun* run) {
+  JointSmootherRun& out = *run;
+  const size_t n_drives = out.drives.size();
+  out.result = TopLevelResult(out.drives.back().joint);
+  JointCalibration jc;
+  for (JointBlock b : j.per_drive) jc.per_drive.push_back(JointBlockName(b));
+  for (const JointDriveRun& d : out.drives) {
+    JointDriveSummary s;
+    s.label = d.label;
+    s.alone = d.alone.result.parameters;
+    s.joint = d.joint.result.parameters;
+    for (const SensorResidualStatistics& r : d.joint.residuals) {
+      s.residuals.push_back({r.sensor, r.unit, r.count, r.rms_raw, r.rms_normalised, r.max_abs_normalised});
+    }
+    s.gnss_epochs_used = d.joint.summary.gnss_epochs_used;
+    s.rejected_gnss_epochs = d.joint.summary.rejected_gnss_epochs;
+    s.distance_km = TrackLength_km(d.joint);
+    s.noise_model = d.joint.result.noise_model;
+    jc.drives.push_back(std::move(s));
+    for (const std::string& w : d.joint.result.warnings) out.result.warnings.push_back("drive " + d.label + ": " + w);
+  }
+  // The report and calibration.json's noise_model: the last drive's, as its parameters.
+  out.result.noise_model = out.drives.back().joint.result.noise_model;
+  jc.agreement = TestAgreement(out.drives, out.result, SharedParameterNames(o, j), j.agreement_alpha);
+  if (!jc.agreement.consistent) out.result.warnings.push_back("joint calibration: " + jc.agreement.verdict);
+  std::string shared_names, own_names;
+  for (JointBlock b : {JointBlock::kMisalignment, JointBlock::kTiltError, JointBlock::kLeverArm, JointBlock::kTimeOffset}) {
+    std::string& list = PerDrive(j, b) ? own_names : shared_names;
+    list += (list.empty() ? "" : ", ") + std::string(JointBlockName(b));
+  }
+  out.result.assumptions.insert(
+      out.result.assumptions.begin(),
+      "joint calibration of " + std::to_string(n_drives) + " drives of one vehicle: shared " +
+          (shared_names.empty() ? std::string("nothing") : shared_names) +
+          (own_names.empty() ? std::string() : "; per drive " + own_names + " (reported: the last drive's)") +
+          "; each drive its own trajectory, IMU biases, scale factors and DGPS error model");
+  out.result.summary = {{"drives", static_cast<double>(n_drives)},
+                        {"joint_iterations", out.iterations},
+                        {"joint_converged", out.converged ? 1.0 : 0.0},
+                        {"agreement_chi2", jc.agreement.chi2},
+                        {"agreement_dof", jc.agreement.dof},
+                        {"agreement_p_value", jc.agreement.p_value}};
+  out.result.joint = std::move(jc);
+}
+
+/// Drive i's part of the joint covariance `cov` of `all_blocks` (stacked at `all_offset`): its own
+/// static blocks `blocks` (shared ones among them) in StaticBlocks' order.
+StaticCovariance DriveCovariance(const ChainCovarianceResult& cov, const std::vector<std::pair<double*, int>>& all_blocks,
+                                 const std::vector<int>& all_offset, const std::vector<std::pair<double*, int>>& blocks) {
+  StaticCovariance sc;
+  sc.blocks = blocks;
+  sc.ok = cov.ok;
+  sc.message = cov.ok ? std::string() : "joint covariance: " + cov.message;
+  std::vector<int> where;  // each block's offset in the joint stacked vector
+  for (const auto& b : sc.blocks) {
+    sc.offset.push_back(sc.dim);
+    sc.dim += b.second;
+    const auto it = std::find_if(all_blocks.begin(), all_blocks.end(), [&b](const auto& a) { return a.first == b.first; });
+    where.push_back(all_offset[static_cast<size_t>(it - all_blocks.begin())]);
+  }
+  if (cov.ok) {
+    sc.covariance.resize(sc.dim, sc.dim);
+    for (size_t a = 0; a < sc.blocks.size(); ++a) {
+      for (size_t b = 0; b < sc.blocks.size(); ++b) {
+        sc.covariance.block(sc.offset[a], sc.offset[b], sc.blocks[a].second, sc.blocks[b].second) =
+            cov.covariance.block(where[a], where[b], sc.blocks[a].second, sc.blocks[b].second);
+      }
+    }
+  }
+  return sc;
+}
+
 }  // namespace
 
 JointSmootherRun RunJointSmoother(const std::vector<const Dataset*>& drives, const std::vector<std::string>& labels,
@@ -312,26 +386,7 @@ JointSmootherRun RunJointSmoother(const std::vector<const Dataset*>& drives, con
   // 4. Each drive's outputs at the joint solution, with its part of the joint covariance.
   for (size_t i = 0; i < n_drives; ++i) {
     DriveSolve& ds = *solves[i];
-    StaticCovariance sc;
-    sc.blocks = drive_blocks[i];
-    sc.ok = cov.ok;
-    sc.message = cov.ok ? std::string() : "joint covariance: " + cov.message;
-    std::vector<int> where;  // each block's offset in the joint stacked vector
-    for (const auto& b : sc.blocks) {
-      sc.offset.push_back(sc.dim);
-      sc.dim += b.second;
-      const auto it = std::find_if(all_blocks.begin(), all_blocks.end(), [&b](const auto& a) { return a.first == b.first; });
-      where.push_back(all_offset[static_cast<size_t>(it - all_blocks.begin())]);
-    }
-    if (cov.ok) {
-      sc.covariance.resize(sc.dim, sc.dim);
-      for (size_t a = 0; a < sc.blocks.size(); ++a) {
-        for (size_t b = 0; b < sc.blocks.size(); ++b) {
-          sc.covariance.block(sc.offset[a], sc.offset[b], sc.blocks[a].second, sc.blocks[b].second) =
-              cov.covariance.block(where[a], where[b], sc.blocks[a].second, sc.blocks[b].second);
-        }
-      }
-    }
+    const StaticCovariance sc = DriveCovariance(cov, all_blocks, all_offset, drive_blocks[i]);
     // The outputs read the drive's own arrays: give them the shared values.
     Parameters& x = ds.x;
     x.misalignment = {x.Misalignment()[0], x.Misalignment()[1], x.Misalignment()[2]};
@@ -353,50 +408,11 @@ JointSmootherRun RunJointSmoother(const std::vector<const Dataset*>& drives, con
   }
 
   // 5. The joint result and the agreement test.
-  out.result = TopLevelResult(out.drives.back().joint);
-  JointCalibration jc;
-  for (JointBlock b : j.per_drive) jc.per_drive.push_back(JointBlockName(b));
-  for (const JointDriveRun& d : out.drives) {
-    JointDriveSummary s;
-    s.label = d.label;
-    s.alone = d.alone.result.parameters;
-    s.joint = d.joint.result.parameters;
-    for (const SensorResidualStatistics& r : d.joint.residuals) {
-      s.residuals.push_back({r.sensor, r.unit, r.count, r.rms_raw, r.rms_normalised, r.max_abs_normalised});
-    }
-    s.gnss_epochs_used = d.joint.summary.gnss_epochs_used;
-    s.rejected_gnss_epochs = d.joint.summary.rejected_gnss_epochs;
-    s.distance_km = TrackLength_km(d.joint);
-    s.noise_model = d.joint.result.noise_model;
-    jc.drives.push_back(std::move(s));
-    for (const std::string& w : d.joint.result.warnings) out.result.warnings.push_back("drive " + d.label + ": " + w);
-  }
-  // The report and calibration.json's noise_model: the last drive's, as its parameters.
-  out.result.noise_model = out.drives.back().joint.result.noise_model;
-  jc.agreement = TestAgreement(out.drives, out.result, SharedParameterNames(o, j), j.agreement_alpha);
-  if (!jc.agreement.consistent) out.result.warnings.push_back("joint calibration: " + jc.agreement.verdict);
+  SummarizeJoint(o, j, &out);
   if (!cov.ok) out.result.warnings.push_back("joint calibration: no joint covariance (" + cov.message + ")");
   if (!out.converged) out.result.warnings.push_back("joint calibration: Ceres did not report convergence: " + solver_report);
-  std::string shared_names, own_names;
-  for (JointBlock b : {JointBlock::kMisalignment, JointBlock::kTiltError, JointBlock::kLeverArm, JointBlock::kTimeOffset}) {
-    std::string& list = PerDrive(j, b) ? own_names : shared_names;
-    list += (list.empty() ? "" : ", ") + std::string(JointBlockName(b));
-  }
-  out.result.assumptions.insert(
-      out.result.assumptions.begin(),
-      "joint calibration of " + std::to_string(n_drives) + " drives of one vehicle: shared " +
-          (shared_names.empty() ? std::string("nothing") : shared_names) +
-          (own_names.empty() ? std::string() : "; per drive " + own_names + " (reported: the last drive's)") +
-          "; each drive its own trajectory, IMU biases, scale factors and DGPS error model");
-  out.result.summary = {{"drives", static_cast<double>(n_drives)},
-                        {"joint_iterations", out.iterations},
-                        {"joint_converged", out.converged ? 1.0 : 0.0},
-                        {"agreement_chi2", jc.agreement.chi2},
-                        {"agreement_dof", jc.agreement.dof},
-                        {"agreement_p_value", jc.agreement.p_value},
-                        {"time_solve_s", time_solve_s},
-                        {"time_covariance_s", time_covariance_s}};
-  out.result.joint = std::move(jc);
+  out.result.summary["time_solve_s"] = time_solve_s;
+  out.result.summary["time_covariance_s"] = time_covariance_s;
   out.result.runtime_s = SecondsSince(t_start);
   out.result.summary["time_total_s"] = out.result.runtime_s;
   report(1.0);
