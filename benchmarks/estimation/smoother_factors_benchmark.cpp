@@ -82,18 +82,34 @@ BENCHMARK(BM_ImuFactorWithJacobians);
 void BM_ImuFactorWithScaleFactors(benchmark::State& state) { RunImuFactor(state, true); }
 BENCHMARK(BM_ImuFactorWithScaleFactors);
 
-// One LDV interval of 100 epochs per beam (the smoother's 1-s nodes at 100 Hz).
-LdvFrequencyResidual OneLdvInterval(bool use_time_offset) {
+// One LDV interval of 100 epochs per beam (the smoother's 1-s nodes at 100 Hz); with
+// `scale_factors` the epochs carry the preintegration's scale-factor Jacobians (as the smoother's
+// do where it estimates them; without, the sums keep no scale-factor part).
+LdvFrequencyResidual OneLdvInterval(bool use_time_offset, bool scale_factors = false) {
   const PreintegratedImu pre = OneSecond();
   LdvFrequencyResidual res;
   res.use_time_offset = use_time_offset;
+  LdvBeamSums beam(use_time_offset);  // the rate sum only where the offset is applied, as the smoother
   for (int j = 0; j < 100; ++j) {
-    for (auto& beam : res.beam) {
-      beam.Add(2.5e7, 0.01 * (j + 1), pre.delta_R, pre.delta_v_mps, pre.delta_p_m, pre.d_R_d_bg, pre.d_v_d_bg,
-               pre.d_v_d_ba, Eigen::Vector3d(0, 0, 0.05), j > 0);
+    LdvEpoch e;
+    e.tau_s = 0.01 * (j + 1);
+    e.delta_R = pre.delta_R;
+    e.delta_v_mps = pre.delta_v_mps;
+    e.delta_p_m = pre.delta_p_m;
+    e.d_R_d_bg = pre.d_R_d_bg;
+    e.d_v_d_bg = pre.d_v_d_bg;
+    e.d_v_d_ba = pre.d_v_d_ba;
+    e.omega_ib_radps = Eigen::Vector3d(0, 0, 0.05);
+    if (scale_factors) {
+      e.d_R_d_sg = pre.d_R_d_sg;
+      e.d_v_d_sg = pre.d_v_d_sg;
+      e.d_v_d_sa = pre.d_v_d_sa;
     }
+    beam.Add(2.5e7, LdvEpochTerms(e), j > 0);
   }
-  for (auto& beam : res.beam) beam.Finish();
+  beam.Finish();
+  // Both beams the same sums (shared, as the smoother shares an interval's with its factor).
+  res.beam[0] = res.beam[1] = std::make_shared<const LdvBeamSums>(beam);
   return res;
 }
 
@@ -144,7 +160,7 @@ BENCHMARK(BM_LdvFactorAutoDiffWithJacobians)->Arg(0)->Arg(1);
 // With the IMU scale-factor blocks s_g, s_a (sums carrying their Jacobians), analytic; the
 // smoother's usual case of lever arm and time offset constant, no offset term.
 void BM_LdvFactorWithScaleFactors(benchmark::State& state) {
-  LdvFrequencyResidual res = OneLdvInterval(false);
+  LdvFrequencyResidual res = OneLdvInterval(false, true);
   res.with_scale_factors = true;
   std::unique_ptr<ceres::CostFunction> cost(LdvFrequencyResidual::Create(res));
   RunLdvFactor(state, *cost, true);

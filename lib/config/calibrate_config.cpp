@@ -242,12 +242,23 @@ const std::vector<KeySpec>& Specs() {
                    return kBiasModelNames[i];
                  },
                  nullptr});
+    smoother_number("smoother.bias_wander_test_level", "-", &SmootherOptions::bias_wander_test_level, 1.0, 0.5);
+    smoother_number("smoother.bias_wander_tau_s", "s", &SmootherOptions::bias_wander_default_tau_s, 1.0, HUGE_VAL);
     smoother_number("smoother.gyro_bias_random_walk_radps_per_sqrts", "rad/s/sqrt(s)",
                     &SmootherOptions::gyro_bias_random_walk_radpsps, 1.0, HUGE_VAL);
     smoother_number("smoother.accel_bias_random_walk_mps2_per_sqrts", "m/s^2/sqrt(s)",
                     &SmootherOptions::accel_bias_random_walk_mpspsps, 1.0, HUGE_VAL);
     flag("smoother.bias_prior", &SmootherOptions::use_bias_prior);
     smoother_number("smoother.side_slip_sigma_mps", "m/s", &SmootherOptions::side_slip_sigma_mps, 1.0, HUGE_VAL);
+    // >= 0 (0 switches the unknown scale factors off), so not smoother_number's > 0.
+    s.push_back({"smoother.unknown_scale_factor_prior_ppm", "ppm",
+                 [](const Reader& r, const YAML::Node& v, const std::string& k, CalibrateConfig* c) {
+                   c->smoother.unknown_scale_factor_prior_ppm = r.Ranged(v, k, 0.0, false);
+                 },
+                 [](const CalibrateConfig& c, const SensorConfig&) {
+                   return FormatNumber(c.smoother.unknown_scale_factor_prior_ppm);
+                 },
+                 nullptr});
     s.push_back({"smoother.robust_loss", "-",
                  [](const Reader& r, const YAML::Node& v, const std::string& k, CalibrateConfig* c) {
                    const RobustLoss losses[] = {RobustLoss::kNone, RobustLoss::kHuber, RobustLoss::kCauchy};

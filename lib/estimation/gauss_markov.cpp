@@ -326,4 +326,34 @@ GaussMarkovFit FitGaussMarkovChainMoments(const GaussMarkovChainMoments& moments
   return fit;
 }
 
+GaussMarkovSigmaUpdate UpdateGaussMarkovSigma(const GaussMarkovChainPosterior& p, double sigma_used, double tau_s) {
+  GaussMarkovSigmaUpdate out;
+  const size_t n = p.time_s.size();
+  if (n == 0 || p.mean.size() != n || p.variance.size() != n || p.lag_one.size() + 1 != n || !(sigma_used > 0.0)) {
+    return out;
+  }
+  // g^T Lambda g = g_0^2 + sum_k (g_{k+1} - phi_k g_k)^2 / (1 - phi_k^2), and the same of the
+  // covariance: tr(Lambda P) = P_00 + sum_k (P_{k+1,k+1} - 2 phi_k P_{k,k+1} + phi_k^2 P_kk) / (1 - phi_k^2).
+  double fitted = p.mean[0].squaredNorm();
+  double trace = p.variance[0].sum();
+  for (size_t k = 0; k + 1 < n; ++k) {
+    const GaussMarkovStep step = GaussMarkovStep::Over(p.time_s[k + 1] - p.time_s[k], tau_s);
+    const double inv = 1.0 / (step.noise_factor * step.noise_factor);
+    const Eigen::Vector3d innovation = p.mean[k + 1] - step.phi * p.mean[k];
+    fitted += innovation.squaredNorm() * inv;
+    trace += (p.variance[k + 1] - 2.0 * step.phi * p.lag_one[k] + step.phi * step.phi * p.variance[k]).sum() * inv;
+  }
+  const double total = 3.0 * static_cast<double>(n);
+  const double used2 = sigma_used * sigma_used;
+  out.well_determined = std::max(0.0, total - trace / used2);
+  constexpr double kNothingDetermined = 1e-9;
+  const double sigma2 = out.well_determined > kNothingDetermined * total ? fitted / out.well_determined
+                                                                        : (fitted + trace) / total;
+  out.sigma = std::sqrt(std::max(sigma2, 0.0));
+  // gamma -> 0: the drive does not determine sigma at all, its error bar grows without bound.
+  constexpr double kMinDetermined = 1e-12;
+  out.sigma_sigma = out.sigma / std::sqrt(2.0 * std::max(out.well_determined, kMinDetermined));
+  return out;
+}
+
 }  // namespace ldvcal::smoother

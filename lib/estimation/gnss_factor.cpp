@@ -189,27 +189,45 @@ GnssNodeFactor::GnssNodeFactor(std::shared_ptr<const GnssNodeDisplacements> disp
   Configure(rows);
 }
 
+std::shared_ptr<const GnssNodeDisplacements> GnssNodeDisplacements::Own(std::vector<GnssDisplacement> at,
+                                                                        std::vector<GnssScaleDisplacement> scale) {
+  if (!scale.empty() && scale.size() != at.size()) {
+    throw std::invalid_argument("GnssNodeDisplacements: scale terms not parallel to the displacements");
+  }
+  struct Block {
+    std::vector<GnssDisplacement> at;
+    std::vector<GnssScaleDisplacement> scale;
+    GnssNodeDisplacements view;
+  };
+  auto block = std::make_shared<Block>();
+  block->at = std::move(at);
+  block->scale = std::move(scale);
+  block->view = {block->at.data(), block->scale.empty() ? nullptr : block->scale.data(), block->at.size()};
+  return std::shared_ptr<const GnssNodeDisplacements>(block, &block->view);
+}
+
 GnssNodeFactor::GnssNodeFactor(const std::vector<GnssResidual>& fixes, const ceres::LossFunction* loss,
                                int num_error_blocks, bool with_scale_factors, GnssNodeRows rows)
     : loss_(loss), num_error_blocks_(num_error_blocks), with_scale_factors_(with_scale_factors) {
-  auto displacements = std::make_shared<GnssNodeDisplacements>();
+  std::vector<GnssDisplacement> at;
+  std::vector<GnssScaleDisplacement> scale;
   for (const GnssResidual& f : fixes) {
-    index_.push_back(static_cast<uint32_t>(displacements->at.size()));
-    displacements->at.push_back(f);
-    displacements->scale.push_back(f);
+    index_.push_back(static_cast<uint32_t>(at.size()));
+    at.push_back(f);
+    scale.push_back(f);
     terms_.push_back(f);
   }
-  displacements_ = std::move(displacements);
+  displacements_ = GnssNodeDisplacements::Own(std::move(at), std::move(scale));
   Configure(rows);
 }
 
 void GnssNodeFactor::Configure(GnssNodeRows rows) {
   if (displacements_ == nullptr || index_.size() != terms_.size() ||
-      (with_scale_factors_ && displacements_->scale.size() != displacements_->at.size())) {
+      (with_scale_factors_ && displacements_->scale == nullptr && displacements_->count > 0)) {
     throw std::invalid_argument("GnssNodeFactor: displacements, indices and terms do not match");
   }
   for (const uint32_t i : index_) {
-    if (i >= displacements_->at.size()) throw std::invalid_argument("GnssNodeFactor: displacement index out of range");
+    if (i >= displacements_->count) throw std::invalid_argument("GnssNodeFactor: displacement index out of range");
   }
   *mutable_parameter_block_sizes() = {4, 3, 3, 3, 3};
   for (int b = 0; b < num_error_blocks_; ++b) mutable_parameter_block_sizes()->push_back(3);

@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <cstdint>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "ldvcal/estimation/so3_manifold.h"
@@ -20,6 +22,13 @@ LdvEpochTerms::LdvEpochTerms(const LdvEpoch& e) : tau_s(e.tau_s), omega_ib(e.ome
   d_dRtdv_d_sg = Skew(dRt_dv) * e.d_R_d_sg + dRt * e.d_v_d_sg;
   d_dRtdv_d_sa = dRt * e.d_v_d_sa;
   for (int i = 0; i < 3; ++i) d_dRt_d_sg[i] = -Skew(e.d_R_d_sg.col(i)) * dRt;
+  // Exactly zero Jacobians give exactly zero terms: nothing for the sums to keep.
+  has_scale_factor_terms = !(e.d_R_d_sg.isZero(0.0) && e.d_v_d_sg.isZero(0.0) && e.d_v_d_sa.isZero(0.0));
+}
+
+LdvScaleFactorSums& LdvAffineSums::mutable_scale_factor_terms() {
+  if (scale_.empty()) scale_.resize(1);
+  return scale_.front();
 }
 
 void LdvAffineSums::Add(double w, const LdvEpochTerms& e) {
@@ -32,22 +41,30 @@ void LdvAffineSums::Add(double w, const LdvEpochTerms& e) {
   d_dRtdv_d_bg += w * e.d_dRtdv_d_bg;
   d_dRtdv_d_ba += w * e.d_dRtdv_d_ba;
   omega_ib += w * e.omega_ib;
-  d_dRtdv_d_sg += w * e.d_dRtdv_d_sg;
-  d_dRtdv_d_sa += w * e.d_dRtdv_d_sa;
+  if (!e.has_scale_factor_terms) return;  // adds zero
+  LdvScaleFactorSums& f = mutable_scale_factor_terms();
+  f.d_dRtdv_d_sg += w * e.d_dRtdv_d_sg;
+  f.d_dRtdv_d_sa += w * e.d_dRtdv_d_sa;
   for (int i = 0; i < 3; ++i) {
-    d_dRt_d_sg[i] += w * e.d_dRt_d_sg[i];
-    d_tau_dRt_d_sg[i] += (w * e.tau_s) * e.d_dRt_d_sg[i];
+    f.d_dRt_d_sg[i] += w * e.d_dRt_d_sg[i];
+    f.d_tau_dRt_d_sg[i] += (w * e.tau_s) * e.d_dRt_d_sg[i];
   }
 }
 
+LdvBeamSums::LdvBeamSums(bool with_rate) {
+  if (with_rate) rate_.resize(1);
+}
+
 void LdvBeamSums::Add(double measured, const LdvEpochTerms& epoch, bool continues_run) {
-  if (!continues_run || run_count_ == 0) {
-    CloseRun();
-    if (run_ends_.empty()) run_ends_.resize(2);
-    run_ends_[0] = epoch;
+  if (!rate_.empty()) {  // the runs matter only to the rate
+    if (!continues_run || run_count_ == 0) {
+      CloseRun();
+      if (run_ends_.empty()) run_ends_.resize(2);
+      run_ends_[0] = epoch;
+    }
+    run_ends_[1] = epoch;
+    ++run_count_;
   }
-  run_ends_[1] = epoch;
-  ++run_count_;
   ++count;
   sum_measured += measured;
   mean.Add(1.0, epoch);
@@ -77,8 +94,8 @@ void LdvBeamSums::CloseRun() {
     const double span = last.tau_s - first.tau_s;
     if (span > 0.0) {
       const double w = run_count_ / span;
-      rate.Add(w, last);
-      rate.Add(-w, first);
+      rate_.front().Add(w, last);
+      rate_.front().Add(-w, first);
     }
   }
   run_count_ = 0;
@@ -108,13 +125,16 @@ struct RowGradient {
 [[gnu::noinline]] void AddScaleFactorGradient(const LdvAffineSums& s, const Eigen::Vector3d& hw,
                                               const LdvNodeTerms<double>& n, const Eigen::Vector3d* hl,
                                               RowGradient* g) {
-  // D_sg s_g + D_sa s_a + sum_i s_g,i (A_i v_bk + B_i g_b) (ldv_factor.h, scale factors).
-  g->sg += s.d_dRtdv_d_sg.transpose() * hw;
-  g->sa += s.d_dRtdv_d_sa.transpose() * hw;
-  for (int i = 0; i < 3; ++i) {
-    g->sg[i] += hw.dot(s.d_dRt_d_sg[i] * n.v_bk + s.d_tau_dRt_d_sg[i] * n.g_b);
-    g->v_bk += n.sg[i] * (s.d_dRt_d_sg[i].transpose() * hw);
-    g->g_b += n.sg[i] * (s.d_tau_dRt_d_sg[i].transpose() * hw);
+  // D_sg s_g + D_sa s_a + sum_i s_g,i (A_i v_bk + B_i g_b) (ldv_factor.h, scale factors); zero
+  // where the sums have no scale-factor part.
+  if (const LdvScaleFactorSums* f = s.scale_factor_terms()) {
+    g->sg += f->d_dRtdv_d_sg.transpose() * hw;
+    g->sa += f->d_dRtdv_d_sa.transpose() * hw;
+    for (int i = 0; i < 3; ++i) {
+      g->sg[i] += hw.dot(f->d_dRt_d_sg[i] * n.v_bk + f->d_tau_dRt_d_sg[i] * n.g_b);
+      g->v_bk += n.sg[i] * (f->d_dRt_d_sg[i].transpose() * hw);
+      g->g_b += n.sg[i] * (f->d_tau_dRt_d_sg[i].transpose() * hw);
+    }
   }
   // omega_eb has - diag(sum omega_ib) s_g: h . (-(omega_ib o s_g) x l) = s_g . (omega_ib o (h x l)).
   if (hl != nullptr) g->sg += s.omega_ib.cwiseProduct(*hl);
@@ -201,7 +221,7 @@ BeamVelocities Velocities(const FactorState& f, const LdvBeamSums& s) {
   out.imu_b *= inv_n;
   if (f.time_offset != nullptr) {
     Eigen::Vector3d unused;
-    out.rate_sum_b = AffineOriginVelocitySum_b<double>(s.rate, f.context, f.b.terms, lever, &unused);
+    out.rate_sum_b = AffineOriginVelocitySum_b<double>(*s.rate(), f.context, f.b.terms, lever, &unused);
     v -= *f.time_offset * out.rate_sum_b;
   }
   out.ldv_b = inv_n * v;
@@ -218,7 +238,7 @@ RowGradient VelocityRowGradient(const FactorState& f, const LdvBeamSums& s, cons
   const Eigen::Vector3d lever = f.lever_b;
   AddAffineGradient(s.mean, 1.0, h_b, f.context, f.b.terms, &lever, f.want_lever, &g);
   if (f.time_offset != nullptr) {
-    AddAffineGradient(s.rate, -*f.time_offset, h_b, f.context, f.b.terms, &lever, f.want_lever, &g);
+    AddAffineGradient(*s.rate(), -*f.time_offset, h_b, f.context, f.b.terms, &lever, f.want_lever, &g);
     g.offset = -h_b.dot(bv.rate_sum_b);
   }
   if (f.want_mis) {
@@ -286,16 +306,32 @@ std::vector<int32_t> LdvBlockSizes(bool with_scale_factors) {
   return sizes;
 }
 
+/// Throws unless `s` is set, and has the rate where the time offset is applied.
+void CheckBeamSums(const std::shared_ptr<const LdvBeamSums>& s, bool use_time_offset, const char* what) {
+  if (s == nullptr) throw std::invalid_argument(std::string(what) + ": LDV sums not set");
+  if (use_time_offset && s->count > 0 && s->rate() == nullptr) {
+    throw std::invalid_argument(std::string(what) + ": use_time_offset needs sums built with the rate");
+  }
+}
+
 }  // namespace
+
+void LdvFrequencyResidual::CheckSums() const {
+  for (const auto& b : beam) CheckBeamSums(b, use_time_offset, "LdvFrequencyResidual");
+}
+
+void LdvSpeedResidual::CheckSums() const { CheckBeamSums(sums, use_time_offset, "LdvSpeedResidual"); }
 
 ceres::CostFunction* LdvFrequencyResidual::Create(const LdvFrequencyResidual& r) { return new LdvFrequencyFactor(r); }
 
 LdvFrequencyFactor::LdvFrequencyFactor(const LdvFrequencyResidual& r) : r_(r) {
+  r_.CheckSums();
   set_num_residuals(3);
   *mutable_parameter_block_sizes() = LdvBlockSizes(r_.with_scale_factors);
 }
 
 LdvSpeedFactor::LdvSpeedFactor(const LdvSpeedResidual& r) : r_(r) {
+  r_.CheckSums();
   set_num_residuals(2);
   *mutable_parameter_block_sizes() = LdvBlockSizes(r_.with_scale_factors);
 }
@@ -308,7 +344,7 @@ bool LdvFrequencyFactor::Evaluate(double const* const* x, double* residual, doub
   RowGradient rows[3];  // zero: a beam without epochs has a zero residual and zero rows
   residual[2] = 0.0;
   for (int i = 0; i < 2; ++i) {
-    const LdvBeamSums& s = r_.beam[i];
+    const LdvBeamSums& s = *r_.beam[i];
     if (s.count == 0) {
       residual[i] = 0.0;
       continue;
@@ -338,7 +374,7 @@ bool LdvFrequencyFactor::Evaluate(double const* const* x, double* residual, doub
 
 bool LdvSpeedFactor::Evaluate(double const* const* x, double* residual, double** jacobians) const {
   const FactorState f(r_.context, x, r_.use_time_offset, r_.with_scale_factors, jacobians);
-  const LdvBeamSums& s = r_.sums;
+  const LdvBeamSums& s = *r_.sums;
   const BeamVelocities bv = Velocities(f, s);
   const Eigen::Vector3d& v_m = bv.v_m;
   const double c1 = std::cos(f.b.th1), c2 = std::cos(f.b.th2), s1 = std::sin(f.b.th1), s2 = std::sin(f.b.th2);

@@ -6,6 +6,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <future>
 #include <limits>
 #include <memory>
@@ -20,10 +21,12 @@
 #include "ldvcal/estimation/so3_manifold.h"
 #include "ldvcal/geodesy/coordinates.h"
 #include "ldvcal/sensors/janus_ldv.h"
+#include "smoother_bias_wander.h"
 #include "smoother_covariance.h"
 #include "smoother_drive.h"
 #include "smoother_outputs.h"
 #include "smoother_problem.h"
+#include "smoother_scale_factors.h"
 
 namespace ldvcal {
 
@@ -41,11 +44,18 @@ bool SmootherOptions::IsValid(std::string* why) const {
   if (!(gnss_outlier_threshold > 0.0)) return fail("gnss_outlier_threshold must be > 0");
   if (max_outlier_passes < 1) return fail("max_outlier_passes must be >= 1");
   if (!(side_slip_sigma_mps > 0.0)) return fail("side_slip_sigma_mps must be > 0");
+  if (!(unknown_scale_factor_prior_ppm >= 0.0 && std::isfinite(unknown_scale_factor_prior_ppm))) {
+    return fail("unknown_scale_factor_prior_ppm must be finite and >= 0");
+  }
   if (!(zero_velocity_sigma_mps > 0.0 && zero_rotation_sigma_rad > 0.0)) return fail("static-period sigmas must be > 0");
   if (use_detected_stops && !stop_detection.IsValid(why)) return false;
   if (!(relinearize_gyro_bias_radps > 0.0 && relinearize_accel_bias_mps2 > 0.0 && relinearize_position_m > 0.0)) {
     return fail("re-linearisation thresholds must be > 0");
   }
+  if (!(bias_wander_test_level > 0.0 && bias_wander_test_level < 1.0)) {
+    return fail("bias_wander_test_level must be in (0, 1)");
+  }
+  if (!(bias_wander_default_tau_s > 0.0)) return fail("bias_wander_default_tau_s must be > 0");
   if (max_iterations < 0) return fail("max_iterations must be >= 0");
   if (num_threads < 1) return fail("num_threads must be >= 1");
   if (!(max_observable_sigma_deg > 0.0 && max_observable_sigma_m > 0.0 && max_observable_sigma_s > 0.0)) {
@@ -77,47 +87,66 @@ struct SolveOutcome {
   std::string report;
 };
 
-/// A solve that will be followed by another one anyway (a DGPS fix is beyond the outlier
-/// threshold, so the outlier pass rejects it and solves again) need not prove its convergence:
-/// once an iteration lowered the cost by less than kOutlierCheckCostRatio of it, the callback
-/// looks at the fixes and, if one is an outlier, ends the solve there. Ceres would otherwise
-/// spend one more linear solve only to find the next decrease below function_tolerance (1e-10)
-/// and keep the same point; at 1e-8 that next decrease is ~1e-12 on paper-sim (the decreases
-/// fall by 1e-3 to 1e-4 per iteration), so the re-solve starts from the point it started from
-/// before. Without an outlier the callback changes nothing.
-constexpr double kOutlierCheckCostRatio = 1e-8;
+/// Where a solve stops (ConvergenceCheck). For a Gauss-Newton step the cost falls by
+/// 1/2 dx^T H dx, H the information, so a step that lowered the cost by delta moved the estimate
+/// by sqrt(2 delta) posterior sigmas along its direction (and no parameter by more). From that
+/// close the linearisation error is tiny: the next step's decrease is ~1e-4 of the last one's on
+/// the realistic drives (seed 1: 270 then 1.4e-5; 3.97 then 3.5e-4; 0.42 then 3.4e-5), so a
+/// solve that ends after a Gauss-Newton step of decrease < 1 is within ~0.01 sigma of its
+/// optimum. Ceres' own test (function_tolerance, relative to the cost) sees convergence one
+/// linear solve later, in the step that no longer lowers the cost; ending after the step saves
+/// that linear solve in every solve. The test is in cost units, a distance in sigmas whatever the
+/// drive's length (the cost grows with it).
+struct SolveStop {
+  /// Converged once a Gauss-Newton step lowered the cost by less than this (cost units).
+  double cost_decrease = 1.0;
+  /// At most this many successful steps (0: no limit).
+  int max_steps = 0;
+  /// Called, where set, once a Gauss-Newton step lowered the cost by less than probe_decrease;
+  /// true ends the solve as abandoned (its optimum is not wanted: SolveWhiteModel's probe).
+  std::function<bool()> abandon;
+  double probe_decrease = 0.0;
+};
+/// A step is a Gauss-Newton step while Levenberg-Marquardt's damping is negligible: the trust
+/// region still at least this (the solves start at 1e12; only rejected steps reduce it).
+constexpr double kGaussNewtonRadius = 1e11;
+/// The solve of a Gauss-Markov round whose solution only feeds the maximum-likelihood fit of
+/// the DGPS-minus-trajectory series (the first round, never the last): one Gauss-Newton step
+/// from the white solution (the error states enter linearly). On realistic seed 1 the fit after
+/// it is the fit at the round's optimum to the printed digits (tau 51.78 s, sigma_m 0.269 /
+/// 0.289 / 0.487 m); the next round solves fully and fits again (docs/smoother.md §5.3).
+const SolveStop kFitRoundStop{1.0, 1, {}, 0.0};
 
-class OutlierCheck final : public ceres::IterationCallback {
+/// Ends a solve at its SolveStop (Ceres' function_tolerance stays as the backstop).
+class ConvergenceCheck final : public ceres::IterationCallback {
  public:
-  OutlierCheck(const std::vector<BuiltProblem::Gnss>& gnss, double threshold) : gnss_(gnss), threshold_(threshold) {}
+  explicit ConvergenceCheck(const SolveStop& stop) : stop_(stop) {}
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
-    if (s.iteration == 0 || !s.step_is_successful || !(std::abs(s.cost_change) < kOutlierCheckCostRatio * s.cost)) {
-      return ceres::SOLVER_CONTINUE;
+    if (s.iteration == 0 || !s.step_is_successful) return ceres::SOLVER_CONTINUE;
+    ++steps_;
+    const bool gauss_newton = s.trust_region_radius >= kGaussNewtonRadius;
+    const double decrease = std::abs(s.cost_change);
+    converged_ = gauss_newton && decrease < stop_.cost_decrease;
+    if (!converged_ && !probed_ && stop_.abandon && gauss_newton && decrease < stop_.probe_decrease) {
+      probed_ = true;  // once: the residuals change little after
+      abandoned_ = stop_.abandon();
     }
-    for (const auto& g : gnss_) {
-      for (size_t i = 0; i < g.fixes.size(); ++i) {
-        if (g.factor->RawResidual(i, g.blocks.data()).norm() > threshold_) return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
-      }
-    }
-    return ceres::SOLVER_CONTINUE;
+    const bool enough = stop_.max_steps > 0 && steps_ >= stop_.max_steps;
+    return converged_ || abandoned_ || enough ? ceres::SOLVER_TERMINATE_SUCCESSFULLY : ceres::SOLVER_CONTINUE;
   }
+  bool converged() const { return converged_; }
+  bool abandoned() const { return abandoned_; }
 
  private:
-  const std::vector<BuiltProblem::Gnss>& gnss_;
-  double threshold_;
+  const SolveStop& stop_;
+  int steps_ = 0;
+  bool converged_ = false, abandoned_ = false, probed_ = false;
 };
 
-/// Ceres' function_tolerance of a solve whose result is the answer: it ends when an iteration
-/// lowers the cost by less than 1e-10 of it (~1e-5 on the 80-min drives, where moving any
-/// parameter by 1 sigma costs 0.5).
+/// Ceres' function_tolerance, the backstop of ConvergenceCheck (and the test of
+/// SolveAssembled): it ends a solve when an iteration lowers the cost by less than 1e-10 of it
+/// (~1e-5 on the 80-min drives, where moving any parameter by 1 sigma costs 0.5).
 constexpr double kFinalFunctionTolerance = 1e-10;
-/// ... and of a Gauss-Markov round whose solution only feeds the maximum-likelihood fit of the
-/// DGPS error (the first round, from the generic initial sigma and tau; never the last): it ends
-/// once an iteration lowers the cost by less than 1e-5 of it (~0.8 on realistic). On realistic
-/// seed 1 that saves 3 of 15 iterations (~0.1 s each) and moves the fit's tau and sigma by
-/// ~2.5 %, inside the rounds' settling tolerance (gnss_model_tolerance, 3 %): the next round
-/// solves fully and fits again (docs/smoother.md §5.3).
-constexpr double kFitRoundFunctionTolerance = 1e-5;
 
 SolveOutcome Solve(ceres::Problem* problem, const SmootherOptions& o, ceres::IterationCallback* outlier_check,
                    double function_tolerance) {
@@ -131,7 +160,11 @@ SolveOutcome Solve(ceres::Problem* problem, const SmootherOptions& o, ceres::Ite
   so.minimizer_progress_to_stdout = false;
   so.logging_type = ceres::SILENT;
   // The problem is nearly linear once the attitude is right: start close to Gauss-Newton.
-  so.initial_trust_region_radius = 1e8;
+  // Levenberg-Marquardt damps each Jacobi-scaled direction by 1 / radius of its diagonal: at
+  // 1e8 that held back the slow modes of the bias wander and of the correlated DGPS error
+  // (curvature ~1e-8 of their diagonal), and a Gauss-Markov round took 5 iterations where 2
+  // reach the optimum, stopping 21 cost units short of it (realistic seed 1, session 7).
+  so.initial_trust_region_radius = 1e12;
   so.function_tolerance = function_tolerance;
   so.gradient_tolerance = 1e-14;
   so.parameter_tolerance = 1e-12;
@@ -236,10 +269,14 @@ bool AdoptFilterGuess(const Context& c, const SensorTimes& times, PassState* s, 
 /// preintegration at a new bias (Forster 2017 §VI.C) or the gravitation at moved nodes; solve
 /// again until nothing changes. The first pass always builds the problem afresh. Without
 /// `resolve_outliers` the fixes beyond the threshold are rejected but not solved without
-/// (s->pending_rejections): for a solve that another one will follow anyway.
+/// (s->pending_rejections): for a solve that another one will follow anyway. `stop` says where
+/// each solve ends (SolveStop); a solve its probe abandons ends the passes (*abandoned = true).
 void SolvePasses(const Context& c, const SensorTimes& times, PassState* s, Parameters* x, SmootherRun* run,
                  const std::function<void(double)>& report, bool resolve_outliers = true,
-                 double function_tolerance = kFinalFunctionTolerance) {
+                 const SolveStop& stop = SolveStop{}, bool* abandoned = nullptr) {
+  bool abandoned_here = false;
+  if (abandoned == nullptr) abandoned = &abandoned_here;
+  *abandoned = false;
   const SmootherOptions& o = c.options;
   const Dataset& d = c.d;
   const NodeLayout& layout = c.layout;
@@ -272,15 +309,19 @@ void SolvePasses(const Context& c, const SensorTimes& times, PassState* s, Param
       DropRejectedFixes(rejected, s->loss.get(), &built);  // only fixes went: the rest stands
     }
     t0 = Clock::now();
-    // Armed only while a rejection would still be acted on (the outlier pass below).
-    OutlierCheck outlier_check(built.gnss, o.gnss_outlier_threshold);
-    const bool check = pass < o.max_outlier_passes && o.max_iterations > 0;
-    const SolveOutcome so = Solve(built.problem.get(), o, check ? &outlier_check : nullptr, function_tolerance);
+    s->covariance_at_solution.reset();  // of the solution before this solve
+    ConvergenceCheck convergence(stop);
+    const SolveOutcome so = Solve(built.problem.get(), o, &convergence, kFinalFunctionTolerance);
     run->summary.time_solve_s += SecondsSince(t0);
     if (run->summary.solves == 0) run->summary.initial_cost = so.initial_cost;
     run->summary.final_cost = so.final_cost;
     run->summary.iterations += so.iterations;
-    run->summary.converged = so.converged;
+    run->summary.converged = so.converged || convergence.converged();
+    if (convergence.abandoned()) {  // the next model's solve starts from here (and finds the outliers)
+      ++run->summary.solves;
+      *abandoned = true;
+      return;
+    }
     run->summary.solver_report = so.report;
     ++run->summary.solves;
     report(std::min(0.8, 0.2 + 0.1 * run->summary.solves));
@@ -299,8 +340,8 @@ void SolvePasses(const Context& c, const SensorTimes& times, PassState* s, Param
       }
     }
     // Bias re-linearisation (first-order bias Jacobians, Forster 2017 §VI.C).
-    const Eigen::Vector3d bg_lin = intervals.front().imu.gyro_bias_lin_radps;
-    const Eigen::Vector3d ba_lin = intervals.front().imu.accel_bias_lin_mps2;
+    const Eigen::Vector3d bg_lin = intervals.front().imu->gyro_bias_lin_radps;
+    const Eigen::Vector3d ba_lin = intervals.front().imu->accel_bias_lin_mps2;
     bool relinearize = false;
     for (size_t k = 0; k < n_bias; ++k) {
       relinearize |= (Vec(x->bg[std::min(k, x->bg.size() - 1)]) - bg_lin).cwiseAbs().maxCoeff() > o.relinearize_gyro_bias_radps;
@@ -390,7 +431,7 @@ Parameters InitialParameters(GuessSource source, const SensorTimes& times, Conte
     init.states = StatesFromTrajectory(guess->trajectory, layout.time_s);
   } else {
     std::vector<Eigen::Matrix3d> delta_R(n, Eigen::Matrix3d::Identity());
-    for (size_t k = 0; k + 1 < n; ++k) delta_R[k] = s->intervals[k].imu.delta_R;
+    for (size_t k = 0; k + 1 < n; ++k) delta_R[k] = s->intervals[k].imu->delta_R;
     init = InitializeFromDgps(d, layout.time_s, delta_R, c->fixes_e);
   }
   run->summary.time_initialization_s += SecondsSince(t0);
@@ -406,23 +447,35 @@ Parameters InitialParameters(GuessSource source, const SensorTimes& times, Conte
   x.q.resize(n);
   x.v.resize(n);
   x.p.resize(n);
-  // Bias model per sensor: a wander where its instability is declared (kAuto, kGaussMarkov).
+  // Bias model per sensor (docs/smoother.md §3.3): a wander where its instability is declared
+  // (> 0; kAuto, kGaussMarkov) with its sigma; an unknown one kGaussMarkov estimates from the
+  // start, and kAuto after the first solve where the DGPS model is estimated or the
+  // constant-bias solution shows it (StartUnknownBiasWander). tau: dataset.yaml's, or the default.
   const ImuConfig& imu = d.config.imu;
   const bool wander_model = o.bias_model == SmootherBiasModel::kAuto || o.bias_model == SmootherBiasModel::kGaussMarkov;
-  const bool correlation = imu.bias_correlation_s.value_or(0.0) > 0.0;
-  x.gyro_wander = wander_model && correlation && imu.gyro_bias_instability_radps.value_or(0.0) > 0.0;
-  x.accel_wander = wander_model && correlation && imu.accel_bias_instability_mps2.value_or(0.0) > 0.0;
+  x.wander_tau_s = imu.bias_correlation_s.value_or(0.0) > 0.0 ? *imu.bias_correlation_s : o.bias_wander_default_tau_s;
+  x.gyro_wander = wander_model && imu.gyro_bias_instability_radps.value_or(0.0) > 0.0;
+  x.accel_wander = wander_model && imu.accel_bias_instability_mps2.value_or(0.0) > 0.0;
+  x.gyro_wander_sigma = imu.gyro_bias_instability_radps.value_or(0.0);
+  x.accel_wander_sigma = imu.accel_bias_instability_mps2.value_or(0.0);
   const bool random_walk = o.bias_model == SmootherBiasModel::kRandomWalk;
   x.bg.resize(random_walk || x.gyro_wander ? n : 1);
   x.ba.resize(random_walk || x.accel_wander ? n : 1);
   x.scale_factors = ScaleFactorsModelled(o, imu);
   if (x.scale_factors) {
-    x.sg_prior_sigma = imu.gyro_scale_factor.value_or(0.0);
-    x.sa_prior_sigma = imu.accel_scale_factor.value_or(0.0);
+    const double loose = o.unknown_scale_factor_prior_ppm * kPpm;
+    x.sg_unknown = x.sg_held = !imu.gyro_scale_factor.has_value() && loose > 0.0;
+    x.sa_unknown = x.sa_held = !imu.accel_scale_factor.has_value() && loose > 0.0;
+    x.sg_prior_sigma = x.sg_unknown ? loose : imu.gyro_scale_factor.value_or(0.0);
+    x.sa_prior_sigma = x.sa_unknown ? loose : imu.accel_scale_factor.value_or(0.0);
   }
   const Eigen::Vector3d lever0 = d.config.ldv.lever_arm_b_m;
   x.lever = {lever0.x(), lever0.y(), lever0.z()};
   SetInitialValues(init, *c, &x);
+  if (o.bias_model == SmootherBiasModel::kGaussMarkov) {  // unknown instability: estimated from the start
+    StartEstimatedBiasWander(&x, n, !imu.gyro_bias_instability_radps, !imu.accel_bias_instability_mps2,
+                             imu.gyro_bias_radps, imu.accel_bias_mps2);
+  }
   return x;
 }
 
@@ -472,7 +525,7 @@ Eigen::Vector3d MedianTotalSigma(const Dataset& d) {
 /// The DGPS fixes' differences from the solved trajectory, predicted antenna position - fix, per
 /// ENU axis at the used fixes' epochs: under the Gauss-Markov model the trajectory follows the
 /// IMU and LDV at the scale of tau, so these are the DGPS error (white and correlated) but for
-/// the part of its slow error the trajectory and the calibration took (FitGnssModelByEm).
+/// the part of its slow error the trajectory and the calibration took (GnssEmStep).
 void DgpsMinusTrajectory(const BuiltProblem& built, const Dataset& d, const std::vector<bool>& rejected,
                          std::vector<double>* time_s, std::vector<double> series[3]) {
   std::vector<std::pair<double, Eigen::Vector3d>> rows;
@@ -498,6 +551,20 @@ void DgpsMinusTrajectory(const BuiltProblem& built, const Dataset& d, const std:
   }
 }
 
+/// The static parameters' covariance as ComputeStaticCovariance gives it where the chain
+/// elimination succeeds at once: `covariance` of `blocks` (StaticBlocks) stacked.
+StaticCovariance StaticCovarianceOf(const std::vector<std::pair<double*, int>>& blocks, Eigen::MatrixXd covariance) {
+  StaticCovariance out;
+  out.blocks = blocks;
+  for (const auto& b : blocks) {
+    out.offset.push_back(out.dim);
+    out.dim += b.second;
+  }
+  out.covariance = std::move(covariance);
+  out.ok = true;
+  return out;
+}
+
 /// The EM update of the DGPS error model about the solved problem (docs/smoother.md §5.3): the
 /// expected complete-data log-likelihood, with the posterior covariance of the error states and
 /// of each fix's prediction from the chain elimination's backward pass (chain_covariance.h),
@@ -506,23 +573,13 @@ void DgpsMinusTrajectory(const BuiltProblem& built, const Dataset& d, const std:
 ///   E[(.)^2] = residual^2 + the posterior variance of the prediction,
 /// the white sigma as a fraction of each fix's total (as SetGnssWhitening applies it). The
 /// series about the solution alone (DgpsMinusTrajectory) has lost what the trajectory and the
-/// calibration took of the slow error; the posterior covariance is that part. Returns false
-/// (fit untouched) where the chain elimination gives no posterior (not a chain, rank deficient).
-bool FitGnssModelByEm(const Context& c, const PassState& s, Parameters* x, GaussMarkovFit* fit) {
+/// calibration took of the slow error; the posterior covariance is that part. `posterior` holds
+/// the pairs (e_k, e_k+1) first and every DGPS block's leverage (PosteriorUpdate). Returns false
+/// (fit untouched) where no fix is used.
+bool GnssEmStep(const Context& c, const PassState& s, const Parameters& x, const ChainPosteriorResult& posterior,
+                GaussMarkovFit* fit) {
   const BuiltProblem& built = s.built;
-  const size_t n = x->gnss_error.size();
-  if (n < 3) return false;
-  ChainLayout chain;
-  AppendChainNodes(*x, &chain);
-  for (const auto& b : StaticBlocks(x, c.options)) chain.statics.push_back(b.first);
-  ChainPosteriorRequest request;
-  for (size_t k = 0; k + 1 < n; ++k) request.block_pairs.emplace_back(x->gnss_error[k].data(), x->gnss_error[k + 1].data());
-  for (const auto& g : built.gnss) request.residual_leverages.push_back(g.id);
-  ChainCovarianceOptions options;
-  options.num_threads = c.options.num_threads;
-  ChainPosteriorResult posterior;
-  if (!ComputeChainMarginalCovariance(*built.problem, chain, options, &request, &posterior).ok) return false;
-
+  const size_t n = x.gnss_error.size();
   GaussMarkovChainMoments moments;
   moments.time_s = c.layout.time_s;
   for (int a = 0; a < 3; ++a) {
@@ -531,7 +588,7 @@ bool FitGnssModelByEm(const Context& c, const PassState& s, Parameters* x, Gauss
   }
   for (size_t k = 0; k + 1 < n; ++k) {
     const Eigen::MatrixXd& P = posterior.block_pair_covariance[k];  // [e_k; e_k+1]
-    const Eigen::Vector3d e0 = Vec(x->gnss_error[k]), e1 = Vec(x->gnss_error[k + 1]);
+    const Eigen::Vector3d e0 = Vec(x.gnss_error[k]), e1 = Vec(x.gnss_error[k + 1]);
     for (int a = 0; a < 3; ++a) {
       moments.second[a][k] = e0(a) * e0(a) + P(a, a);
       moments.lag_one[a][k] = e0(a) * e1(a) + P(a, 3 + a);
@@ -580,102 +637,178 @@ bool FitGnssModelByEm(const Context& c, const PassState& s, Parameters* x, Gauss
   return true;
 }
 
-/// The values of a model, without its per-fix sigmas (SquaremStep's iterates).
-GnssNoiseModel ModelValues(const GnssNoiseModel& used) {
-  GnssNoiseModel m;
-  m.markov = used.markov;
-  m.markov_sigma_enu_m = used.markov_sigma_enu_m;
-  m.markov_tau_s = used.markov_tau_s;
-  m.white_sigma_at_median_enu_m = used.white_sigma_at_median_enu_m;
-  m.median_total_sigma_enu_m = used.median_total_sigma_enu_m;
-  return m;
+/// What one estimation round's posterior gives (PosteriorUpdate).
+struct RoundUpdate {
+  bool ok = false;   ///< the chain elimination gave a posterior
+  bool gnss = false; ///< gnss_fit is the DGPS model's EM update
+  GaussMarkovFit gnss_fit;
+  std::array<GaussMarkovSigmaUpdate, 2> wander{};  ///< gyro, accelerometer: where estimated
+};
+
+/// The updates of the estimated noise values from the posterior of the solved problem: one
+/// chain elimination with its backward pass (chain_covariance.h: the Rauch-Tung-Striebel
+/// recursion in the information form) gives the posterior of the DGPS error states (with `gnss`:
+/// GnssEmStep, the EM update of sigma_m, tau, sigma_w) and of the estimated bias wanders (the
+/// evidence update of their sigma, smoother_bias_wander.h), and the static parameters'
+/// covariance at this solution, kept for FinishDrive. ok = false where the chain elimination
+/// gives no posterior (not a chain, rank deficient).
+RoundUpdate PosteriorUpdate(const Context& c, PassState* s, Parameters* x, bool gnss) {
+  RoundUpdate out;
+  const BuiltProblem& built = s->built;
+  if (x->q.size() < 3) return out;
+  gnss = gnss && !x->gnss_error.empty();
+  ChainLayout chain;
+  AppendChainNodes(*x, &chain);
+  const std::vector<std::pair<double*, int>> statics = StaticBlocks(x, c.options);
+  for (const auto& b : statics) chain.statics.push_back(b.first);
+  ChainPosteriorRequest request;
+  if (gnss) {
+    for (size_t k = 0; k + 1 < x->gnss_error.size(); ++k) {
+      request.block_pairs.emplace_back(x->gnss_error[k].data(), x->gnss_error[k + 1].data());
+    }
+    for (const auto& g : built.gnss) request.residual_leverages.push_back(g.id);
+  }
+  const size_t wander_pairs = RequestWanderPosterior(x, &request);
+  ChainCovarianceOptions options;
+  options.num_threads = c.options.num_threads;
+  ChainPosteriorResult posterior;
+  ChainCovarianceResult covariance = ComputeChainMarginalCovariance(*built.problem, chain, options, &request, &posterior);
+  if (!covariance.ok) return out;
+  s->covariance_at_solution = StaticCovarianceOf(statics, std::move(covariance.covariance));
+  out.ok = true;
+  out.gnss = gnss && GnssEmStep(c, *s, *x, posterior, &out.gnss_fit);
+  out.wander = UpdateWanderSigmas(x, c.layout, posterior, wander_pairs);
+  return out;
 }
-/// The values of `used` with those `fit` gives.
-GnssNoiseModel ModelOf(const GaussMarkovFit& fit, const GnssNoiseModel& used) {
-  GnssNoiseModel m = ModelValues(used);
-  m.markov_sigma_enu_m = fit.markov_sigma;
-  m.markov_tau_s = fit.tau_s;
-  m.white_sigma_at_median_enu_m = fit.white_sigma;
-  return m;
+
+/// Which noise values the estimation rounds estimate.
+struct Estimated {
+  bool gnss = false;  ///< the DGPS model's tau, sigma_m, sigma_w
+  bool gyro = false, accel = false;  ///< the bias wanders' sigmas
+  bool any() const { return gnss || gyro || accel; }
+};
+
+/// The DGPS model's values as logarithms (SquaremStep's iterates): tau, sigma_m (3), sigma_w (3).
+Eigen::VectorXd GnssLogValues(const GnssNoiseModel& m) {
+  Eigen::VectorXd z(7);
+  z(0) = std::log(m.markov_tau_s);
+  z.segment<3>(1) = m.markov_sigma_enu_m.array().log();
+  z.segment<3>(4) = m.white_sigma_at_median_enu_m.value_or(m.markov_sigma_enu_m).array().log();
+  return z;
 }
 
 /// EM converges linearly, and slowly where much of the information is missing: on the 300-s
 /// stress drive each round took tau only ~half the way on to its limit (195, 247, 272, 286, 293,
-/// 298 s over six rounds, seed 1). From three successive EM values the SQUAREM step (Varadhan &
-/// Roland 2008, scheme S3) goes on along the sequence to where its geometric convergence leads:
+/// 298 s over six rounds, seed 1), and the evidence update of a bias wander's sigma halves its
+/// distance per round (tests/estimation/gauss_markov_test.cpp). From three successive values the
+/// SQUAREM step (Varadhan & Roland 2008, scheme S3) goes on along the sequence to where its
+/// geometric convergence leads:
 ///   r = theta_1 - theta_0,  v = theta_2 - 2 theta_1 + theta_0,  alpha = -|r| / |v|,
 ///   theta' = theta_0 - 2 alpha r + alpha^2 v,
-/// in (log tau, log sigma_m, log sigma_w); alpha = -1 is theta_2 itself. alpha is kept in
-/// [-kMaxSquaremStep, -1] and tau in the options' range, so a step never goes back nor far past
-/// what the sequence shows.
-GnssNoiseModel SquaremStep(const std::vector<GnssNoiseModel>& iterates, double min_tau_s, double max_tau_s) {
+/// in the logarithms, each group of values apart (the DGPS model's, each wander sigma: one step
+/// length for values that converge at different rates would carry one past its limit with the
+/// other's); alpha = -1 is theta_2 itself. alpha is kept in
+/// [-kMaxSquaremStep, -1], so a step never goes back nor far past what the sequence shows (the
+/// caller keeps tau in the options' range).
+Eigen::VectorXd SquaremStep(const std::vector<Eigen::VectorXd>& z) {
   constexpr double kMaxSquaremStep = 4.0;
-  auto as_vector = [](const GnssNoiseModel& m) {
-    Eigen::Matrix<double, 7, 1> z;
-    z(0) = std::log(m.markov_tau_s);
-    z.segment<3>(1) = m.markov_sigma_enu_m.array().log();
-    z.segment<3>(4) = m.white_sigma_at_median_enu_m->array().log();
-    return z;
-  };
-  const Eigen::Matrix<double, 7, 1> z0 = as_vector(iterates[0]), z1 = as_vector(iterates[1]), z2 = as_vector(iterates[2]);
-  const Eigen::Matrix<double, 7, 1> r = z1 - z0, v = z2 - 2.0 * z1 + z0;
+  const Eigen::VectorXd r = z[1] - z[0], v = z[2] - 2.0 * z[1] + z[0];
   const double alpha = v.norm() > 0.0 ? std::clamp(-r.norm() / v.norm(), -kMaxSquaremStep, -1.0) : -1.0;
-  const Eigen::Matrix<double, 7, 1> z = z0 - 2.0 * alpha * r + alpha * alpha * v;
-  GnssNoiseModel out = iterates[2];
-  out.markov_tau_s = std::clamp(std::exp(z(0)), min_tau_s, max_tau_s);
-  out.markov_sigma_enu_m = z.segment<3>(1).array().exp();
-  out.white_sigma_at_median_enu_m = Eigen::Vector3d(z.segment<3>(4).array().exp());
-  return out;
+  return z[0] - 2.0 * alpha * r + alpha * alpha * v;
 }
 
-/// The DGPS error model stage (docs/smoother.md §5.3). Declared (dataset.yaml): the
-/// correlated part with its values. Unknown: kAuto first solves under the white model and
-/// keeps it if its DGPS residuals pass the whiteness test; otherwise the error states go in and
-/// the drive is solved with a first guess of sigma and tau, the white and correlated sigmas and
-/// tau are fitted by maximum likelihood to the DGPS-minus-trajectory series, and the drive is
-/// solved again and the values updated by EM over the error states (FitGnssModelByEm, with
-/// SquaremStep after two EM rounds) until they settle. The residuals about a white solution
-/// understate the correlated part (the trajectory follows it); about the Gauss-Markov solution
-/// the series still lacks what the trajectory took of the slow error, which EM's posterior
-/// covariance restores.
-void SolveWithGnssModel(const SensorTimes& times, Context* c, PassState* s, Parameters* x, SmootherRun* run,
-                        const std::function<void(double)>& report) {
+/// The largest sigma-optimism factor of the DGPS residual series (residual_whiteness.h).
+double WorstGnssOptimism(const std::vector<ResidualWhiteness>& whiteness) {
+  double worst = 1.0;
+  for (const ResidualWhiteness& w : whiteness) {
+    if (w.series.rfind("gnss", 0) == 0) worst = std::max(worst, w.sigma_optimism_factor);
+  }
+  return worst;
+}
+
+/// The white solve's whiteness probe (SolveWhiteModel): the whiteness test needs the residuals,
+/// not the optimum. A Gauss-Newton step that lowered the cost by delta changed the whitened
+/// residuals by sqrt(2 delta) in all, so by an RMS of sqrt(2 delta / N) per DGPS component at
+/// most, and the steps after it change them far less (SolveStop). Probed once that is below
+/// 0.1 (delta < 0.005 N: 730 on the 80-min drives, where the second step from the filter's
+/// start lowers the cost by ~280), the residuals differ from those at the optimum by a slowly
+/// varying part of at most 1 % of their variance, which cannot move the test's factor across
+/// its threshold (1.2) unless it was within ~1 % of it.
+constexpr double kWhitenessProbeRms = 0.1;
+
+/// The solve under the white DGPS model. With `test` (kAuto, the correlated part unknown) the
+/// DGPS residuals are tested for whiteness (residual_whiteness.h, threshold
+/// gnss_whiteness_threshold), first while the solve converges: a failed test there abandons the
+/// solve (the Gauss-Markov rounds start from that point: realistic seed 1 saves its last linear
+/// solve), a passed one lets it converge and is tested again at the optimum. Returns whether the
+/// white model stands (always without `test`); where it does, the test at the optimum is kept
+/// as the run's whiteness output (the solution does not change).
+bool SolveWhiteModel(const SensorTimes& times, bool test, Context* c, PassState* s, Parameters* x, SmootherRun* run,
+                     const std::function<void(double)>& report) {
+  const SmootherOptions& o = c->options;
+  SetGnssWhitening(c);
+  SolveStop stop;
+  if (test) {
+    const double components = 3.0 * static_cast<double>(c->d.gnss.size());
+    stop.probe_decrease = 0.5 * kWhitenessProbeRms * kWhitenessProbeRms * components;
+    stop.abandon = [&] {
+      return WorstGnssOptimism(ResidualWhitenessTests(s->built, c->layout, c->d)) > o.gnss_whiteness_threshold;
+    };
+  }
+  bool abandoned = false;
+  SolvePasses(*c, times, s, x, run, report, true, stop, &abandoned);
+  if (!test) return true;
+  if (abandoned) return false;
+  run->result.whiteness = ResidualWhitenessTests(s->built, c->layout, c->d);
+  if (WorstGnssOptimism(run->result.whiteness) <= o.gnss_whiteness_threshold) return true;
+  run->result.whiteness.clear();
+  return false;
+}
+
+/// A bias wander's sigma is kept at least this fraction of the sensor's turn-on sigma: below it
+/// the wander is negligible for any calibration (1e-3 of a 0.01 deg/h turn-on bias is 1e-5 deg/h,
+/// 1e-5 of paper-sim's gyro sigma over the drive), and the factors of a vanishing sigma only make
+/// the problem stiff.
+constexpr double kMinWanderFraction = 1e-3;
+
+/// The unknown bias wanders (kAuto, a sensor's instability unknown; its bias then constant in
+/// the solve just done). With `test`, where the accelerometers' scores show a wander
+/// (smoother_bias_wander.h); without, unconditionally: where the DGPS model is estimated in the
+/// rounds anyway (its correlated part unknown and the white model failed), the white solution's
+/// bias scores also carry the unmodelled DGPS error and scale factors, and no test of them tells
+/// the wander apart (stress-bias-instability seed 11: KPSS 0.58 / 0.57 for 0.647 on a 50-micro-g
+/// wander; realistic without any wander: scores' variance 3.8-4.6 times the noise's), so its
+/// sigma goes into the rounds and the drive puts it where it is (near its floor where there is
+/// none). The unknown sensors' wander goes in started at the turn-on sigma. An accelerometer
+/// whose wander dataset.yaml declares leaves nothing to test: an unknown gyro wander is then
+/// estimated. Returns whether a wander was started.
+bool StartUnknownBiasWander(const Context& c, bool test, PassState* s, Parameters* x) {
+  const SmootherOptions& o = c.options;
+  const ImuConfig& imu = c.d.config.imu;
+  const bool gyro_unknown = !imu.gyro_bias_instability_radps, accel_unknown = !imu.accel_bias_instability_mps2;
+  if (o.bias_model != SmootherBiasModel::kAuto || !(gyro_unknown || accel_unknown) || o.max_iterations == 0) {
+    return false;
+  }
+  bool start = x->accel_wander || !test;  // declared: no constant accelerometer bias to test
+  if (!start) {
+    s->wander_test = TestBiasWander(s->built, *x, o.bias_wander_test_level);
+    start = s->wander_test.wanders;
+  }
+  if (!start) return false;
+  StartEstimatedBiasWander(x, x->q.size(), gyro_unknown, accel_unknown, imu.gyro_bias_radps, imu.accel_bias_mps2);
+  return x->gyro_wander_estimated || x->accel_wander_estimated;
+}
+
+/// The DGPS model's values where it goes Gauss-Markov: dataset.yaml's, or where unknown the
+/// first guess (half the total variance, gnss_markov_initial_tau_s); the error states at 0.
+void StartGnssMarkov(bool declared, Context* c, Parameters* x) {
   const SmootherOptions& o = c->options;
   const GnssConfig& gc = c->d.config.gnss;
-  const bool declared = gc.markov_sigma_enu_m.has_value() && gc.markov_tau_s.has_value();
-  const bool declared_markov = declared && gc.markov_sigma_enu_m->maxCoeff() > 0.0;
-  auto note = [run](const std::string& name, double value, double sigma, const std::string& source) {
-    run->result.noise_model.push_back({name, value, sigma, source});
-  };
-  const double kNaN = std::numeric_limits<double>::quiet_NaN();
-  const char* axes[3] = {"e", "n", "u"};
-  // A declared zero correlated part is the white model, whatever the options ask.
-  bool markov = (o.gnss_model == SmootherGnssModel::kGaussMarkov && (!declared || declared_markov)) ||
-                (o.gnss_model == SmootherGnssModel::kAuto && declared_markov);
-  if (!markov) {
-    SetGnssWhitening(c);
-    SolvePasses(*c, times, s, x, run, report);
-    double worst = 1.0;
-    if (o.gnss_model == SmootherGnssModel::kAuto && !declared && o.max_iterations > 0) {
-      // Kept as the run's output if the white model stands (the solution does not change).
-      run->result.whiteness = ResidualWhitenessTests(s->built, c->layout, c->d);
-      for (const ResidualWhiteness& w : run->result.whiteness) {
-        if (w.series.rfind("gnss", 0) == 0) worst = std::max(worst, w.sigma_optimism_factor);
-      }
-      markov = worst > o.gnss_whiteness_threshold;
-      if (markov) run->result.whiteness.clear();
-    }
-    if (!markov) {
-      const std::string source = declared ? "dataset.yaml"
-                                 : o.gnss_model == SmootherGnssModel::kWhite
-                                     ? "options (white model)"
-                                     : "white model: the DGPS residuals pass the whiteness test";
-      for (int a = 0; a < 3; ++a) note(std::string("gnss_markov_sigma_") + axes[a] + "_m", 0.0, kNaN, source);
-      return;
-    }
-  }
   GnssNoiseModel& m = c->gnss_model;
   m.markov = true;
+  // Unknown scale factors held at 0 under the white model go into the Gauss-Markov solves: an
+  // error they leave in the trajectory would otherwise feed the DGPS error model's fit.
+  x->sg_held = x->sa_held = false;
   m.median_total_sigma_enu_m = MedianTotalSigma(c->d);
   if (declared) {
     // An axis declared without a correlated part keeps a negligible one (the prior needs a
@@ -688,60 +821,154 @@ void SolveWithGnssModel(const SensorTimes& times, Context* c, PassState* s, Para
     m.markov_tau_s = o.gnss_markov_initial_tau_s;
   }
   x->gnss_error.assign(x->q.size(), {0.0, 0.0, 0.0});
-  // A round whose fit moves the values is solved again: its outlier re-solve would be wasted
-  // (the next build leaves the rejected fixes out); it is done after the last round instead.
-  const bool estimating = !declared && o.max_iterations > 0;
-  GaussMarkovFit fit;
-  bool settled = declared;
+}
+
+/// A bias wander's sigma has settled when a round moves it by less than this fraction of its
+/// own 1-sigma (GaussMarkovSigmaUpdate::sigma_sigma, sigma / sqrt(2 gamma)), or by less than the
+/// rounds' tolerance: the drive determines it no better. Where the drive sees little of a wander
+/// (gamma 0.2-5 for realistic's 0.002 deg/h gyro: sigma known to 30-160 %) its evidence update
+/// creeps by ~10 % a round without mattering; a well-seen one (gamma ~400 on
+/// stress-bias-instability's accelerometers) is held to the tolerance (3 %).
+constexpr double kWanderSettledFraction = 0.5;
+
+/// Whether a round's update moves no estimated value by more than the tolerance (relative; a
+/// wander sigma by less than kWanderSettledFraction of its 1-sigma counts, and at its floor).
+bool Settled(const Estimated& e, const GnssNoiseModel& used, const GnssNoiseModel& next, const double used_sigma[2],
+             const double next_sigma[2], const std::array<GaussMarkovSigmaUpdate, 2>& wander_fit, const double floor[2],
+             double tolerance) {
+  if (e.gnss) {
+    const double d_tau = std::abs(next.markov_tau_s - used.markov_tau_s) / used.markov_tau_s;
+    const double d_sigma = ((next.markov_sigma_enu_m - used.markov_sigma_enu_m).cwiseAbs().array() /
+                            used.markov_sigma_enu_m.array().max(1e-9))
+                               .maxCoeff();
+    if (!(d_tau < tolerance && d_sigma < tolerance)) return false;
+  }
+  const bool wander[2] = {e.gyro, e.accel};
+  for (int i = 0; i < 2; ++i) {
+    if (!wander[i]) continue;
+    const bool at_floor = used_sigma[i] <= floor[i] * (1.0 + tolerance) && next_sigma[i] <= floor[i] * (1.0 + tolerance);
+    const double allowed = std::max(tolerance * used_sigma[i], kWanderSettledFraction * wander_fit[i].sigma_sigma);
+    if (!(at_floor || std::abs(next_sigma[i] - used_sigma[i]) < allowed)) return false;
+  }
+  return true;
+}
+
+/// The estimation rounds (docs/smoother.md §3.3, §5.3): solve with the current values, update
+/// the estimated ones from the solution, until no value moves by more than gnss_model_tolerance
+/// or after gnss_model_max_rounds solves. The DGPS model's first update is the maximum
+/// likelihood of the DGPS-minus-trajectory series (from generic values; after the white solve
+/// its round is one Gauss-Newton step, kFitRoundStop), which lands near the values from any
+/// start but short of them (the trajectory and the calibration took part of the slow error);
+/// the updates after are EM over the error states, which does not lose that part. A bias
+/// wander's sigma is updated by the evidence update over the wander states in the same chain
+/// elimination (PosteriorUpdate). Three successive updates make an extrapolated step
+/// (SquaremStep). With `test_wander` the first round's solution is tested for a wander
+/// (StartUnknownBiasWander). Returns whether the values settled; the last DGPS fit in *fit.
+bool EstimationRounds(const SensorTimes& times, bool from_white, bool test_wander, Estimated e, Context* c,
+                      PassState* s, Parameters* x, SmootherRun* run, const std::function<void(double)>& report,
+                      GaussMarkovFit* fit) {
+  const SmootherOptions& o = c->options;
+  GnssNoiseModel& m = c->gnss_model;
+  const ImuConfig& imu = c->d.config.imu;
+  const double floor[2] = {kMinWanderFraction * imu.gyro_bias_radps, kMinWanderFraction * imu.accel_bias_mps2};
+  bool settled = !e.any();
   std::vector<double> t_fix, series[3];
-  std::vector<GnssNoiseModel> em_iterates;  // successive EM values, for SquaremStep
+  // Successive EM / evidence values of each group (the DGPS model, the gyro and accelerometer
+  // wanders), for SquaremStep.
+  std::vector<Eigen::VectorXd> gnss_iterates, wander_iterates[2];
   for (int round = 0; round < o.gnss_model_max_rounds; ++round) {
-    SetGnssWhitening(c);
-    // The first round of an estimation is never the last (below): it need not converge fully.
-    const bool fit_only = estimating && round == 0 && o.gnss_model_max_rounds > 1;
-    SolvePasses(*c, times, s, x, run, report, !estimating,
-                fit_only ? kFitRoundFunctionTolerance : kFinalFunctionTolerance);
+    if (m.markov) SetGnssWhitening(c);
+    // The first round of a DGPS estimation is never the last (below): it need not converge.
+    const bool fit_only = e.gnss && round == 0 && o.gnss_model_max_rounds > 1;
+    const bool wander_solved = e.gyro || e.accel;  // this round's solve has the estimated wanders
+    // A round whose update moves the values is solved again: its outlier re-solve would be
+    // wasted (the next build leaves the rejected fixes out); it is done after the last round.
+    SolvePasses(*c, times, s, x, run, report, !e.any(), fit_only && from_white ? kFitRoundStop : SolveStop{});
     ++run->summary.gnss_model_rounds;
-    if (!estimating) break;
-    // The first round (from generic values) by the maximum likelihood of the DGPS-minus-trajectory
-    // series, which lands near the values from any start but short of them (the trajectory and the
-    // calibration took part of the slow error); the rounds after by EM over the error states from
-    // there, which does not lose that part (FitGnssModelByEm).
-    const bool em = round > 0 && FitGnssModelByEm(*c, *s, x, &fit);
-    if (!em) {
-      DgpsMinusTrajectory(s->built, c->d, s->rejected, &t_fix, series);
-      fit = FitGaussMarkovPlusWhite(t_fix, series, o.gnss_markov_min_tau_s, o.gnss_markov_max_tau_s);
-      em_iterates.clear();
+    if (round == 0 && test_wander && StartUnknownBiasWander(*c, /*test=*/true, s, x)) {
+      e.gyro = x->gyro_wander_estimated;
+      e.accel = x->accel_wander_estimated;
+      settled = false;
+      if (!e.gnss) continue;  // nothing to update before a solve with the wander
     }
-    const double d_tau = std::abs(fit.tau_s - m.markov_tau_s) / m.markov_tau_s;
-    const double d_sigma =
-        ((fit.markov_sigma - m.markov_sigma_enu_m).cwiseAbs().array() / m.markov_sigma_enu_m.array().max(1e-9))
-            .maxCoeff();
-    settled = d_tau < o.gnss_model_tolerance && d_sigma < o.gnss_model_tolerance;
-    if (settled && !s->pending_rejections && !fit_only) break;  // m holds the values the solution used
-    if (em) {
-      // The values this round used and the EM step from them: EM iterates while each round uses
-      // the previous round's fit. Three make an extrapolated step (SquaremStep).
-      if (em_iterates.empty()) em_iterates.push_back(ModelValues(m));
-      em_iterates.push_back(ModelOf(fit, m));
+    if (!e.any()) break;
+    const RoundUpdate update =
+        (e.gnss && round > 0) || wander_solved ? PosteriorUpdate(*c, s, x, e.gnss && round > 0) : RoundUpdate{};
+    GnssNoiseModel next = m;
+    const double used_sigma[2] = {x->gyro_wander_sigma, x->accel_wander_sigma};
+    double next_sigma[2] = {used_sigma[0], used_sigma[1]};
+    if (e.gnss) {
+      if (update.gnss) {
+        *fit = update.gnss_fit;
+      } else {
+        DgpsMinusTrajectory(s->built, c->d, s->rejected, &t_fix, series);
+        *fit = FitGaussMarkovPlusWhite(t_fix, series, o.gnss_markov_min_tau_s, o.gnss_markov_max_tau_s);
+      }
+      next.markov_sigma_enu_m = fit->markov_sigma;
+      next.markov_tau_s = fit->tau_s;
+      next.white_sigma_at_median_enu_m = fit->white_sigma;
     }
-    if (!settled && em_iterates.size() == 3) {
-      const GnssNoiseModel next = SquaremStep(em_iterates, o.gnss_markov_min_tau_s, o.gnss_markov_max_tau_s);
-      fit.markov_sigma = next.markov_sigma_enu_m;
-      fit.tau_s = next.markov_tau_s;
-      fit.white_sigma = *next.white_sigma_at_median_enu_m;
-      em_iterates = {next};
+    const bool wander[2] = {e.gyro, e.accel};
+    const bool wander_updated = wander_solved && update.ok;
+    for (int i = 0; i < 2; ++i) {
+      if (!wander[i] || !wander_updated) continue;
+      next_sigma[i] = std::max(update.wander[i].sigma, floor[i]);
+      s->wander_fit[i] = update.wander[i];
     }
-    m.markov_sigma_enu_m = fit.markov_sigma;
-    m.markov_tau_s = fit.tau_s;
-    m.white_sigma_at_median_enu_m = fit.white_sigma;
+    settled = wander_solved == (e.gyro || e.accel) && Settled(e, m, next, used_sigma, next_sigma, update.wander, floor,
+                                                             o.gnss_model_tolerance);
+    if (settled && !s->pending_rejections && !fit_only) break;  // m and x hold the values the solution used
+    // Each group's sequence: the values this round used and the update from them (a DGPS fit of
+    // the series, not EM, starts it again).
+    if (e.gnss && !update.gnss) gnss_iterates.clear();
+    if (e.gnss && update.gnss) {
+      if (gnss_iterates.empty()) gnss_iterates.push_back(GnssLogValues(m));
+      gnss_iterates.push_back(GnssLogValues(next));
+      if (!settled && gnss_iterates.size() == 3) {
+        const Eigen::VectorXd z = SquaremStep(gnss_iterates);
+        next.markov_tau_s = std::clamp(std::exp(z(0)), o.gnss_markov_min_tau_s, o.gnss_markov_max_tau_s);
+        next.markov_sigma_enu_m = z.segment<3>(1).array().exp();
+        next.white_sigma_at_median_enu_m = Eigen::Vector3d(z.segment<3>(4).array().exp());
+        gnss_iterates = {GnssLogValues(next)};
+      }
+    }
+    for (int i = 0; i < 2; ++i) {
+      if (!wander[i] || !wander_updated) continue;
+      std::vector<Eigen::VectorXd>& w = wander_iterates[i];
+      if (w.empty()) w.push_back(Eigen::VectorXd::Constant(1, std::log(used_sigma[i])));
+      w.push_back(Eigen::VectorXd::Constant(1, std::log(next_sigma[i])));
+      if (!settled && w.size() == 3) {
+        next_sigma[i] = std::max(std::exp(SquaremStep(w)(0)), floor[i]);
+        w = {Eigen::VectorXd::Constant(1, std::log(next_sigma[i]))};
+      }
+    }
+    m.markov_sigma_enu_m = next.markov_sigma_enu_m;
+    m.markov_tau_s = next.markov_tau_s;
+    m.white_sigma_at_median_enu_m = next.white_sigma_at_median_enu_m;
+    x->gyro_wander_sigma = next_sigma[0];
+    x->accel_wander_sigma = next_sigma[1];
     if (settled && !fit_only) break;  // solved once more below, without the rejected fixes
   }
-  if (s->pending_rejections) {
-    SetGnssWhitening(c);
-    SolvePasses(*c, times, s, x, run, report);
+  return settled;
+}
+
+/// noise_model's DGPS entries: the white model (with why), or the Gauss-Markov values the last
+/// solve used (dataset.yaml's, or estimated with their sigma from `fit`).
+void NoteGnssModel(const Context& c, bool declared, const GaussMarkovFit& fit, SmootherRun* run) {
+  const SmootherOptions& o = c.options;
+  const GnssNoiseModel& m = c.gnss_model;
+  const double kNaN = std::numeric_limits<double>::quiet_NaN();
+  const char* axes[3] = {"e", "n", "u"};
+  auto note = [run](const std::string& name, double value, double sigma, const std::string& source) {
+    run->result.noise_model.push_back({name, value, sigma, source});
+  };
+  if (!m.markov) {
+    const std::string source = declared                                   ? "dataset.yaml"
+                               : o.gnss_model == SmootherGnssModel::kWhite ? "options (white model)"
+                                                                            : "white model: the DGPS residuals pass the whiteness test";
+    for (int a = 0; a < 3; ++a) note(std::string("gnss_markov_sigma_") + axes[a] + "_m", 0.0, kNaN, source);
+    return;
   }
-  run->summary.gnss_markov = true;
   const std::string source = declared ? "dataset.yaml" : "estimated";
   for (int a = 0; a < 3; ++a) {
     note(std::string("gnss_markov_sigma_") + axes[a] + "_m", m.markov_sigma_enu_m(a),
@@ -754,39 +981,147 @@ void SolveWithGnssModel(const SensorTimes& times, Context* c, PassState* s, Para
            fit.white_sigma_sigma(a), source);
     }
   }
-  if (!settled && o.max_iterations > 0) {
-    // Seen on stress-bias-instability (a strong IMU bias wander, undeclared): the fit chases what
-    // the trajectory leaves of the IMU's error (tau 731 s after 4 rounds) and the pitch came out
-    // 46 sigma off with white-looking residuals. Unsettled rounds are the symptom to report.
-    char buf[400];
-    std::snprintf(buf, sizeof(buf),
-                  "smoother: the DGPS Gauss-Markov sigma and tau had not settled after %d rounds (last fit: tau %.1f s): "
-                  "the DGPS error model may be fitting an error that is not the DGPS's (an undeclared IMU bias "
-                  "instability?), and the sigmas of this run may be optimistic; declare the IMU's bias instability "
-                  "(dataset.yaml or noise.* in --config) or the DGPS process (gnss.markov_*)",
-                  run->summary.gnss_model_rounds, fit.tau_s);
-    run->result.warnings.push_back(buf);
+}
+
+/// The warning of rounds that did not settle: a symptom. Seen on stress-bias-instability with
+/// the bias instability unknown and not modelled (session 6): the DGPS fit chased what the
+/// trajectory leaves of the IMU's error (tau 731 s after 4 rounds) and the pitch came out 46
+/// sigma off with white-looking residuals.
+void WarnOfUnsettledRounds(const Context& c, const Parameters& x, const GaussMarkovFit& fit, SmootherRun* run) {
+  char buf[500];
+  const bool wander = x.gyro_wander || x.accel_wander;
+  std::snprintf(buf, sizeof(buf),
+                "smoother: the noise values estimated from the drive had not settled after %d rounds (last DGPS fit: "
+                "tau %.1f s%s): %s, and the sigmas of this run may be optimistic; declare %s",
+                run->summary.gnss_model_rounds, fit.tau_s, wander ? ", the bias wander estimated too" : "",
+                wander ? "the DGPS or the bias-wander model may not fit the drive's errors"
+                       : "the DGPS error model may be fitting an error that is not the DGPS's (an undeclared IMU bias "
+                         "instability?)",
+                wander ? "what is known of them (dataset.yaml, or noise.* in --config)"
+                       : "the IMU's bias instability (dataset.yaml or noise.* in --config) or the DGPS process "
+                         "(gnss.markov_*)");
+  (void)c;
+  run->result.warnings.push_back(buf);
+}
+
+/// The noise-model stage (docs/smoother.md §3.3, §5.3). The DGPS error: declared (dataset.yaml),
+/// its Gauss-Markov part with those values; unknown, kAuto first solves under the white model and
+/// keeps it if its DGPS residuals pass the whiteness test (SolveWhiteModel), otherwise the error
+/// states go in and their sigmas and tau are estimated in the rounds (EstimationRounds). The
+/// residuals about a white solution understate the correlated part (the trajectory follows it);
+/// about the Gauss-Markov solution the series still lacks what the trajectory took of the slow
+/// error, which EM's posterior covariance restores. The bias instability: declared, modelled
+/// (InitialParameters); unknown, kAuto tests the first solution (constant biases) for a wander
+/// and estimates its sigma in the same rounds where it finds one.
+void SolveWithGnssModel(const SensorTimes& times, Context* c, PassState* s, Parameters* x, SmootherRun* run,
+                        const std::function<void(double)>& report) {
+  const SmootherOptions& o = c->options;
+  const GnssConfig& gc = c->d.config.gnss;
+  const bool declared = gc.markov_sigma_enu_m.has_value() && gc.markov_tau_s.has_value();
+  const bool declared_markov = declared && gc.markov_sigma_enu_m->maxCoeff() > 0.0;
+  // A declared zero correlated part is the white model, whatever the options ask.
+  const bool markov = (o.gnss_model == SmootherGnssModel::kGaussMarkov && (!declared || declared_markov)) ||
+                      (o.gnss_model == SmootherGnssModel::kAuto && declared_markov);
+  bool white_stands = false;
+  if (!markov) {
+    const bool test = o.gnss_model == SmootherGnssModel::kAuto && !declared && o.max_iterations > 0;
+    white_stands = SolveWhiteModel(times, test, c, s, x, run, report);
+    const bool wander = StartUnknownBiasWander(*c, /*test=*/white_stands, s, x);
+    if (white_stands && !wander) {
+      NoteGnssModel(*c, declared, GaussMarkovFit{}, run);
+      return;
+    }
+    run->result.whiteness.clear();  // of the white solution: the rounds change it
+  }
+  Estimated e;
+  bool test_wander = false;  // after the first round: no white solve tested it
+  if (!white_stands) {
+    StartGnssMarkov(declared, c, x);
+    e.gnss = !declared && o.max_iterations > 0;
+    if (markov && e.gnss) StartUnknownBiasWander(*c, /*test=*/false, s, x);  // the rounds run anyway
+    test_wander = markov && !e.gnss;
+  }
+  e.gyro = x->gyro_wander_estimated;
+  e.accel = x->accel_wander_estimated;
+  GaussMarkovFit fit;
+  const bool settled = EstimationRounds(times, !markov, test_wander, e, c, s, x, run, report, &fit);
+  if (s->pending_rejections) {
+    if (c->gnss_model.markov) SetGnssWhitening(c);
+    SolvePasses(*c, times, s, x, run, report);
+  }
+  run->summary.gnss_markov = c->gnss_model.markov;
+  NoteGnssModel(*c, declared, fit, run);
+  if (!settled && o.max_iterations > 0) WarnOfUnsettledRounds(*c, *x, fit, run);
+}
+
+/// noise_model's bias-instability entries: the wander sigma and tau the last build used and
+/// where they came from (dataset.yaml; estimated, with its sigma; the default tau), or why the
+/// bias is constant (declared 0, unknown and not found by the wander test, or not modelled).
+void NoteBiasWander(const Parameters& x, const ImuConfig& imu, const PassState& s, SmootherRun* run) {
+  const double kNaN = std::numeric_limits<double>::quiet_NaN();
+  const BiasWanderTest& test = s.wander_test;
+  char tested[200] = "";
+  if (test.tested) {
+    std::snprintf(tested, sizeof(tested), "; wander test of the constant-bias solution: KPSS %.3g / %.3g / %.3g, %s %.3g",
+                  test.statistic[0], test.statistic[1], test.statistic[2], test.wanders ? "above" : "all below",
+                  test.critical_value);
+  }
+  struct Sensor {
+    const char* name;
+    double unit;
+    bool wander, estimated;
+    double sigma;
+    const std::optional<double>& declared;
+    const GaussMarkovSigmaUpdate& fit;
+  };
+  const Sensor sensors[2] = {
+      {"gyro_bias_instability_dph", kDphToRadps, x.gyro_wander, x.gyro_wander_estimated, x.gyro_wander_sigma,
+       imu.gyro_bias_instability_radps, s.wander_fit[0]},
+      {"accel_bias_instability_ug", kMicroGToMps2, x.accel_wander, x.accel_wander_estimated, x.accel_wander_sigma,
+       imu.accel_bias_instability_mps2, s.wander_fit[1]}};
+  for (const Sensor& w : sensors) {
+    std::string source;
+    double sigma = kNaN;
+    if (w.estimated) {
+      source = std::string("estimated (evidence update over the wander states") + tested + ")";
+      sigma = w.fit.sigma_sigma / w.unit;
+    } else if (w.wander) {
+      source = "dataset.yaml";
+    } else if (w.declared) {
+      source = "dataset.yaml (constant bias)";
+    } else {
+      source = std::string("unknown: not modelled (constant bias") + tested + ")";
+    }
+    run->result.noise_model.push_back({w.name, w.wander ? w.sigma / w.unit : w.declared.value_or(0.0) / w.unit, sigma, source});
+  }
+  if (x.gyro_wander || x.accel_wander) {
+    run->result.noise_model.push_back(
+        {"bias_correlation_s", x.wander_tau_s, kNaN,
+         imu.bias_correlation_s.value_or(0.0) > 0.0 ? "dataset.yaml"
+                                                    : "default (smoother.bias_wander_default_tau_s: a drive of about "
+                                                      "an hour cannot tell a longer tau from a random walk)"});
+  }
+  if (test.tested) {
+    run->result.summary["bias_wander_kpss_max"] = *std::max_element(test.statistic.begin(), test.statistic.end());
+    run->result.summary["bias_wander_kpss_critical"] = test.critical_value;
   }
 }
 
 /// The IMU and LDV noise-model values the build used, and where they came from, into the
 /// run's noise_model: what dataset.yaml (after calibrate --config) declares is modelled; what it
 /// leaves unknown is not, and says so.
-void NoteImuAndLdvModel(const Parameters& x, const Dataset& d, SmootherRun* run) {
+void NoteImuAndLdvModel(const Parameters& x, const Dataset& d, const PassState& s, SmootherRun* run) {
   const ImuConfig& imu = d.config.imu;
   const double kNaN = std::numeric_limits<double>::quiet_NaN();
   auto note = [run, kNaN](const std::string& name, double value, const std::string& source) {
     run->result.noise_model.push_back({name, value, kNaN, source});
   };
-  const std::string unknown = "unknown: not modelled (constant bias)";
-  note("gyro_bias_instability_dph", imu.gyro_bias_instability_radps.value_or(0.0) / kDphToRadps,
-       x.gyro_wander ? "dataset.yaml" : imu.gyro_bias_instability_radps ? "dataset.yaml (constant bias)" : unknown);
-  note("accel_bias_instability_ug", imu.accel_bias_instability_mps2.value_or(0.0) / kMicroGToMps2,
-       x.accel_wander ? "dataset.yaml" : imu.accel_bias_instability_mps2 ? "dataset.yaml (constant bias)" : unknown);
-  if (x.gyro_wander || x.accel_wander) note("bias_correlation_s", *imu.bias_correlation_s, "dataset.yaml");
+  NoteBiasWander(x, imu, s, run);
   const char* scale_names[2] = {"gyro_scale_factor_ppm", "accel_scale_factor_ppm"};
   const std::optional<double> scale_sigma[2] = {imu.gyro_scale_factor, imu.accel_scale_factor};
+  const bool scale_unknown[2] = {x.sg_unknown, x.sa_unknown};
   for (int i = 0; i < 2; ++i) {
+    if (scale_unknown[i]) continue;  // FinishUnknownScaleFactors notes it
     note(scale_names[i], scale_sigma[i].value_or(0.0) / kPpm,
          x.scale_factors && scale_sigma[i].value_or(0.0) > 0.0 ? "dataset.yaml (estimated with this prior)"
          : scale_sigma[i]                                       ? "dataset.yaml (zero: not estimated)"
@@ -833,7 +1168,7 @@ void SolveDriveImpl(DriveSolve* ds, GuessSource guess) {
   if (o.gnss_loss == RobustLoss::kCauchy) s.loss = std::make_unique<ceres::CauchyLoss>(o.gnss_loss_scale);
   s.rejected.assign(d.gnss.size(), false);
   SolveWithGnssModel(ds->times, &c, &s, &x, &run, ds->report);
-  NoteImuAndLdvModel(x, d, &run);
+  NoteImuAndLdvModel(x, d, s, &run);
   run.summary.rejected_gnss_epochs = static_cast<int>(std::count(s.rejected.begin(), s.rejected.end(), true));
   run.summary.gnss_epochs_used = s.built.gnss_fixes;
   run.summary.ldv_epochs_used = s.built.ldv_epochs;
@@ -864,11 +1199,26 @@ void FinishDrive(DriveSolve* ds, const StaticCovariance* given) {
   SmootherRun& run = ds->run;
   const size_t n = layout.time_s.size();
   StaticCovariance computed;
-  if (given == nullptr) {
+  // Scale factors dataset.yaml leaves unknown may have been held at 0 in the solve; the
+  // covariance includes them, and their Gauss-Newton step follows it (smoother_scale_factors.h).
+  const UnknownScaleFactors unknown_scale = given == nullptr ? ReleaseUnknownScaleFactors(&s.built, &x) : UnknownScaleFactors{};
+  if (given == nullptr && s.covariance_at_solution && !unknown_scale.any()) {
+    given = &*s.covariance_at_solution;  // the last estimation round's, at this solution
+  } else if (given == nullptr) {
     const Clock::time_point t0 = Clock::now();
     computed = ComputeStaticCovariance(&s.built, &x, o, &s.manifolds, &run.result.warnings);
     run.summary.time_covariance_s = SecondsSince(t0);
   }
+
+  // The trajectory and the residuals are the solve's: before the scale factors' Gauss-Newton
+  // step moves the static parameters (not the nodes).
+  run.trajectory.clear();
+  run.trajectory.reserve(n);
+  for (size_t k = 0; k < n; ++k) run.trajectory.push_back(NavFromEcef(NodeState(x, ds->c.origin, k, layout.time_s[k])));
+  run.residuals = ResidualStatistics(s.built, d);
+  if (run.result.whiteness.empty()) run.result.whiteness = ResidualWhitenessTests(s.built, layout, d);
+  WarnOfCorrelatedResiduals(&run);
+  FinishUnknownScaleFactors(unknown_scale, &x, &computed, &run.result.noise_model);
   const StaticCovariance& sc = given != nullptr ? *given : computed;
 
   WriteParameters(x, o, sc, &run.result);
@@ -876,12 +1226,6 @@ void FinishDrive(DriveSolve* ds, const StaticCovariance* given) {
   ApplyBeamTiltCheck(d, o, &run.result);
   run.gyro_bias_b_radps = Vec(x.bg[0]);
   run.accel_bias_b_mps2 = Vec(x.ba[0]);
-  run.trajectory.clear();
-  run.trajectory.reserve(n);
-  for (size_t k = 0; k < n; ++k) run.trajectory.push_back(NavFromEcef(NodeState(x, ds->c.origin, k, layout.time_s[k])));
-  run.residuals = ResidualStatistics(s.built, d);
-  if (run.result.whiteness.empty()) run.result.whiteness = ResidualWhitenessTests(s.built, layout, d);
-  WarnOfCorrelatedResiduals(&run);
 
   run.summary.time_total_s = SecondsSince(ds->t_start);
   CalibrationResult& res = run.result;

@@ -127,9 +127,10 @@ std::vector<std::pair<double*, int>> StaticBlocks(Parameters* x_in, const Smooth
     blocks.push_back({gyro_static, 3});
     blocks.push_back({accel_static, 3});
   }
-  // The IMU scale factors, each sensor's where it has a prior (the other is held).
-  if (x.scale_factors && x.sg_prior_sigma > 0.0) blocks.push_back({x.sg.data(), 3});
-  if (x.scale_factors && x.sa_prior_sigma > 0.0) blocks.push_back({x.sa.data(), 3});
+  // The IMU scale factors, each sensor's where it has a prior and is not held at 0 (a sensor
+  // without a prior, or an unknown one still held: smoother_scale_factors.h).
+  if (x.scale_factors && x.sg_prior_sigma > 0.0 && !x.sg_held) blocks.push_back({x.sg.data(), 3});
+  if (x.scale_factors && x.sa_prior_sigma > 0.0 && !x.sa_held) blocks.push_back({x.sa.data(), 3});
   return blocks;
 }
 

@@ -7,14 +7,17 @@
 
 #include <ceres/ceres.h>
 
+#include <array>
 #include <functional>
 #include <future>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "ldvcal/estimation/smoother.h"
 #include "ldvcal/estimation/so3_manifold.h"
+#include "smoother_bias_wander.h"
 #include "smoother_covariance.h"
 #include "smoother_problem.h"
 
@@ -35,6 +38,14 @@ struct PassState {
   /// (AdoptFilterGuess); the DGPS start's warning is kept for the case the filter gives none.
   std::future<SmootherInitialGuess>* pending_guess = nullptr;
   std::string dgps_start_warning;
+  /// The static parameters' covariance at the current solution where an estimation round's
+  /// chain elimination (PosteriorUpdate) already computed it; reset by every solve. FinishDrive
+  /// uses it instead of computing the same again.
+  std::optional<StaticCovariance> covariance_at_solution;
+  /// The bias-wander test of the constant-bias solution (kAuto, an instability unknown) and the
+  /// last evidence update of each estimated wander's sigma (gyro, accelerometer), for noise_model.
+  BiasWanderTest wander_test;
+  std::array<GaussMarkovSigmaUpdate, 2> wander_fit{};
 };
 
 /// One drive's smoother state. Context refers to the members before it, so a DriveSolve stays

@@ -279,9 +279,15 @@ void WriteAssumptions(const Dataset& d, const SmootherOptions& o, const Paramete
   const struct {
     const char* sensor;
     double prior;
-  } scales[2] = {{"gyro", x.sg_prior_sigma}, {"accelerometer", x.sa_prior_sigma}};
+    bool loose;
+  } scales[2] = {{"gyro", x.sg_prior_sigma, x.sg_prior_loose}, {"accelerometer", x.sa_prior_sigma, x.sa_prior_loose}};
   for (const auto& sc : scales) {
-    if (x.scale_factors && sc.prior > 0.0) {
+    if (sc.loose) {
+      a.push_back(std::string(sc.sensor) +
+                  Format(" scale factors not declared in dataset.yaml: estimated with a loose zero-mean prior of "
+                         "1-sigma %.4g ppm (smoother.unknown_scale_factor_prior_ppm)",
+                         sc.prior / kPpm));
+    } else if (x.scale_factors && sc.prior > 0.0) {
       a.push_back(std::string(sc.sensor) + Format(" scale factors estimated with a zero-mean prior of 1-sigma %.4g ppm "
                                                   "(dataset.yaml)",
                                                   sc.prior / kPpm));

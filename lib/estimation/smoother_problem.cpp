@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 #include <thread>
+#include <utility>
 
 #include "ldvcal/estimation/bias_factor.h"
 #include "ldvcal/estimation/ecef_earth.h"
@@ -33,32 +35,58 @@ bool LdvValue(const LdvSeries& ldv, size_t j, int beam, double* value) {
   return std::isfinite(*value) && *value > 0.0;  // 0: no Doppler signal (SPEC §3)
 }
 
-void PreintegrateInterval(const Dataset& d, const NodeLayout& layout, const SensorTimes& times, size_t k,
+/// What the preintegration of one interval gives its IMU and LDV factors (IntervalData's
+/// shared parts), one element per interval of PreintegrateAll's block.
+struct IntervalSums {
+  PreintegratedImu imu;
+  LdvBeamSums beam[2];
+};
+
+/// The fixes of interval k, [first, end) in Dataset::gnss (sorted by time): from node k to the
+/// next, the last node's at its own epoch only.
+std::pair<size_t, size_t> FixRange(const NodeLayout& layout, const SensorTimes& times, size_t k) {
+  const std::vector<double>& g = times.gnss_s;
+  const double t_k = layout.time_s[k];
+  const size_t first = std::lower_bound(g.begin(), g.end(), t_k - kSameTime_s) - g.begin();
+  const double end_s = k + 1 < layout.time_s.size() ? layout.time_s[k + 1] - kSameTime_s : t_k + kSameTime_s;
+  const auto end = k + 1 < layout.time_s.size() ? std::lower_bound(g.begin(), g.end(), end_s)
+                                                : std::upper_bound(g.begin(), g.end(), end_s);
+  return {first, std::max(first, static_cast<size_t>(end - g.begin()))};
+}
+
+/// Where interval k's fix displacements go: slots of the drive's block (allocated once, on the
+/// calling thread, and filled in place by the workers), as many as FixRange gives.
+struct FixSlots {
+  GnssDisplacement* at = nullptr;
+  GnssScaleDisplacement* scale = nullptr;  // nullptr without the scale factors
+  size_t count = 0;
+};
+
+/// Preintegrates interval k into *sums and `fixes`; returns the number of fixes it found (the
+/// caller checks it against fixes.count: none is written beyond).
+size_t PreintegrateInterval(const Dataset& d, const NodeLayout& layout, const SensorTimes& times, size_t k,
                           const Eigen::Vector3d& bg, const Eigen::Vector3d& ba,
                           const ImuNoiseDensities& noise, bool coning_sculling, bool scale_factors,
-                          IntervalData* out) {
+                          IntervalSums* sums, const FixSlots& fixes) {
   const size_t n_nodes = layout.time_s.size();
   const double t_k = layout.time_s[k];
-  *out = IntervalData{};
-  // Filled here, then shared read-only with the node's factors (IntervalData::gnss).
-  auto displacements = std::make_shared<GnssNodeDisplacements>();
-  if (k + 1 == n_nodes) {  // the last node: only fixes at its own epoch
-    auto lo = std::lower_bound(times.gnss_s.begin(), times.gnss_s.end(), t_k - kSameTime_s);
-    const Eigen::Matrix3d I = Eigen::Matrix3d::Identity(), Z = Eigen::Matrix3d::Zero();
-    for (; lo != times.gnss_s.end() && *lo <= t_k + kSameTime_s; ++lo) {
-      const GnssResidual r = GnssResidual::Displacement(0.0, I, Eigen::Vector3d::Zero(), Z, Z, Z, bg, ba,
-                                                        d.config.gnss.lever_arm_b_m);
-      out->gnss.fix.push_back(static_cast<size_t>(lo - times.gnss_s.begin()));
-      displacements->at.push_back(r);
-      if (scale_factors) displacements->scale.push_back(r);
+  size_t filled = 0;
+  auto add_fix = [&](const GnssResidual& r) {
+    if (filled < fixes.count) {
+      fixes.at[filled] = r;
+      if (scale_factors) fixes.scale[filled] = r;
     }
-    out->gnss.displacements = std::move(displacements);
-    return;
+    ++filled;
+  };
+  auto [jg, jg_end] = FixRange(layout, times, k);
+  if (k + 1 == n_nodes) {  // the last node: only fixes at its own epoch
+    const Eigen::Matrix3d I = Eigen::Matrix3d::Identity(), Z = Eigen::Matrix3d::Zero();
+    for (; jg < jg_end; ++jg) {
+      add_fix(GnssResidual::Displacement(0.0, I, Eigen::Vector3d::Zero(), Z, Z, Z, bg, ba, d.config.gnss.lever_arm_b_m));
+    }
+    return filled;
   }
   const double t_k1 = layout.time_s[k + 1];
-  size_t jg = std::lower_bound(times.gnss_s.begin(), times.gnss_s.end(), t_k - kSameTime_s) - times.gnss_s.begin();
-  const size_t jg_end =
-      std::lower_bound(times.gnss_s.begin(), times.gnss_s.end(), t_k1 - kSameTime_s) - times.gnss_s.begin();
   // The LDV times are read from the samples themselves (no copy of 8 bytes a row: 29 MB at 10 h).
   const std::vector<LdvSample>& ldv = d.ldv.samples;
   auto ldv_time_s = [&ldv](size_t j) { return ldv[j].time_s; };
@@ -70,10 +98,6 @@ void PreintegrateInterval(const Dataset& d, const NodeLayout& layout, const Sens
   size_t jl = first_ldv_after(t_k + kSameTime_s);
   const size_t jl_end = first_ldv_after(t_k1 + kSameTime_s);
   const bool static_interval = InStatic(d.config.alignment, t_k) && InStatic(d.config.alignment, t_k1);
-  // ~20 fixes per interval: no regrowth.
-  out->gnss.fix.reserve(jg_end - jg);
-  displacements->at.reserve(jg_end - jg);
-  if (scale_factors) displacements->scale.reserve(jg_end - jg);
 
   ImuPreintegrator integ(bg, ba, noise, coning_sculling, true);
   auto add_ldv = [&](size_t j, double tau, const Eigen::Matrix3d& dR, const Eigen::Vector3d& dv,
@@ -104,7 +128,7 @@ void PreintegrateInterval(const Dataset& d, const NodeLayout& layout, const Sens
       if (!valid[beam]) continue;
       double previous = 0.0;
       const bool continues = next_row && LdvValue(d.ldv, j - 1, beam, &previous);
-      out->beam[beam].Add(value[beam], terms, continues);
+      sums->beam[beam].Add(value[beam], terms, continues);
     }
   };
   for (size_t i = layout.imu_index[k] + 1; i <= layout.imu_index[k + 1]; ++i) {
@@ -124,13 +148,10 @@ void PreintegrateInterval(const Dataset& d, const NodeLayout& layout, const Sens
         dR = integ.delta_R();
         dp = integ.delta_p_m();
       }
-      const GnssResidual r = GnssResidual::Displacement(
-          tau, dR, dp, integ.d_R_d_bg(), integ.d_p_d_bg(), integ.d_p_d_ba(), integ.gyro_bias_lin_radps(),
-          integ.accel_bias_lin_mps2(), d.config.gnss.lever_arm_b_m, integ.d_R_d_sg(), integ.d_p_d_sg(),
-          integ.d_p_d_sa());
-      out->gnss.fix.push_back(jg);
-      displacements->at.push_back(r);
-      if (scale_factors) displacements->scale.push_back(r);
+      add_fix(GnssResidual::Displacement(tau, dR, dp, integ.d_R_d_bg(), integ.d_p_d_bg(), integ.d_p_d_ba(),
+                                         integ.gyro_bias_lin_radps(), integ.accel_bias_lin_mps2(),
+                                         d.config.gnss.lever_arm_b_m, integ.d_R_d_sg(), integ.d_p_d_sg(),
+                                         integ.d_p_d_sa()));
     }
     for (; jl < jl_end && ldv_time_s(jl) < t1 - kSameTime_s; ++jl) {
       const double alpha = std::max(0.0, (ldv_time_s(jl) - t0) / inc.dt_s);
@@ -153,10 +174,10 @@ void PreintegrateInterval(const Dataset& d, const NodeLayout& layout, const Sens
       }
     }
   }
-  out->beam[0].Finish();
-  out->beam[1].Finish();
-  out->imu = integ.Result();
-  out->gnss.displacements = std::move(displacements);
+  sums->beam[0].Finish();
+  sums->beam[1].Finish();
+  sums->imu = integ.Result();
+  return filled;
 }
 
 }  // namespace
@@ -209,8 +230,12 @@ SensorTimes MakeSensorTimes(const Dataset& d) {
 }
 
 bool ScaleFactorsModelled(const SmootherOptions& o, const ImuConfig& imu) {
+  // Unknown (not declared) counts as modelled where the options give a loose prior for it
+  // (smoother_scale_factors.h); declared 0 is known to be 0.
+  const bool unknown_modelled = o.unknown_scale_factor_prior_ppm > 0.0 &&
+                                (!imu.gyro_scale_factor.has_value() || !imu.accel_scale_factor.has_value());
   return o.estimate_scale_factors &&
-         (imu.gyro_scale_factor.value_or(0.0) > 0.0 || imu.accel_scale_factor.value_or(0.0) > 0.0);
+         (imu.gyro_scale_factor.value_or(0.0) > 0.0 || imu.accel_scale_factor.value_or(0.0) > 0.0 || unknown_modelled);
 }
 
 bool InStatic(const AlignmentConfig& a, double t) {
@@ -238,20 +263,63 @@ std::vector<IntervalData> PreintegrateAll(const Dataset& d, const NodeLayout& la
                                           const SmootherOptions& options) {
   const ImuNoiseDensities noise{d.config.imu.gyro_arw_radpsqrts, d.config.imu.accel_vrw_mpspsqrts};
   const bool scale_factors = ScaleFactorsModelled(options, d.config.imu);
-  std::vector<IntervalData> intervals(layout.time_s.size());
+  const size_t n = layout.time_s.size();
+  // One block for the drive's preintegrations, LDV sums and fix displacements (at 10 h: 49 MB,
+  // 2.7 kB an interval, and 63 MB, 176 bytes a fix), allocated here, on the calling thread, and
+  // filled in place by the workers: nothing of it in the workers' malloc arenas, where what is
+  // freed stays resident (docs/results.md "Memory on long drives (session 7)"), and large
+  // enough to be its own mapping, returned whole when a re-preintegration replaces it. The
+  // time offset's rate sums only where it is estimated.
+  struct Block {
+    std::vector<IntervalSums> sums;
+    std::vector<GnssDisplacement> at;
+    std::vector<GnssScaleDisplacement> scale;  // empty without the scale factors
+    std::vector<GnssNodeDisplacements> node;   // the views of each interval's fixes
+  };
+  auto block = std::make_shared<Block>();
+  IntervalSums prototype;
+  for (LdvBeamSums& b : prototype.beam) b = LdvBeamSums(options.estimate_ldv_time_offset);
+  block->sums.assign(n, prototype);
+  std::vector<IntervalData> intervals(n);
+  std::vector<size_t> offset(n + 1, 0);
+  for (size_t k = 0; k < n; ++k) {
+    const auto [first, end] = FixRange(layout, times, k);
+    intervals[k].gnss.first_fix = first;
+    offset[k + 1] = offset[k] + (end - first);
+  }
+  block->at.resize(offset[n]);
+  if (scale_factors) block->scale.resize(offset[n]);
+  block->node.resize(n);
+  for (size_t k = 0; k < n; ++k) {
+    block->node[k] = {block->at.data() + offset[k], scale_factors ? block->scale.data() + offset[k] : nullptr,
+                      offset[k + 1] - offset[k]};
+  }
   // Intervals are independent (the two-sample terms read the raw sample before): split them
   // over the threads in contiguous chunks.
-  const size_t n = intervals.size();
   const size_t threads = std::max<size_t>(1, std::min<size_t>(options.num_threads, n));
+  std::vector<char> fixes_match(n, 0);  // FixRange and the preintegration agree on interval k's fixes
   auto work = [&](size_t begin, size_t end) {
     for (size_t k = begin; k < end; ++k) {
-      PreintegrateInterval(d, layout, times, k, bg, ba, noise, options.coning_sculling, scale_factors, &intervals[k]);
+      const FixSlots slots{block->at.data() + offset[k], scale_factors ? block->scale.data() + offset[k] : nullptr,
+                           offset[k + 1] - offset[k]};
+      fixes_match[k] = PreintegrateInterval(d, layout, times, k, bg, ba, noise, options.coning_sculling,
+                                            scale_factors, &block->sums[k], slots) == slots.count;
     }
   };
   std::vector<std::thread> pool;
   for (size_t t = 1; t < threads; ++t) pool.emplace_back(work, n * t / threads, n * (t + 1) / threads);
   work(0, n / threads);
   for (auto& th : pool) th.join();
+  if (std::find(fixes_match.begin(), fixes_match.end(), 0) != fixes_match.end()) {
+    throw std::logic_error("PreintegrateAll: an interval's fixes differ from FixRange's");
+  }
+  // Each interval's parts share the block's ownership (aliasing shared_ptr: one count for all).
+  for (size_t k = 0; k < n; ++k) {
+    IntervalSums& sums = block->sums[k];
+    intervals[k].imu = std::shared_ptr<const PreintegratedImu>(block, &sums.imu);
+    for (int b = 0; b < 2; ++b) intervals[k].beam[b] = std::shared_ptr<const LdvBeamSums>(block, &sums.beam[b]);
+    intervals[k].gnss.displacements = std::shared_ptr<const GnssNodeDisplacements>(block, &block->node[k]);
+  }
   return intervals;
 }
 
@@ -282,9 +350,9 @@ void AddGnssErrorPriors(const Context& c, Parameters* x, ceres::Problem* P) {
 }
 
 /// The bias instability (bias_factor.h): per sensor whose bias wanders, the stationary start of
-/// the wander and its exact discrete step between nodes, about the turn-on bias.
+/// the wander and its exact discrete step between nodes, about the turn-on bias, with the sigma
+/// and tau in *x (dataset.yaml's, or the drive's estimate).
 void AddBiasWander(const Context& c, Parameters* x, ceres::Problem* P) {
-  const ImuConfig& imu = c.d.config.imu;
   const std::vector<double>& t = c.layout.time_s;
   struct Sensor {
     bool wander;
@@ -292,16 +360,14 @@ void AddBiasWander(const Context& c, Parameters* x, ceres::Problem* P) {
     std::vector<std::array<double, 3>>* b;
     double* turn_on;
   };
-  const Sensor sensors[2] = {
-      {x->gyro_wander, imu.gyro_bias_instability_radps.value_or(0.0), &x->bg, x->bg_turn_on.data()},
-      {x->accel_wander, imu.accel_bias_instability_mps2.value_or(0.0), &x->ba, x->ba_turn_on.data()}};
+  const Sensor sensors[2] = {{x->gyro_wander, x->gyro_wander_sigma, &x->bg, x->bg_turn_on.data()},
+                             {x->accel_wander, x->accel_wander_sigma, &x->ba, x->ba_turn_on.data()}};
   for (const Sensor& s : sensors) {
     if (!s.wander) continue;
-    const double tau = imu.bias_correlation_s.value_or(1.0);
     P->AddResidualBlock(new BiasWanderPriorFactor(s.sigma), nullptr, (*s.b)[0].data(), s.turn_on);
     for (size_t k = 0; k + 1 < t.size(); ++k) {
-      P->AddResidualBlock(new BiasWanderStepFactor(s.sigma, tau, t[k + 1] - t[k]), nullptr, (*s.b)[k].data(),
-                          (*s.b)[k + 1].data(), s.turn_on);
+      P->AddResidualBlock(new BiasWanderStepFactor(s.sigma, x->wander_tau_s, t[k + 1] - t[k]), nullptr,
+                          (*s.b)[k].data(), (*s.b)[k + 1].data(), s.turn_on);
     }
   }
 }
@@ -367,17 +433,16 @@ void AddStaticBlocks(const Context& c, Parameters* x, ceres::Problem* problem,
   if (!o.estimate_ldv_time_offset) P.SetParameterBlockConstant(x->TimeOffset());
   AddGnssErrorPriors(c, x, &P);
   if (x->scale_factors) {
-    // Zero-mean priors of the declared 1-sigma; a sensor without one keeps s = 0.
+    // Zero-mean priors of the declared 1-sigma; a sensor without one keeps s = 0. An unknown
+    // one has the loose prior, held at 0 while x->s*_held (smoother_scale_factors.h).
     P.AddParameterBlock(x->sg.data(), 3);
     P.AddParameterBlock(x->sa.data(), 3);
     const double sigma[2] = {x->sg_prior_sigma, x->sa_prior_sigma};
+    const bool held[2] = {x->sg_held, x->sa_held};
     double* const block[2] = {x->sg.data(), x->sa.data()};
     for (int i = 0; i < 2; ++i) {
-      if (sigma[i] > 0.0) {
-        P.AddResidualBlock(new BiasPriorFactor(Eigen::Vector3d::Zero(), sigma[i]), nullptr, block[i]);
-      } else {
-        P.SetParameterBlockConstant(block[i]);
-      }
+      if (sigma[i] > 0.0) P.AddResidualBlock(new BiasPriorFactor(Eigen::Vector3d::Zero(), sigma[i]), nullptr, block[i]);
+      if (sigma[i] <= 0.0 || held[i]) P.SetParameterBlockConstant(block[i]);
     }
   }
   const ImuConfig& imu_cfg = c.d.config.imu;
@@ -402,11 +467,11 @@ void AddLdvFactor(const Context& c, const IntervalData& iv, size_t k, const std:
   const Eigen::Vector3d w = EarthRate_e();
   const Eigen::Vector3d r_k = c.origin + Vec(x->p[k]);
   LdvIntervalContext ctx;
-  ctx.interval_s = iv.imu.dt_s;
+  ctx.interval_s = iv.imu->dt_s;
   ctx.gravity_e_mps2 = grav[k].G_lin_e_mps2 - w.cross(w.cross(r_k));
   ctx.gravitation_change_e_mps2 = grav[k + 1].G_lin_e_mps2 - grav[k].G_lin_e_mps2;
-  ctx.gyro_bias_lin_radps = iv.imu.gyro_bias_lin_radps;
-  ctx.accel_bias_lin_mps2 = iv.imu.accel_bias_lin_mps2;
+  ctx.gyro_bias_lin_radps = iv.imu->gyro_bias_lin_radps;
+  ctx.accel_bias_lin_mps2 = iv.imu->accel_bias_lin_mps2;
   ctx.wavelength_m = c.d.config.ldv.wavelength_m;
   ctx.design_tilt_rad = c.d.config.ldv.design_tilt_rad;
   std::vector<double*> blocks = {x->q[k].data(),         x->v[k].data(),    x->Bg(k),
@@ -418,16 +483,19 @@ void AddLdvFactor(const Context& c, const IntervalData& iv, size_t k, const std:
     blocks.push_back(x->sa.data());
   }
   const double rel = c.d.config.ldv.velocity_noise_rel.value_or(0.0);
-  if (c.d.ldv.mode == LdvMode::kFrequencies && (iv.beam[0].count > 0 || iv.beam[1].count > 0)) {
+  const LdvBeamSums& beam0 = *iv.beam[0];
+  const LdvBeamSums& beam1 = *iv.beam[1];
+  if (c.d.ldv.mode == LdvMode::kFrequencies && (beam0.count > 0 || beam1.count > 0)) {
     LdvFrequencyResidual r;
-    r.beam[0] = iv.beam[0];
+    r.beam[0] = iv.beam[0];  // shared with the interval, not copied
     r.beam[1] = iv.beam[1];
     r.context = ctx;
     // Heteroscedastic beams (SPEC §3 ldv.velocity_noise_rel): sqrt(sigma_f^2 + (rel f)^2) at
     // the beam's mean frequency over the interval (the noise of a mean of N samples of
     // slowly varying sigma is that of the mean sigma to second order in its variation).
     for (int i = 0; i < 2; ++i) {
-      const double f_mean = iv.beam[i].count > 0 ? iv.beam[i].sum_measured / iv.beam[i].count : 0.0;
+      const LdvBeamSums& beam = *iv.beam[i];
+      const double f_mean = beam.count > 0 ? beam.sum_measured / beam.count : 0.0;
       r.sigma_f_hz[i] = std::hypot(c.sigma_f_hz, rel * f_mean);
     }
     r.side_slip_sigma_mps = o.side_slip_sigma_mps;
@@ -436,25 +504,26 @@ void AddLdvFactor(const Context& c, const IntervalData& iv, size_t k, const std:
     BuiltProblem::Ldv entry{P.AddResidualBlock(LdvFrequencyResidual::Create(r), nullptr, blocks), {0.0, 0.0, 0.0}, 3,
                             k};
     for (int i = 0; i < 2; ++i) {
-      entry.sigma_mean[i] = iv.beam[i].count > 0 ? r.sigma_f_hz[i] / std::sqrt(double(iv.beam[i].count)) : 0.0;
+      const int count = iv.beam[i]->count;
+      entry.sigma_mean[i] = count > 0 ? r.sigma_f_hz[i] / std::sqrt(double(count)) : 0.0;
     }
-    entry.sigma_mean[2] = iv.beam[0].count > 0 ? o.side_slip_sigma_mps / std::sqrt(double(iv.beam[0].count)) : 0.0;
+    entry.sigma_mean[2] = beam0.count > 0 ? o.side_slip_sigma_mps / std::sqrt(double(beam0.count)) : 0.0;
     b->ldv.push_back(entry);
-    b->ldv_epochs += std::max(iv.beam[0].count, iv.beam[1].count);
-  } else if (c.d.ldv.mode == LdvMode::kCombinedSpeed && iv.beam[0].count > 0) {
+    b->ldv_epochs += std::max(beam0.count, beam1.count);
+  } else if (c.d.ldv.mode == LdvMode::kCombinedSpeed && beam0.count > 0) {
     LdvSpeedResidual r;
     r.sums = iv.beam[0];
     r.context = ctx;
     // Each beam's proportional noise rel f gives the combined speed rel v / sqrt(2).
     r.sigma_speed_mps = std::hypot(c.d.config.ldv.velocity_noise_mps,
-                                   rel * (iv.beam[0].sum_measured / iv.beam[0].count) / std::sqrt(2.0));
+                                   rel * (beam0.sum_measured / beam0.count) / std::sqrt(2.0));
     r.side_slip_sigma_mps = o.side_slip_sigma_mps;
     r.use_time_offset = o.estimate_ldv_time_offset;
     r.with_scale_factors = sf;
-    const double sqrt_n = std::sqrt(double(iv.beam[0].count));
+    const double sqrt_n = std::sqrt(double(beam0.count));
     b->ldv.push_back({P.AddResidualBlock(LdvSpeedResidual::Create(r), nullptr, blocks),
                       {r.sigma_speed_mps / sqrt_n, o.side_slip_sigma_mps / sqrt_n, 0.0}, 2, k});
-    b->ldv_epochs += iv.beam[0].count;
+    b->ldv_epochs += beam0.count;
   }
 }
 
@@ -466,7 +535,7 @@ void AddGnssNodeFactor(const Context& c, const IntervalData& iv, size_t k,
   const size_t n = c.layout.time_s.size();
   const Eigen::Vector3d G_k = grav[k].G_lin_e_mps2;
   const Eigen::Vector3d dG = k + 1 < n ? Eigen::Vector3d(grav[k + 1].G_lin_e_mps2 - G_k) : Eigen::Vector3d::Zero();
-  const double T = k + 1 < n ? iv.imu.dt_s : 1.0;
+  const double T = k + 1 < n ? iv.imu->dt_s : 1.0;
   BuiltProblem::Gnss node{nullptr, nullptr, {x->q[k].data(), x->v[k].data(), x->p[k].data(), x->Bg(k), x->Ba(k)},
                           {}, {}};
   const bool markov = c.gnss_model.markov;
@@ -476,15 +545,16 @@ void AddGnssNodeFactor(const Context& c, const IntervalData& iv, size_t k,
   }
   // The factor refers to the interval's displacements and keeps per fix only what this build
   // adds (GnssFixTerms).
-  const std::vector<GnssDisplacement>& at = iv.gnss.displacements->at;
+  const GnssDisplacement* const at = iv.gnss.displacements->at;
+  const size_t count = iv.gnss.displacements->count;
   std::vector<uint32_t> index;
   std::vector<GnssFixTerms> terms;
-  index.reserve(at.size());
-  terms.reserve(at.size());
-  node.fixes.reserve(at.size());
-  node.sigma_enu.reserve(at.size());
-  for (size_t j = 0; j < at.size(); ++j) {
-    const size_t fix = iv.gnss.fix[j];
+  index.reserve(count);
+  terms.reserve(count);
+  node.fixes.reserve(count);
+  node.sigma_enu.reserve(count);
+  for (size_t j = 0; j < count; ++j) {
+    const size_t fix = iv.gnss.Fix(j);
     if (rejected[fix]) continue;
     GnssFixTerms& t = terms.emplace_back();
     t.Set(at[j].tau_s, c.origin, c.fixes_e[fix], c.gnss_whitening[fix], G_k, dG, T);
@@ -557,7 +627,7 @@ BuiltProblem BuildProblem(const Context& c, const std::vector<IntervalData>& int
       }
       b.imu.push_back({P.AddResidualBlock(f, nullptr, blocks), f, blocks});
       if (x->bg.size() > 1 && !x->gyro_wander && !x->accel_wander) {
-        const double T = iv.imu.dt_s;
+        const double T = iv.imu->dt_s;
         P.AddResidualBlock(new BiasRandomWalkFactor(o.gyro_bias_random_walk_radpsps * std::sqrt(T)),
                            nullptr, x->Bg(k), x->Bg(k + 1));
         P.AddResidualBlock(new BiasRandomWalkFactor(o.accel_bias_random_walk_mpspsps * std::sqrt(T)),

@@ -41,16 +41,22 @@ struct NodeLayout {
 };
 NodeLayout MakeLayout(const std::vector<ImuSample>& imu, double interval_s);
 
-/// Everything the factors of one node interval need from the sensor data.
+/// Everything the factors of one node interval need from the sensor data. The preintegration
+/// and the LDV sums are held once for the drive (PreintegrateAll: one block for all intervals)
+/// and shared, not copied, with the interval's factors in every build; a rebuild or a joint
+/// problem refers to them again, and a new PreintegrateAll (bias re-linearisation) makes a new
+/// block, the old one living on while a problem still refers to it.
 struct IntervalData {
-  PreintegratedImu imu;  // node k -> k+1 (absent for the last node)
-  LdvBeamSums beam[2];   // frequency mode: beams 1, 2; speed mode: beam[0]
-  // The interval's fixes: their indices into Dataset::gnss and GnssResidual::Displacement at
-  // each (what the preintegration to it gives, B_sg, B_sa only with the scale factors), shared
-  // with the node's GnssNodeFactor: one copy, not one here and one in the factor.
+  std::shared_ptr<const PreintegratedImu> imu;  // node k -> k+1 (a default one for the last node)
+  std::shared_ptr<const LdvBeamSums> beam[2];   // frequency mode: beams 1, 2; speed mode: beam[0]
+  // The interval's fixes, consecutive in Dataset::gnss from first_fix, and
+  // GnssResidual::Displacement at each (what the preintegration to it gives, B_sg, B_sa only
+  // with the scale factors), shared with the node's GnssNodeFactor: one copy, not one here and
+  // one in the factor, and one block for the drive.
   struct Gnss {
-    std::vector<size_t> fix;
+    size_t first_fix = 0;
     std::shared_ptr<const GnssNodeDisplacements> displacements = std::make_shared<const GnssNodeDisplacements>();
+    size_t Fix(size_t j) const { return first_fix + j; }  ///< fix j's index into Dataset::gnss
   } gnss;
 };
 
@@ -89,6 +95,12 @@ struct Parameters {
   /// that sensor is a Gauss-Markov wander; unused otherwise.
   std::array<double, 3> bg_turn_on{}, ba_turn_on{};
   bool gyro_wander = false, accel_wander = false;
+  /// The wander's 1-sigma (gyro rad/s, accelerometer m/s^2) and correlation time (s) the build
+  /// uses: dataset.yaml's, or where it leaves the instability unknown the drive's estimate
+  /// (smoother_bias_wander.h; *_wander_estimated).
+  double gyro_wander_sigma = 0.0, accel_wander_sigma = 0.0;
+  double wander_tau_s = 0.0;
+  bool gyro_wander_estimated = false, accel_wander_estimated = false;
   /// The correlated (Gauss-Markov) DGPS error at each node, ENU, m; empty under the white model.
   std::vector<std::array<double, 3>> gnss_error;
   std::array<double, 3> misalignment{};       // heading, pitch, roll (rad)
@@ -101,6 +113,14 @@ struct Parameters {
   bool scale_factors = false;
   /// The 1-sigma of their zero-mean priors (dataset.yaml); 0: that sensor's block is held at 0.
   double sg_prior_sigma = 0.0, sa_prior_sigma = 0.0;
+  /// A sensor whose scale factors dataset.yaml leaves unknown, with the loose prior sigma,
+  /// until FinishDrive takes its Gauss-Newton step (smoother_scale_factors.h) and clears the
+  /// flag. Held: its block is held at 0 in the solves (under the white DGPS model, the one solve
+  /// of a white-noise drive); released into the solves once the DGPS model goes Gauss-Markov.
+  bool sg_unknown = false, sa_unknown = false;
+  bool sg_held = false, sa_held = false;
+  /// The prior sigma above is the loose one of an unknown sensor (not dataset.yaml's).
+  bool sg_prior_loose = false, sa_prior_loose = false;
   /// Joint calibration of several drives (joint_smoother.h): the LDV blocks this drive shares
   /// with the others, held by the joint problem's owner; null: this drive's own arrays above.
   struct SharedLdvBlocks {

@@ -77,6 +77,9 @@ CrlbResult ComputeCrlb(const sim::Scenario& scenario, const SmootherOptions& opt
   o.gnss_model = SmootherGnssModel::kAuto;  // the true model above, whatever the method assumed
   o.bias_model = SmootherBiasModel::kAuto;
   o.estimate_scale_factors = true;
+  // A process the scenario does not have is known to be absent here (the scale factors it
+  // lacks are 0, not unknown): the bound is of the true model.
+  o.unknown_scale_factor_prior_ppm = 0.0;
   if (guess.trajectory.empty()) throw InputError("crlb: the simulation produced no truth trajectory");
   const SmootherRun run = RunSmoother(data, o, guess, sub(0.5));
 

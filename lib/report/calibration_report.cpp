@@ -431,14 +431,26 @@ std::string GnssModelSentence(const CalibrationResult& r, const std::string& con
 
 // What the smoother assumed of the IMU biases, from the configuration echo's smoother.bias_model
 // (SmootherBiasModel) and, for "auto", what dataset.yaml declares.
-std::string BiasModelAssumption(const std::string& bias_model, const ImuConfig& imu) {
-  const bool correlation = imu.bias_correlation_s.has_value() && *imu.bias_correlation_s > 0.0;
-  const bool gyro = correlation && imu.gyro_bias_instability_radps.has_value() && *imu.gyro_bias_instability_radps > 0.0;
+std::string BiasModelAssumption(const std::string& bias_model, const ImuConfig& imu, const CalibrationResult& r) {
+  // A wander the smoother estimated where dataset.yaml leaves the instability unknown
+  // (docs/smoother.md §3.3): its noise_model source says so.
+  const auto estimated = [&r](const char* name) {
+    const NoiseModelValue* v = FindNoise(r, name);
+    return v != nullptr && v->source.rfind("estimated", 0) == 0;
+  };
+  const bool gyro_estimated = estimated("gyro_bias_instability_dph");
+  const bool accel_estimated = estimated("accel_bias_instability_ug");
+  const bool gyro =
+      gyro_estimated || (imu.gyro_bias_instability_radps.has_value() && *imu.gyro_bias_instability_radps > 0.0);
   const bool accel =
-      correlation && imu.accel_bias_instability_mps2.has_value() && *imu.accel_bias_instability_mps2 > 0.0;
+      accel_estimated || (imu.accel_bias_instability_mps2.has_value() && *imu.accel_bias_instability_mps2 > 0.0);
   const std::string constant = "constant over the drive";
-  const std::string markov = "the turn-on bias plus a first-order Gauss–Markov wander with dataset.yaml's bias "
-                             "instability and imu.bias_correlation_s";
+  const std::string markov =
+      gyro_estimated || accel_estimated
+          ? "the turn-on bias plus a first-order Gauss–Markov wander, its σ estimated from this drive where dataset.yaml "
+            "does not declare the bias instability (noise_model; docs/smoother.md §3.3)"
+          : "the turn-on bias plus a first-order Gauss–Markov wander with dataset.yaml's bias instability and "
+            "imu.bias_correlation_s";
   if (bias_model == "constant") return constant + " (turn-on biases; smoother.bias_model = constant)";
   if (bias_model == "random_walk") {
     return "a random walk between the nodes with the configuration's densities (smoother.bias_model = random_walk)";
@@ -446,7 +458,7 @@ std::string BiasModelAssumption(const std::string& bias_model, const ImuConfig& 
   if (bias_model == "gauss_markov" || bias_model == "auto") {
     if (!gyro && !accel) {
       return constant + " (turn-on biases; smoother.bias_model = " + bias_model +
-             ", and dataset.yaml declares no bias instability)";
+             ", dataset.yaml declares no bias instability and the drive showed none)";
     }
     const std::string which = gyro && accel ? "gyros and accelerometers" : gyro ? "gyros" : "accelerometers";
     return "for the " + which + ", " + markov + (gyro && accel ? "" : "; the others " + constant) +
@@ -995,7 +1007,7 @@ ReportOutcome WriteCalibrationReport(const std::string& directory, const Calibra
     }
     if (smoother_run) {
       md += "- IMU biases: " + BiasModelAssumption(ConfigValue(in.configuration_text, "smoother.bias_model"),
-                                                     d.config.imu) + ".\n";
+                                                     d.config.imu, r) + ".\n";
     } else {
       md += "- IMU biases: constant over the drive (random constants of the " + r.method + " method).\n";
     }

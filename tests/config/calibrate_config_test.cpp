@@ -47,10 +47,13 @@ smoother:
   node_interval_s: 5
   initialization: dgps
   bias_model: random_walk
+  bias_wander_test_level: 0.01
+  bias_wander_tau_s: 1200
   gyro_bias_random_walk_radps_per_sqrts: 2.0e-10
   accel_bias_random_walk_mps2_per_sqrts: 3.0e-7
   bias_prior: false
   side_slip_sigma_mps: 0.05
+  unknown_scale_factor_prior_ppm: 800
   robust_loss: cauchy
   robust_loss_scale: 2.5
   outlier_threshold: 6
@@ -145,10 +148,13 @@ TEST(CalibrateConfig, EveryKeyIsParsedIntoSiUnits) {
   EXPECT_EQ(c.smoother.node_interval_s, 5.0);
   EXPECT_EQ(c.smoother.initialization, SmootherInitialization::kDgpsMechanization);
   EXPECT_EQ(c.smoother.bias_model, SmootherBiasModel::kRandomWalk);
+  EXPECT_EQ(c.smoother.bias_wander_test_level, 0.01);
+  EXPECT_EQ(c.smoother.bias_wander_default_tau_s, 1200.0);
   EXPECT_EQ(c.smoother.gyro_bias_random_walk_radpsps, 2.0e-10);
   EXPECT_EQ(c.smoother.accel_bias_random_walk_mpspsps, 3.0e-7);
   EXPECT_FALSE(c.smoother.use_bias_prior);
   EXPECT_EQ(c.smoother.side_slip_sigma_mps, 0.05);
+  EXPECT_EQ(c.smoother.unknown_scale_factor_prior_ppm, 800.0);
   EXPECT_EQ(c.smoother.gnss_loss, RobustLoss::kCauchy);
   EXPECT_EQ(c.smoother.gnss_loss_scale, 2.5);
   EXPECT_EQ(c.smoother.gnss_outlier_threshold, 6.0);

@@ -302,6 +302,112 @@ TEST(GaussMarkovChainMoments, EmWithThePosteriorCovarianceReachesTheMaximumLikel
   EXPECT_GT(means_only.tau, ml.tau_s + 3.0 * ml.tau_sigma_s);
 }
 
+// The exact posterior (Rauch-Tung-Striebel) of a chain of Gauss-Markov states observed through
+// white noise, y_k = g_k + w_k per axis, at sigma, tau, sigma_w given.
+GaussMarkovChainPosterior ChainPosterior(const std::vector<double>& t, const std::vector<double> y[3], double sigma,
+                                         double tau, double white) {
+  const size_t n = t.size();
+  GaussMarkovChainPosterior p;
+  p.time_s = t;
+  p.mean.assign(n, Eigen::Vector3d::Zero());
+  p.variance.assign(n, Eigen::Vector3d::Zero());
+  p.lag_one.assign(n - 1, Eigen::Vector3d::Zero());
+  const double q = sigma * sigma, r = white * white;
+  for (int a = 0; a < 3; ++a) {
+    std::vector<double> mf(n), Pf(n), Pp(n), phi(n, 1.0);
+    for (size_t k = 0; k < n; ++k) {
+      double mp = 0.0, P = q;
+      if (k > 0) {
+        const GaussMarkovStep step = GaussMarkovStep::Over(t[k] - t[k - 1], tau);
+        phi[k] = step.phi;
+        mp = step.phi * mf[k - 1];
+        P = step.phi * step.phi * Pf[k - 1] + q * step.noise_factor * step.noise_factor;
+      }
+      Pp[k] = P;
+      const double K = P / (P + r);
+      mf[k] = mp + K * (y[a][k] - mp);
+      Pf[k] = (1.0 - K) * P;
+    }
+    std::vector<double> ms(mf), Ps(Pf);
+    for (size_t k = n - 1; k-- > 0;) {
+      const double J = Pf[k] * phi[k + 1] / Pp[k + 1];
+      ms[k] = mf[k] + J * (ms[k + 1] - phi[k + 1] * mf[k]);
+      Ps[k] = Pf[k] + J * J * (Ps[k + 1] - Pp[k + 1]);
+      p.lag_one[k](a) = J * Ps[k + 1];
+    }
+    for (size_t k = 0; k < n; ++k) {
+      p.mean[k](a) = ms[k];
+      p.variance[k](a) = Ps[k];
+    }
+  }
+  return p;
+}
+
+// A slow wander (tau 1 h, 2-s nodes) seen through noise five times its sigma: the data determine
+// only its slow part (gamma ~26 of the 9000 states). From 3.7 times the maximum-likelihood sigma
+// (the direct maximum of the marginal likelihood of y at that tau and noise, by the
+// prediction-error decomposition) the evidence update roughly halves the distance in log sigma
+// per round (2.12, 1.56, 1.22, 1.02, 0.92, ... 0.818 for 0.8176) and is within 1 % after 10;
+// EM from the same start has moved 3 % of the way; both keep the maximum-likelihood value where
+// it is (the same fixed point). The update's sigma_sigma is the likelihood's curvature to a
+// factor of 1.5.
+TEST(GaussMarkovChainPosterior, EvidenceUpdateReachesTheMaximumLikelihoodSigmaInFewRounds) {
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> normal;
+  const double dt = 2.0, tau = 3600.0, sigma = 1.0, white = 5.0;
+  const GaussMarkovStep step = GaussMarkovStep::Over(dt, tau);
+  std::vector<double> t, y[3];
+  Eigen::Vector3d g(normal(rng), normal(rng), normal(rng));
+  for (int k = 0; k < 3000; ++k) {
+    if (k > 0) {
+      for (int a = 0; a < 3; ++a) g(a) = step.phi * g(a) + sigma * step.noise_factor * normal(rng);
+    }
+    t.push_back(k * dt);
+    for (int a = 0; a < 3; ++a) y[a].push_back(g(a) + white * normal(rng));
+  }
+  auto nll = [&](double log_sigma) {
+    double f = 0.0;
+    for (int a = 0; a < 3; ++a) f += GaussMarkovPlusWhiteNll(t, y[a], std::exp(log_sigma), white, tau);
+    return f;
+  };
+  double lo = std::log(0.05), hi = std::log(20.0);  // golden sections on the profile
+  const double golden = 0.5 * (std::sqrt(5.0) - 1.0);
+  for (int i = 0; i < 60; ++i) {
+    const double a = hi - golden * (hi - lo), b = lo + golden * (hi - lo);
+    (nll(a) < nll(b) ? hi : lo) = nll(a) < nll(b) ? b : a;
+  }
+  const double ml = std::exp(0.5 * (lo + hi));
+  auto evidence = [&](double s) { return UpdateGaussMarkovSigma(ChainPosterior(t, y, s, tau, white), s, tau); };
+  auto em = [&](double s) {
+    const GaussMarkovChainPosterior p = ChainPosterior(t, y, s, tau, white);
+    const GaussMarkovSigmaUpdate u = UpdateGaussMarkovSigma(p, s, tau);
+    // EM's value from the same sums: (F + T) / N = (gamma sigma_new^2 + (N - gamma) s^2) / N.
+    const double total = 3.0 * static_cast<double>(t.size());
+    return std::sqrt((u.well_determined * u.sigma * u.sigma + (total - u.well_determined) * s * s) / total);
+  };
+  constexpr int kRounds = 10;
+  double s_evidence = 3.0, s_em = 3.0;
+  GaussMarkovSigmaUpdate last;
+  for (int r = 0; r < kRounds; ++r) {
+    last = evidence(s_evidence);
+    s_evidence = last.sigma;
+    s_em = em(s_em);
+  }
+  std::printf("ML sigma %.4f; after %d rounds from 3: evidence %.4f (gamma %.1f of %zu), EM %.4f\n", ml, kRounds,
+              s_evidence, last.well_determined, 3 * t.size(), s_em);
+  EXPECT_NEAR(s_evidence, ml, 0.01 * ml);
+  EXPECT_GT(std::abs(s_em - ml), 0.5 * std::abs(3.0 - ml));  // EM: not half the way
+  EXPECT_NEAR(evidence(ml).sigma, ml, 1e-3 * ml);
+  EXPECT_NEAR(em(ml), ml, 1e-3 * ml);
+  EXPECT_LT(last.well_determined, 0.05 * 3.0 * static_cast<double>(t.size()));
+  // The likelihood's curvature in log sigma against the update's relative sigma.
+  constexpr double h = 0.01;
+  const double curvature = (nll(std::log(ml) + h) - 2.0 * nll(std::log(ml)) + nll(std::log(ml) - h)) / (h * h);
+  const double relative_sigma = 1.0 / std::sqrt(curvature);
+  EXPECT_GT(last.sigma_sigma / last.sigma, relative_sigma / 1.5);
+  EXPECT_LT(last.sigma_sigma / last.sigma, relative_sigma * 1.5);
+}
+
 // The likelihood prefers the true split: all-white and all-correlated models of the same
 // total fit a correlated series worse.
 TEST(GaussMarkov, LikelihoodIsBestNearTheTruth) {

@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <memory>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include "ldvcal/core/units.h"
@@ -174,6 +175,9 @@ TEST(ImuFactor, JacobiansMatchNumericDifferencesThroughTheManifold) {
   }
 }
 
+// The factors share their sums (ldv_factor.h): a test's own, as the smoother's block would.
+std::shared_ptr<const LdvBeamSums> Shared(LdvBeamSums s) { return std::make_shared<const LdvBeamSums>(std::move(s)); }
+
 // Random epochs in two runs (a lost sample after the first third), so that the time-offset
 // rate term has two runs' differences in it.
 LdvBeamSums RandomSums(int n) {
@@ -202,8 +206,8 @@ TEST(LdvFactor, FrequencyJacobiansMatchNumericDifferences) {
   So3RightManifold so3;
   for (int trial = 0; trial < 4; ++trial) {
     LdvFrequencyResidual r;
-    r.beam[0] = RandomSums(100);
-    r.beam[1] = RandomSums(trial == 3 ? 0 : 97);  // one trial with a beam without signal
+    r.beam[0] = Shared(RandomSums(100));
+    r.beam[1] = Shared(RandomSums(trial == 3 ? 0 : 97));  // one trial with a beam without signal
     r.context = RandomContext();
     r.sigma_f_hz[0] = 1.6e5;
     r.sigma_f_hz[1] = 1.9e5;  // beams of different noise (the proportional part)
@@ -225,8 +229,9 @@ TEST(LdvFactor, SpeedJacobiansMatchNumericDifferences) {
   So3RightManifold so3;
   for (int trial = 0; trial < 3; ++trial) {
     LdvSpeedResidual r;
-    r.sums = RandomSums(100);
-    r.sums.sum_measured = 100 * 19.5;
+    LdvBeamSums sums = RandomSums(100);
+    sums.sum_measured = 100 * 19.5;
+    r.sums = Shared(std::move(sums));
     r.context = RandomContext();
     r.use_time_offset = true;
     std::unique_ptr<ceres::CostFunction> cost(LdvSpeedResidual::Create(r));
@@ -360,8 +365,8 @@ TEST(LdvFactor, FrequencyAnalyticJacobiansMatchAutoDiff) {
   for (int trial = 0; trial < 6; ++trial) {
     SCOPED_TRACE(trial);
     LdvFrequencyResidual r;
-    r.beam[0] = RandomSums(trial == 4 ? 0 : 100);  // trial 4: beam 1 (and the lateral row) without signal
-    r.beam[1] = RandomSums(trial == 3 ? 0 : 97);   // trial 3: beam 2 without signal
+    r.beam[0] = Shared(RandomSums(trial == 4 ? 0 : 100));  // trial 4: beam 1 (and the lateral row) without signal
+    r.beam[1] = Shared(RandomSums(trial == 3 ? 0 : 97));   // trial 3: beam 2 without signal
     r.context = RandomContext();
     r.sigma_f_hz[0] = 1.6e5;
     r.sigma_f_hz[1] = 1.9e5;  // beams of different noise (the proportional part)
@@ -393,8 +398,9 @@ TEST(LdvFactor, SpeedAnalyticJacobiansMatchAutoDiff) {
   for (int trial = 0; trial < 5; ++trial) {
     SCOPED_TRACE(trial);
     LdvSpeedResidual r;
-    r.sums = RandomSums(100);
-    r.sums.sum_measured = 100 * 19.5;
+    LdvBeamSums sums = RandomSums(100);
+    sums.sum_measured = 100 * 19.5;
+    r.sums = Shared(std::move(sums));
     r.context = RandomContext();
     r.use_time_offset = trial % 2 == 0;
     std::unique_ptr<ceres::CostFunction> analytic(LdvSpeedResidual::Create(r));
@@ -509,14 +515,14 @@ TEST(LdvBeamSums, RunStateIsFreedByFinishAndCarriedByCopies) {
   for (int j = 6; j < 10; ++j) carried.Add(0.0, epoch(j), true);  // one run 0..9
   carried.Finish();
   carried.Finish();  // idempotent
-  EXPECT_LT((split.rate.dRt_dv - (run_rate(0, 5) + run_rate(6, 9))).norm(), 1e-12 * a.norm());
-  EXPECT_LT((carried.rate.dRt_dv - run_rate(0, 9)).norm(), 1e-12 * a.norm());
-  EXPECT_GT((split.rate.dRt_dv - carried.rate.dRt_dv).norm(), 1e-4 * a.norm());
+  EXPECT_LT((split.rate()->dRt_dv - (run_rate(0, 5) + run_rate(6, 9))).norm(), 1e-12 * a.norm());
+  EXPECT_LT((carried.rate()->dRt_dv - run_rate(0, 9)).norm(), 1e-12 * a.norm());
+  EXPECT_GT((split.rate()->dRt_dv - carried.rate()->dRt_dv).norm(), 1e-4 * a.norm());
   EXPECT_EQ(split.count, 10);
   EXPECT_EQ(carried.count, 10);
-  // What a finished LdvBeamSums holds (it is kept per interval and per LDV factor): the two sums,
-  // not the two run epochs besides them.
-  EXPECT_LT(sizeof(LdvBeamSums), 2 * sizeof(LdvAffineSums) + sizeof(LdvEpochTerms));
+  // What a finished LdvBeamSums holds (one per beam and interval for the drive): its sums, not
+  // the two run epochs besides them (the rate is on the heap, LdvBeamSums.KeepOnly... below).
+  EXPECT_LT(sizeof(LdvBeamSums), sizeof(LdvAffineSums) + sizeof(LdvEpochTerms));
 }
 
 TEST(GnssFactor, JacobiansMatchNumericDifferencesAtAndBetweenNodes) {
@@ -765,8 +771,8 @@ TEST(LdvFactor, FrequencyScaleFactorJacobiansMatchNumericDifferencesAndAutoDiff)
   for (int trial = 0; trial < 4; ++trial) {
     SCOPED_TRACE(trial);
     LdvFrequencyResidual r;
-    r.beam[0] = RandomSumsWithScaleFactors(100);
-    r.beam[1] = RandomSumsWithScaleFactors(trial == 3 ? 0 : 97);  // trial 3: beam 2 without signal
+    r.beam[0] = Shared(RandomSumsWithScaleFactors(100));
+    r.beam[1] = Shared(RandomSumsWithScaleFactors(trial == 3 ? 0 : 97));  // trial 3: beam 2 without signal
     r.context = RandomContext();
     r.sigma_f_hz[0] = 1.6e5;
     r.sigma_f_hz[1] = 1.9e5;
@@ -794,8 +800,9 @@ TEST(LdvFactor, SpeedScaleFactorJacobiansMatchNumericDifferencesAndAutoDiff) {
   for (int trial = 0; trial < 3; ++trial) {
     SCOPED_TRACE(trial);
     LdvSpeedResidual r;
-    r.sums = RandomSumsWithScaleFactors(100);
-    r.sums.sum_measured = 100 * 19.5;
+    LdvBeamSums sums = RandomSumsWithScaleFactors(100);
+    sums.sum_measured = 100 * 19.5;
+    r.sums = Shared(std::move(sums));
     r.context = RandomContext();
     r.use_time_offset = trial != 1;
     LdvSpeedResidual r_off = r;
@@ -877,8 +884,9 @@ TEST(LdvFactor, ScaleFactorModelMatchesSumsOfScaledIncrements) {
   const LdvNodeTerms<double> with_s(c, C_k.transpose(), v_k, zero, zero, sg.data(), sa.data());
   // Without the bilinear part: the scale factors' constant terms only.
   LdvBeamSums constant_only = unscaled;
-  for (LdvAffineSums* a : {&constant_only.mean, &constant_only.rate}) {
-    for (int i = 0; i < 3; ++i) a->d_dRt_d_sg[i].setZero(), a->d_tau_dRt_d_sg[i].setZero();
+  for (LdvAffineSums* a : {&constant_only.mean, constant_only.mutable_rate()}) {
+    LdvScaleFactorSums& f = a->mutable_scale_factor_terms();
+    for (int i = 0; i < 3; ++i) f.d_dRt_d_sg[i].setZero(), f.d_tau_dRt_d_sg[i].setZero();
   }
   const double tau_l = 0.02;
   Eigen::Vector3d imu_truth, imu_model, imu_zero, imu_constant;
@@ -1224,6 +1232,181 @@ TEST(GnssResidual, ScaleFactorTermsMatchReintegrationWithScaledIncrements) {
                                                     at.d_p_d_ba, at.gyro_bias_lin_radps, at.accel_bias_lin_mps2, lever);
   EXPECT_EQ(d.B_sg, Eigen::Matrix3d::Zero());
   EXPECT_EQ(d.B_sa, Eigen::Matrix3d::Zero());
+}
+
+// The smoother keeps one LdvBeamSums per beam and interval for the whole drive (docs/smoother.md
+// §4.4), so the sums hold only what their factor reads: the time offset's rate sum where it is
+// asked for, the scale-factor part where an epoch carried scale-factor Jacobians. Leaving either
+// out must change nothing the factor computes, bit for bit, and a factor that needs the rate must
+// refuse sums without it.
+TEST(LdvBeamSums, KeepOnlyTheRateAndScaleFactorTermsTheirFactorReads) {
+  const RestoreRngOnExit restore;
+  const PreintegratedImu pre = RandomPreintegration(100, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+  // Epochs with scale-factor Jacobians or without (then exactly zero, as the smoother's are
+  // where the scale factors are not modelled); the first epoch's are zero either way (tau = 0).
+  auto sums = [&](bool with_rate, bool scale_jacobians) {
+    LdvBeamSums s(with_rate);
+    for (int j = 0; j < 100; ++j) {
+      const double tau = 0.01 * j;
+      LdvEpoch e;
+      e.tau_s = tau;
+      e.delta_R = ExpSO3(pre.d_R_d_bg * Eigen::Vector3d(1e-3, -2e-3, 3e-3) * tau);
+      e.delta_v_mps = pre.delta_v_mps * tau;
+      e.delta_p_m = pre.delta_p_m * tau * tau;
+      e.d_R_d_bg = pre.d_R_d_bg * tau;
+      e.d_v_d_bg = pre.d_v_d_bg * tau;
+      e.d_v_d_ba = pre.d_v_d_ba * tau;
+      e.omega_ib_radps = Eigen::Vector3d(0.01, -0.02, 0.1);
+      if (scale_jacobians) {
+        e.d_R_d_sg = pre.d_R_d_sg * tau;
+        e.d_v_d_sg = pre.d_v_d_sg * tau;
+        e.d_v_d_sa = pre.d_v_d_sa * tau;
+      }
+      s.Add(2.5e7 + 1e3 * j, LdvEpochTerms(e), j != 40);  // two runs
+    }
+    s.Finish();
+    return s;
+  };
+  const LdvBeamSums full = sums(true, false), compact = sums(false, false), scaled = sums(false, true);
+  ASSERT_NE(full.rate(), nullptr);
+  EXPECT_EQ(compact.rate(), nullptr);
+  EXPECT_EQ(full.mean.scale_factor_terms(), nullptr);
+  EXPECT_EQ(full.rate()->scale_factor_terms(), nullptr);
+  ASSERT_NE(scaled.mean.scale_factor_terms(), nullptr);
+  EXPECT_GT(scaled.mean.scale_factor_terms()->d_dRtdv_d_sg.norm(), 0.0);
+  // Neither part is held inline: a sum is smaller than its scale-factor part alone (inline, it
+  // was 1064 bytes against 576), and a beam's sums smaller than two sums (the rate inline).
+  EXPECT_LT(sizeof(LdvAffineSums), sizeof(LdvScaleFactorSums));
+  EXPECT_LT(sizeof(LdvBeamSums), 2 * sizeof(LdvAffineSums));
+
+  LdvPoint x;
+  const LdvScalePoint xs;
+  for (const bool scale_blocks : {false, true}) {
+    SCOPED_TRACE(scale_blocks);
+    // Without the time offset the factor reads no rate: the compact sums give what the full ones do.
+    LdvFrequencyResidual with_rate, without_rate;
+    with_rate.context = without_rate.context = RandomContext();
+    with_rate.with_scale_factors = without_rate.with_scale_factors = scale_blocks;
+    with_rate.beam[0] = with_rate.beam[1] = Shared(full);
+    without_rate.beam[0] = without_rate.beam[1] = Shared(compact);
+    std::unique_ptr<ceres::CostFunction> a(LdvFrequencyResidual::Create(with_rate));
+    std::unique_ptr<ceres::CostFunction> b(LdvFrequencyResidual::Create(without_rate));
+    LdvScalePoint point = xs;
+    const std::vector<double*> params = scale_blocks ? point.Params() : x.Params();
+    const std::vector<bool> all(params.size(), true);
+    const LdvEvaluation ea = EvaluateLdv(*a, params, all), eb = EvaluateLdv(*b, params, all);
+    EXPECT_EQ(ea.residuals, eb.residuals);
+    for (size_t k = 0; k < params.size(); ++k) EXPECT_EQ(ea.jacobians[k], eb.jacobians[k]) << "block " << k;
+  }
+  // Absent scale-factor part = a zero one: the factor with the scale-factor blocks on sums
+  // without the part against the same sums carrying an explicit zero part.
+  LdvBeamSums zero_part = compact;
+  zero_part.mean.mutable_scale_factor_terms();
+  ASSERT_NE(zero_part.mean.scale_factor_terms(), nullptr);
+  LdvFrequencyResidual absent, zero;
+  absent.context = zero.context = RandomContext();
+  absent.with_scale_factors = zero.with_scale_factors = true;
+  absent.beam[0] = absent.beam[1] = Shared(compact);
+  zero.beam[0] = zero.beam[1] = Shared(zero_part);
+  std::unique_ptr<ceres::CostFunction> fa(LdvFrequencyResidual::Create(absent)), fz(LdvFrequencyResidual::Create(zero));
+  LdvScalePoint point = xs;
+  const std::vector<bool> all(10, true);
+  const LdvEvaluation ea = EvaluateLdv(*fa, point.Params(), all), ez = EvaluateLdv(*fz, point.Params(), all);
+  EXPECT_EQ(ea.residuals, ez.residuals);
+  for (int k = 0; k < 10; ++k) EXPECT_EQ(ea.jacobians[k], ez.jacobians[k]) << "block " << k;
+  // The time offset needs the rate; unset sums are refused too.
+  LdvFrequencyResidual needs_rate = absent;
+  needs_rate.with_scale_factors = false;
+  needs_rate.use_time_offset = true;
+  EXPECT_THROW(delete LdvFrequencyResidual::Create(needs_rate), std::invalid_argument);
+  EXPECT_THROW(delete LdvFrequencyResidual::CreateAutoDiff(needs_rate), std::invalid_argument);
+  LdvSpeedResidual speed;
+  speed.use_time_offset = true;
+  speed.sums = Shared(compact);
+  EXPECT_THROW(delete LdvSpeedResidual::Create(speed), std::invalid_argument);
+  speed.sums = nullptr;
+  speed.use_time_offset = false;
+  EXPECT_THROW(delete LdvSpeedResidual::Create(speed), std::invalid_argument);
+  speed.sums = Shared(full);
+  speed.use_time_offset = true;
+  EXPECT_NO_THROW(delete LdvSpeedResidual::Create(speed));
+}
+
+// The smoother's IMU factors refer to the interval's preintegration (one per interval for the
+// drive) instead of copying it; a factor on a copy is the same factor. RawResidual undoes the
+// whitening with L = chol(covariance): whitening it again gives the residual Evaluate returns.
+TEST(ImuFactor, SharesItsPreintegrationAndUnwhitensWithTheCovariance) {
+  const RestoreRngOnExit restore;
+  const auto pre = std::make_shared<const PreintegratedImu>(
+      RandomPreintegration(100, RandomVector(1e-6), RandomVector(1e-3)));
+  const GravitationLinearization g = GravitationLinearization::At(kOrigin, Eigen::Vector3d::Zero());
+  const ImuFactor shared(pre, kOrigin, g, g), copied(*pre, kOrigin, g, g);
+  EXPECT_EQ(&shared.preintegrated(), pre.get());
+  EXPECT_NE(&copied.preintegrated(), pre.get());
+  Eigen::Quaterniond q0 = RandomQuaternion(), q1 = RandomQuaternion();
+  Eigen::Vector3d v0 = RandomVector(20.0), p0 = RandomVector(100.0), v1 = RandomVector(20.0),
+                  p1 = RandomVector(100.0), bg = RandomVector(1e-6), ba = RandomVector(1e-3);
+  const double* x[] = {q0.coeffs().data(), v0.data(), p0.data(), q1.coeffs().data(),
+                       v1.data(),          p1.data(), bg.data(), ba.data()};
+  Eigen::Matrix<double, 9, 1> r_shared, r_copied;
+  std::vector<std::vector<double>> J_shared(8), J_copied(8);
+  double* js[8];
+  double* jc[8];
+  for (int b = 0; b < 8; ++b) {
+    J_shared[b].assign(9 * shared.parameter_block_sizes()[b], 0.0);
+    J_copied[b].assign(9 * shared.parameter_block_sizes()[b], 0.0);
+    js[b] = J_shared[b].data();
+    jc[b] = J_copied[b].data();
+  }
+  ASSERT_TRUE(shared.Evaluate(x, r_shared.data(), js));
+  ASSERT_TRUE(copied.Evaluate(x, r_copied.data(), jc));
+  EXPECT_EQ(r_shared, r_copied);
+  for (int b = 0; b < 8; ++b) EXPECT_EQ(J_shared[b], J_copied[b]) << "block " << b;
+  const Eigen::Matrix<double, 9, 1> raw = shared.RawResidual(x);
+  EXPECT_GT(r_shared.norm(), 1.0);  // far from the truth: a test of the scaling
+  EXPECT_LT((shared.sqrt_information() * raw - r_shared).norm(), 1e-12 * r_shared.norm());
+  EXPECT_THROW(ImuFactor(std::shared_ptr<const PreintegratedImu>(), kOrigin, g, g), std::invalid_argument);
+}
+
+// The smoother's DGPS displacements are one block for the drive; each node's factor views its
+// fixes in it. A factor on a view into a block holding two nodes' fixes is the factor on the
+// node's own fixes; a view's scale terms must be parallel to its displacements.
+TEST(GnssNodeDisplacements, AViewIntoTheDrivesBlockGivesTheNodesFactor) {
+  const RestoreRngOnExit restore;
+  const std::vector<GnssResidual> first = NodeFixes(20, RandomVector(100.0)), second = NodeFixes(20, RandomVector(100.0));
+  std::vector<GnssDisplacement> at;
+  std::vector<GnssScaleDisplacement> scale;
+  for (const auto* node : {&first, &second}) {
+    for (const GnssResidual& f : *node) {
+      at.push_back(f);
+      scale.push_back(f);
+    }
+  }
+  const auto block = GnssNodeDisplacements::Own(std::move(at), std::move(scale));
+  ASSERT_EQ(block->count, 40u);
+  // The second node's fixes: a view of the last 20, sharing the block's ownership.
+  const GnssNodeDisplacements second_view{block->at + 20, block->scale + 20, 20};
+  const auto view = std::shared_ptr<const GnssNodeDisplacements>(block, &second_view);
+  std::vector<uint32_t> index(20);
+  std::vector<GnssFixTerms> terms;
+  for (uint32_t i = 0; i < 20; ++i) {
+    index[i] = i;
+    terms.push_back(second[i]);
+  }
+  const GnssNodeFactor on_view(view, index, terms, nullptr, 0, true, GnssNodeRows::kCompressed);
+  const GnssNodeFactor own(second, nullptr, 0, true, GnssNodeRows::kCompressed);
+  Eigen::Quaterniond q = RandomQuaternion();
+  Eigen::Vector3d v = RandomVector(20.0), p = RandomVector(100.0), bg = RandomVector(1e-6), ba = RandomVector(1e-3),
+                  sg = RandomVector(1e-3), sa = RandomVector(1e-3);
+  const double* x[] = {q.coeffs().data(), v.data(), p.data(), bg.data(), ba.data(), sg.data(), sa.data()};
+  Eigen::VectorXd r_view(on_view.num_residuals()), r_own(own.num_residuals());
+  ASSERT_TRUE(on_view.Evaluate(x, r_view.data(), nullptr));
+  ASSERT_TRUE(own.Evaluate(x, r_own.data(), nullptr));
+  EXPECT_EQ(r_view, r_own);
+  EXPECT_GT(r_own.norm(), 1.0);
+  for (size_t i = 0; i < 20; ++i) EXPECT_EQ(on_view.RawResidual(i, x), own.RawResidual(i, x));
+  EXPECT_THROW(GnssNodeDisplacements::Own({GnssDisplacement{}}, {GnssScaleDisplacement{}, GnssScaleDisplacement{}}),
+               std::invalid_argument);
 }
 
 }  // namespace

@@ -661,8 +661,21 @@ TEST(SmootherScaleFactors, DeclaredScaleFactorsAreEstimatedAndRemoveTheirBias) {
     m.dtheta_b_rad = m.dtheta_b_rad.cwiseProduct(Eigen::Vector3d::Ones() + s_g);
     m.dvel_b_mps = m.dvel_b_mps.cwiseProduct(Eigen::Vector3d::Ones() + s_a);
   }
-  const SmootherRun plain = RunSmoother(d);
+  SmootherOptions not_modelled;
+  not_modelled.unknown_scale_factor_prior_ppm = 0.0;  // unknown taken as 0 (before session 7)
+  // ... and the biases constant: an unknown bias wander estimated from the drive would take up
+  // part of the scale factors' error (heading error 2.9e-4 deg with it, 6.2e-4 deg without).
+  not_modelled.bias_model = SmootherBiasModel::kConstant;
+  const SmootherRun plain = RunSmoother(d, not_modelled);
   EXPECT_EQ(plain.result.Find("gyro_scale_factor_z_ppm"), nullptr);
+  // Unknown, estimated with the loose prior, under the white DGPS model and a constant bias
+  // (held at 0 in the solve, then the Gauss-Newton step): on these noise-free data the white
+  // model's residuals would otherwise switch the Gauss-Markov rounds on.
+  SmootherOptions loose;
+  loose.unknown_scale_factor_prior_ppm = kLooseScaleFactorPriorPpm;
+  loose.gnss_model = SmootherGnssModel::kWhite;
+  loose.bias_model = SmootherBiasModel::kConstant;
+  const SmootherRun unknown = RunSmoother(d, loose);
   d.config.imu.gyro_scale_factor = 300e-6;
   d.config.imu.accel_scale_factor = 600e-6;
   const SmootherRun modelled = RunSmoother(d);
@@ -679,6 +692,68 @@ TEST(SmootherScaleFactors, DeclaredScaleFactorsAreEstimatedAndRemoveTheirBias) {
   // Measured: tilt error 3.8e-5 -> 4.8e-7 deg, heading 4.1e-3 -> 3.1e-5 deg; s 494 / 199.8 ppm.
   EXPECT_NEAR(Value(modelled, "gyro_scale_factor_z_ppm"), 200.0, 20.0);
   EXPECT_NEAR(Value(modelled, "accel_scale_factor_y_ppm"), 500.0, 50.0);
+
+  // Unknown: estimated with the loose prior (held at 0 in the white model's solve, then one
+  // Gauss-Newton step) they come out as with the declared prior, and the drive's own estimate
+  // of their sigma is reported.
+  const NoiseModelValue* gyro_prior = nullptr;
+  const NoiseModelValue* gyro_drive = nullptr;
+  for (const NoiseModelValue& v : unknown.result.noise_model) {
+    if (v.name == "gyro_scale_factor_ppm") gyro_prior = &v;
+    if (v.name == "gyro_scale_factor_drive_ppm") gyro_drive = &v;
+  }
+  ASSERT_NE(gyro_prior, nullptr);
+  ASSERT_NE(gyro_drive, nullptr);
+  EXPECT_NEAR(gyro_prior->value, kLooseScaleFactorPriorPpm, 1e-9);
+  EXPECT_EQ(gyro_prior->source.rfind("unknown", 0), 0u) << gyro_prior->source;
+  // Three axes, 200 ppm on one: the maximum-likelihood sigma of the three ~115 ppm.
+  EXPECT_GT(gyro_drive->value, 50.0);
+  EXPECT_LT(gyro_drive->value, 300.0);
+  ASSERT_NE(unknown.result.Find("gyro_scale_factor_z_ppm"), nullptr);
+  std::printf("unknown: drive's sigma %.1f ppm, s_g,z %.1f ppm, s_a,y %.1f ppm, tilt error %.3g, heading error %.3g deg\n",
+              gyro_drive->value, Value(unknown, "gyro_scale_factor_z_ppm"), Value(unknown, "accel_scale_factor_y_ppm"),
+              std::abs(Value(unknown, "tilt_error_deg") - 1.0), std::abs(Value(unknown, "heading_misalignment_deg") - 1.0));
+  EXPECT_NEAR(Value(unknown, "gyro_scale_factor_z_ppm"), 200.0, 20.0);
+  EXPECT_NEAR(Value(unknown, "accel_scale_factor_y_ppm"), 500.0, 50.0);
+  EXPECT_LT(std::abs(Value(unknown, "tilt_error_deg") - 1.0), 0.2 * tilt_plain);
+  EXPECT_LT(std::abs(Value(unknown, "heading_misalignment_deg") - 1.0), 0.1 * heading_plain);
+}
+
+TEST(SmootherScaleFactors, UnknownScaleFactorsOnAPerfectDriveWithoutThemGiveTheTruthAndAWiderSigma) {
+  // Perfect IMU and LDV without scale factors, none declared: the white model's one solve holds
+  // them at 0 and the Gauss-Newton step after it moves the calibration by a small fraction of
+  // its sigma; the sigmas are those of a model with three more unknowns per sensor (never
+  // smaller), and the drive shows no scale factor.
+  const sim::Scenario s = PerfectWithCalibration(ShortPaperSim(120.0, 300.0), 1.0 * kDegToRad, 0.5 * kDegToRad,
+                                                 1.0 * kDegToRad);
+  const Dataset d = sim::Simulate(s, 1);
+  SmootherOptions not_modelled;
+  not_modelled.unknown_scale_factor_prior_ppm = 0.0;
+  const SmootherRun without = RunSmoother(d, not_modelled);
+  SmootherOptions loose;
+  loose.unknown_scale_factor_prior_ppm = kLooseScaleFactorPriorPpm;
+  const SmootherRun unknown = RunSmoother(d, loose);
+  int drive_estimates = 0;
+  for (const NoiseModelValue& v : unknown.result.noise_model) {
+    if (v.name != "gyro_scale_factor_drive_ppm" && v.name != "accel_scale_factor_drive_ppm") continue;
+    ++drive_estimates;
+    EXPECT_LT(v.value, 1.0) << v.name << ": " << v.source;
+  }
+  EXPECT_EQ(drive_estimates, 2);
+  ASSERT_NE(unknown.result.Find("gyro_scale_factor_z_ppm"), nullptr);
+  EXPECT_LT(std::abs(Value(unknown, "gyro_scale_factor_z_ppm")), 1.0);
+  const double truth[3] = {1.0, 1.0, 0.5};
+  const char* names[3] = {"heading_misalignment_deg", "tilt_error_deg", "pitch_misalignment_deg"};
+  for (int i = 0; i < 3; ++i) {
+    const CalibrationParameter* a = without.result.Find(names[i]);
+    const CalibrationParameter* b = unknown.result.Find(names[i]);
+    ASSERT_NE(a, nullptr);
+    ASSERT_NE(b, nullptr);
+    EXPECT_NEAR(b->value, truth[i], 3.0 * b->sigma) << names[i];
+    EXPECT_NEAR(b->value, a->value, 0.05 * a->sigma) << names[i];
+    EXPECT_GE(b->sigma, a->sigma * (1.0 - 1e-9)) << names[i];
+    std::printf("%s: sigma %.4g (scale factors unknown) vs %.4g (not modelled)\n", names[i], b->sigma, a->sigma);
+  }
 }
 
 }  // namespace

@@ -101,4 +101,38 @@ struct GaussMarkovChainMoments {
 /// stay zero.
 GaussMarkovFit FitGaussMarkovChainMoments(const GaussMarkovChainMoments& moments, double min_tau_s, double max_tau_s);
 
+/// The posterior of a chain of Gauss-Markov states g_k at node epochs t_k, per axis: the
+/// means, the variances and the lag-one covariances Cov(g_k, g_{k+1}).
+struct GaussMarkovChainPosterior {
+  std::vector<double> time_s;               ///< node epochs, increasing (n)
+  std::vector<Eigen::Vector3d> mean;        ///< (n)
+  std::vector<Eigen::Vector3d> variance;    ///< (n)
+  std::vector<Eigen::Vector3d> lag_one;     ///< (n - 1)
+};
+/// One update of the chain's sigma (one for the three axes) at a fixed tau.
+struct GaussMarkovSigmaUpdate {
+  double sigma = 0.0;
+  /// Its 1-sigma, sigma / sqrt(2 gamma) (the error bar of log sigma^2 from the gamma
+  /// well-determined degrees of freedom; MacKay 1992 §4.3): unbounded as gamma -> 0.
+  double sigma_sigma = 0.0;
+  /// gamma = N - tr(Lambda P) / sigma_used^2: the degrees of freedom of the chain (N = 3n) that
+  /// the data determine rather than the prior.
+  double well_determined = 0.0;
+};
+/// The type-II maximum-likelihood (evidence) update of sigma at a fixed tau from the posterior
+/// under `sigma_used` (Gull 1989; MacKay 1992, the fixed point alpha = gamma / 2E_W). With Lambda
+/// the sigma-free precision of the chain's prior (the stationary start and the exact steps, as
+/// GaussMarkovPriorFactor and GaussMarkovStepFactor), F = sum over axes of mean^T Lambda mean and
+/// T = sum of tr(Lambda P) (Lambda is tridiagonal: the variances and lag-one covariances are all
+/// it needs):
+///   sigma^2 <- F / gamma,   gamma = N - T / sigma_used^2.
+/// Its fixed point is EM's, sigma^2 <- (F + T) / N (FitGaussMarkovChainMoments at that tau):
+/// the stationary point of the marginal likelihood in sigma. Where the data determine few of
+/// the chain's degrees of freedom (gamma << N, a bias wander seen only over tens of minutes) EM
+/// moves sigma^2 by ~gamma / N of the way to it per round; this update goes most of the way
+/// (tests/estimation/gauss_markov_test.cpp). gamma below 1e-9 N (nothing determined) gives
+/// EM's value.
+GaussMarkovSigmaUpdate UpdateGaussMarkovSigma(const GaussMarkovChainPosterior& posterior, double sigma_used,
+                                              double tau_s);
+
 }  // namespace ldvcal::smoother

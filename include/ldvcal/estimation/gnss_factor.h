@@ -146,10 +146,18 @@ class GnssFactor final : public ceres::SizedCostFunction<3, 4, 3, 3, 3, 3> {
 
 /// The displacement parts of one node interval's fixes, in time order: computed once per
 /// preintegration and shared (not copied) by the node's GnssNodeFactor and the factors that
-/// replace it (outlier passes, rebuilds at new gravitation or noise model).
+/// replace it (outlier passes, rebuilds at new gravitation or noise model). A view: the numbers
+/// live in a block whose owner the shared_ptr holding this view keeps alive (the smoother's: one
+/// block for the drive, PreintegrateAll; Own: a block of their own).
 struct GnssNodeDisplacements {
-  std::vector<GnssDisplacement> at;
-  std::vector<GnssScaleDisplacement> scale;  ///< parallel to `at`; empty without scale factors
+  const GnssDisplacement* at = nullptr;          ///< [count]
+  const GnssScaleDisplacement* scale = nullptr;  ///< [count], parallel to `at`; nullptr without scale factors
+  size_t count = 0;
+
+  /// A view together with its own block of the given displacements (tests, benchmarks);
+  /// `scale` empty or as long as `at`.
+  static std::shared_ptr<const GnssNodeDisplacements> Own(std::vector<GnssDisplacement> at,
+                                                          std::vector<GnssScaleDisplacement> scale = {});
 };
 
 /// How a GnssNodeFactor presents its fixes to Ceres (docs/smoother.md §5, "Compressed rows").

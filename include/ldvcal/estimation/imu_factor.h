@@ -23,6 +23,7 @@
 #include <ceres/cost_function.h>
 
 #include <Eigen/Core>
+#include <memory>
 
 #include "ldvcal/estimation/ecef_earth.h"
 #include "ldvcal/estimation/ecef_state.h"
@@ -41,9 +42,17 @@ class ImuFactor final : public ceres::CostFunction {
   /// SmootherOptions::relinearize_position_m from where it was linearised (a DGPS outage).
   /// `with_scale_factors` appends the blocks s_g, s_a (the preintegration must have been computed
   /// with_jacobians_and_covariance); off, the factor is the 8-block one, operation for operation.
-  ImuFactor(const PreintegratedImu& preintegrated, const Eigen::Vector3d& origin_e_m,
+  /// The preintegration is shared, not copied: the smoother keeps one per interval for the drive
+  /// (PreintegrateAll) and its factors, in every rebuild, refer to it.
+  ImuFactor(std::shared_ptr<const PreintegratedImu> preintegrated, const Eigen::Vector3d& origin_e_m,
             const GravitationLinearization& gravitation_k, const GravitationLinearization& gravitation_k1,
             bool with_scale_factors = false);
+  /// The same on a copy of `preintegrated` (tests, benchmarks).
+  ImuFactor(const PreintegratedImu& preintegrated, const Eigen::Vector3d& origin_e_m,
+            const GravitationLinearization& gravitation_k, const GravitationLinearization& gravitation_k1,
+            bool with_scale_factors = false)
+      : ImuFactor(std::make_shared<const PreintegratedImu>(preintegrated), origin_e_m, gravitation_k, gravitation_k1,
+                  with_scale_factors) {}
 
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
 
@@ -55,23 +64,24 @@ class ImuFactor final : public ceres::CostFunction {
   static EcefNavState Predict(const EcefNavState& node_k, const PreintegratedImu& preintegrated,
                               const Eigen::Vector3d& gyro_bias_radps, const Eigen::Vector3d& accel_bias_mps2);
 
-  const PreintegratedImu& preintegrated() const { return pre_; }
+  const PreintegratedImu& preintegrated() const { return *pre_; }
   const Eigen::Matrix<double, 9, 9>& sqrt_information() const { return sqrt_info_; }
   bool with_scale_factors() const { return with_scale_factors_; }
 
  private:
-  PreintegratedImu pre_;
+  // What Evaluate needs besides the shared preintegration. The smoother keeps one factor per
+  // interval for the whole drive, so what is cheap to recompute per evaluation is not kept: L
+  // (RawResidual refactors the covariance), [omega_ie]x and the gravitation weights (a few
+  // products of T and [omega_ie]x, recomputed with the same operations).
+  std::shared_ptr<const PreintegratedImu> pre_;  // never null
   bool with_scale_factors_;
   Eigen::Vector3d origin_e_m_;
   GravitationLinearization grav_k_, grav_k1_;
   Eigen::Matrix<double, 9, 9> sqrt_info_;  // L^-1, covariance = L L^T
-  Eigen::Matrix<double, 9, 9> sqrt_cov_;   // L
   Eigen::Matrix3d C_ie_;          // Exp(T [omega_ie])
-  Eigen::Matrix3d W_;             // [omega_ie]x
   Eigen::Vector3d w_r0_;          // omega_ie x origin
   Eigen::Vector3d d_pos0_;        // (C_ie - I) origin
   Eigen::Vector3d d_vel0_;        // (C_ie - I) (omega_ie x origin)
-  Eigen::Matrix3d K_v_k_, K_v_k1_, K_p_k_, K_p_k1_;  // gravitation integral weights
 };
 
 }  // namespace ldvcal::smoother

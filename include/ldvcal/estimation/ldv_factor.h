@@ -60,6 +60,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cmath>
+#include <memory>
 #include <vector>
 
 #include "ldvcal/estimation/preintegration.h"
@@ -97,8 +98,22 @@ struct LdvEpochTerms {
   Eigen::Matrix3d d_dRtdv_d_sa = Eigen::Matrix3d::Zero();  ///< d(Delta R^T Delta v)/d s_a, m/s
   Eigen::Matrix3d d_dRt_d_sg[3] = {Eigen::Matrix3d::Zero(), Eigen::Matrix3d::Zero(),
                                    Eigen::Matrix3d::Zero()};  ///< d(Delta R^T)/d s_g,i
+  /// Whether the epoch carried scale-factor Jacobians (any of LdvEpoch::d_R_d_sg, d_v_d_sg,
+  /// d_v_d_sa non-zero): without them the three scale-factor terms above are exactly zero and
+  /// the sums keep no scale-factor part (LdvAffineSums::scale_factor_terms).
+  bool has_scale_factor_terms = false;
   LdvEpochTerms() = default;
   explicit LdvEpochTerms(const LdvEpoch& e);
+};
+
+/// The IMU scale-factor part of LdvAffineSums (file comment), kept only where an epoch carried
+/// scale-factor Jacobians: 576 of the 1064 bytes of a sum, held per interval for the whole drive.
+struct LdvScaleFactorSums {
+  Eigen::Matrix3d d_dRtdv_d_sg = Eigen::Matrix3d::Zero();  ///< d(sum w Delta R^T Delta v)/d s_g, m/s
+  Eigen::Matrix3d d_dRtdv_d_sa = Eigen::Matrix3d::Zero();  ///< d(sum w Delta R^T Delta v)/d s_a, m/s
+  /// d(sum w Delta R^T)/d s_g,i and d(sum w tau Delta R^T)/d s_g,i (s), i = 0, 1, 2.
+  Eigen::Matrix3d d_dRt_d_sg[3] = {Eigen::Matrix3d::Zero(), Eigen::Matrix3d::Zero(), Eigen::Matrix3d::Zero()};
+  Eigen::Matrix3d d_tau_dRt_d_sg[3] = {Eigen::Matrix3d::Zero(), Eigen::Matrix3d::Zero(), Eigen::Matrix3d::Zero()};
 };
 
 /// A weighted sum over epochs j of the terms of the affine body-velocity model (see the file
@@ -115,14 +130,19 @@ struct LdvAffineSums {
   Eigen::Matrix3d d_dRtdv_d_bg = Eigen::Matrix3d::Zero();       ///< d(sum w Delta R^T Delta v)/d b_g
   Eigen::Matrix3d d_dRtdv_d_ba = Eigen::Matrix3d::Zero();       ///< d(sum w Delta R^T Delta v)/d b_a
   Eigen::Vector3d omega_ib = Eigen::Vector3d::Zero();           ///< sum w raw gyro rate, rad/s
-  Eigen::Matrix3d d_dRtdv_d_sg = Eigen::Matrix3d::Zero();       ///< d(sum w Delta R^T Delta v)/d s_g, m/s
-  Eigen::Matrix3d d_dRtdv_d_sa = Eigen::Matrix3d::Zero();       ///< d(sum w Delta R^T Delta v)/d s_a, m/s
-  /// d(sum w Delta R^T)/d s_g,i and d(sum w tau Delta R^T)/d s_g,i (s), i = 0, 1, 2.
-  Eigen::Matrix3d d_dRt_d_sg[3] = {Eigen::Matrix3d::Zero(), Eigen::Matrix3d::Zero(), Eigen::Matrix3d::Zero()};
-  Eigen::Matrix3d d_tau_dRt_d_sg[3] = {Eigen::Matrix3d::Zero(), Eigen::Matrix3d::Zero(), Eigen::Matrix3d::Zero()};
 
   /// Adds epoch e with weight w.
   void Add(double w, const LdvEpochTerms& e);
+  /// The scale-factor part; nullptr where no epoch added had scale-factor Jacobians (the part
+  /// is then exactly zero and its terms are left out of the model, which changes nothing).
+  const LdvScaleFactorSums* scale_factor_terms() const { return scale_.empty() ? nullptr : &scale_.front(); }
+  /// The same, created (zero) where absent: for tests that edit it.
+  LdvScaleFactorSums& mutable_scale_factor_terms();
+
+ private:
+  /// Empty or one element: the part lives on the heap only where it is used (an empty vector
+  /// is 24 bytes against 576), and copies of the sums copy it.
+  std::vector<LdvScaleFactorSums> scale_;
 };
 
 /// Sums over the valid LDV epochs of one beam (or of the combined speed) in one node interval.
@@ -134,11 +154,22 @@ struct LdvAffineSums {
 /// of the derivatives is N_r (v_last - v_first) / (t_last - t_first) (exact for a constant
 /// acceleration); `rate` is the sum of these over the runs, a difference of two single-epoch
 /// velocity models, hence affine like the mean. A run of one epoch adds nothing.
+///
+/// The rate sum is kept only where it is asked for (`with_rate`, the smoother: where it estimates
+/// the time offset): a finished LdvBeamSums without it and without scale-factor terms is the
+/// count, the measured sum and the mean's 488 bytes of sums (docs/smoother.md §4.4).
 struct LdvBeamSums {
   int count = 0;
   double sum_measured = 0.0;  ///< sum of f (Hz) or of the speed (m/s)
   LdvAffineSums mean;         ///< weight 1 per epoch
-  LdvAffineSums rate;         ///< sum over closed runs of N_r/(t_last - t_first) (S_last - S_first), 1/s
+
+  /// `with_rate`: collect the time offset's rate sum (runs of consecutive epochs) as well.
+  explicit LdvBeamSums(bool with_rate = true);
+  /// Sum over closed runs of N_r/(t_last - t_first) (S_last - S_first), 1/s; nullptr where
+  /// built without the rate.
+  const LdvAffineSums* rate() const { return rate_.empty() ? nullptr : &rate_.front(); }
+  /// The same, for tests that edit it (nullptr without the rate).
+  LdvAffineSums* mutable_rate() { return rate_.empty() ? nullptr : &rate_.front(); }
 
   /// Adds one valid epoch. `continues_run`: the previous LDV sample of this beam was valid and
   /// one nominal LDV period before (false at the first epoch of an interval).
@@ -154,9 +185,12 @@ struct LdvBeamSums {
  private:
   /// Adds the open run to `rate` and empties it (keeps run_ends_' storage for the next run).
   void CloseRun();
-  /// The open run's first and last epoch ([0], [1]) while the sums are being built, empty once
-  /// finished: two LdvEpochTerms are 1408 bytes, 40 % of the sums, and a finished LdvBeamSums is
-  /// held by each interval and each LDV factor (docs/smoother.md §4.4).
+  /// The rate sum (one element) or nothing: as LdvAffineSums' scale-factor part, on the heap
+  /// only where it is used.
+  std::vector<LdvAffineSums> rate_;
+  /// The open run's first and last epoch ([0], [1]) while the sums are being built (with the
+  /// rate only), empty once finished: two LdvEpochTerms are 1424 bytes, more than the finished
+  /// sums, which the smoother keeps for every interval of the drive (docs/smoother.md §4.4).
   std::vector<LdvEpochTerms> run_ends_;
   int run_count_ = 0;
 };
@@ -239,8 +273,10 @@ struct LdvBlockValues {
 template <typename T>
 [[gnu::noinline]] void AddScaleFactorVelocityTerms(const LdvAffineSums& s, const LdvNodeTerms<T>& n,
                                                    Eigen::Matrix<T, 3, 1>* sum, Eigen::Matrix<T, 3, 1>* omega_eb) {
-  *sum += s.d_dRtdv_d_sg * n.sg + s.d_dRtdv_d_sa * n.sa;
-  for (int i = 0; i < 3; ++i) *sum += n.sg[i] * (s.d_dRt_d_sg[i] * n.v_bk + s.d_tau_dRt_d_sg[i] * n.g_b);
+  if (const LdvScaleFactorSums* f = s.scale_factor_terms()) {  // absent: zero
+    *sum += f->d_dRtdv_d_sg * n.sg + f->d_dRtdv_d_sa * n.sa;
+    for (int i = 0; i < 3; ++i) *sum += n.sg[i] * (f->d_dRt_d_sg[i] * n.v_bk + f->d_tau_dRt_d_sg[i] * n.g_b);
+  }
   *omega_eb -= n.sg.cwiseProduct(s.omega_ib.cast<T>());
 }
 
@@ -263,8 +299,9 @@ Eigen::Matrix<T, 3, 1> AffineOriginVelocitySum_b(const LdvAffineSums& s, const L
 }
 
 /// The mean LDV-origin velocity the beams saw over the epochs of `s` (m/s, in b), with the
-/// time offset tau_L (s) applied to first order (LdvBeamSums::rate); *imu_origin: the mean
-/// velocity of the IMU origin at the stamped epochs (the side-slip reference, no offset).
+/// time offset tau_L (s) applied to first order (LdvBeamSums::rate, which `s` must then have);
+/// *imu_origin: the mean velocity of the IMU origin at the stamped epochs (the side-slip
+/// reference, no offset).
 template <typename T>
 Eigen::Matrix<T, 3, 1> MeanLdvOriginVelocity_b(const LdvBeamSums& s, const LdvIntervalContext& c,
                                                const LdvNodeTerms<T>& n, const Eigen::Matrix<T, 3, 1>& lever_b,
@@ -274,7 +311,7 @@ Eigen::Matrix<T, 3, 1> MeanLdvOriginVelocity_b(const LdvBeamSums& s, const LdvIn
   *imu_origin *= T(inv_n);
   if (time_offset_s != nullptr) {
     Eigen::Matrix<T, 3, 1> unused;
-    v -= *time_offset_s * AffineOriginVelocitySum_b<T>(s.rate, c, n, lever_b, &unused);
+    v -= *time_offset_s * AffineOriginVelocitySum_b<T>(*s.rate(), c, n, lever_b, &unused);
   }
   return inv_n * v;
 }
@@ -287,8 +324,12 @@ Eigen::Matrix<T, 3, 1> MeanLdvOriginVelocity_b(const LdvBeamSums& s, const LdvIn
 /// LDV time offset tau_L (s) [1] (ignored unless use_time_offset), and with with_scale_factors the
 /// IMU scale-factor errors s_g [3], s_a [3] (dimensionless; the sums must carry their Jacobians,
 /// LdvEpoch::d_R_d_sg, ...).
+///
+/// The sums are shared, not copied: the smoother keeps one LdvBeamSums per beam and interval for
+/// the drive (PreintegrateAll), and the interval's factor (and every rebuild's) refers to it.
+/// Both must be set (a beam without valid epochs: count 0), with the rate where use_time_offset.
 struct LdvFrequencyResidual {
-  LdvBeamSums beam[2];
+  std::shared_ptr<const LdvBeamSums> beam[2];
   LdvIntervalContext context;
   /// Per-sample 1-sigma frequency noise of beams 1 and 2: sqrt(sigma_f^2 + (rel f)^2) with the
   /// proportional part (ldv.velocity_noise_rel) at the interval's mean frequency of the beam.
@@ -316,7 +357,7 @@ struct LdvFrequencyResidual {
     const T k = T(2.0 / context.wavelength_m);
     residual[2] = T(0);
     for (int i = 0; i < 2; ++i) {
-      const LdvBeamSums& s = beam[i];
+      const LdvBeamSums& s = *beam[i];
       if (s.count == 0) {
         residual[i] = T(0);
         continue;
@@ -339,6 +380,7 @@ struct LdvFrequencyResidual {
   static ceres::CostFunction* Create(const LdvFrequencyResidual& r);
   /// The same residual with automatic differentiation (tests, benchmark).
   static ceres::CostFunction* CreateAutoDiff(const LdvFrequencyResidual& r) {
+    r.CheckSums();
     if (r.with_scale_factors) {
       return new ceres::AutoDiffCostFunction<LdvFrequencyResidual, 3, 4, 3, 3, 3, 3, 2, 3, 1, 3, 3>(
           new LdvFrequencyResidual(r));
@@ -346,15 +388,18 @@ struct LdvFrequencyResidual {
     return new ceres::AutoDiffCostFunction<LdvFrequencyResidual, 3, 4, 3, 3, 3, 3, 2, 3, 1>(
         new LdvFrequencyResidual(r));
   }
+  /// Throws std::invalid_argument unless both beams are set, with the rate where use_time_offset.
+  void CheckSums() const;
 };
 
 /// Combined-speed mode (ldv.csv with v_mps): the mean Janus speed of eq. 11 predicted as
 /// lambda (f1 + f2) / (4 cos th_d) from the frequency model above, i.e. the speed along Y_m with
 /// the tilt errors applied; the 1/cos(Delta theta') of eq. 11 differs from 1 by < 1e-6 for the
 /// pitch changes of a road vehicle and is left out. Blocks as LdvFrequencyResidual; 2 residuals
-/// (speed, lateral velocity as in LdvFrequencyResidual).
+/// (speed, lateral velocity as in LdvFrequencyResidual). The sums are shared as there, and must
+/// be set, with the rate where use_time_offset.
 struct LdvSpeedResidual {
-  LdvBeamSums sums;
+  std::shared_ptr<const LdvBeamSums> sums;
   LdvIntervalContext context;
   double sigma_speed_mps = 0.02;  ///< per-sample 1-sigma
   double side_slip_sigma_mps = 0.02;  ///< per-sample 1-sigma of the lateral velocity in m
@@ -376,14 +421,15 @@ struct LdvSpeedResidual {
     const LdvBlockValues<T> b(context, q, v, bg, ba, mis, tilt, sg, sa);
     const Eigen::Map<const Eigen::Matrix<T, 3, 1>> l_b(lever);
     Eigen::Matrix<T, 3, 1> v_imu_b;
+    const LdvBeamSums& s = *sums;
     const Eigen::Matrix<T, 3, 1> v_m =
         b.C_b_m.transpose() *
-        MeanLdvOriginVelocity_b<T>(sums, context, b.terms, l_b, use_time_offset ? time_offset : nullptr, &v_imu_b);
+        MeanLdvOriginVelocity_b<T>(s, context, b.terms, l_b, use_time_offset ? time_offset : nullptr, &v_imu_b);
     // lambda (f1 + f2) / (4 cos th_d) with f from paper eqs. 8-9.
     const T speed = (v_m.y() * (cos(b.th1) + cos(b.th2)) + v_m.z() * (sin(b.th2) - sin(b.th1))) /
                     T(2.0 * std::cos(context.design_tilt_rad));
-    const double sqrt_n = std::sqrt(static_cast<double>(sums.count));
-    residual[0] = (T(sums.sum_measured / sums.count) - speed) / T(sigma_speed_mps / sqrt_n);
+    const double sqrt_n = std::sqrt(static_cast<double>(s.count));
+    residual[0] = (T(s.sum_measured / s.count) - speed) / T(sigma_speed_mps / sqrt_n);
     residual[1] = -(b.C_b_m.col(0).dot(v_imu_b)) / T(side_slip_sigma_mps / sqrt_n);
     return true;
   }
@@ -392,12 +438,15 @@ struct LdvSpeedResidual {
   static ceres::CostFunction* Create(const LdvSpeedResidual& r);
   /// The same residual with automatic differentiation (tests, benchmark).
   static ceres::CostFunction* CreateAutoDiff(const LdvSpeedResidual& r) {
+    r.CheckSums();
     if (r.with_scale_factors) {
       return new ceres::AutoDiffCostFunction<LdvSpeedResidual, 2, 4, 3, 3, 3, 3, 2, 3, 1, 3, 3>(
           new LdvSpeedResidual(r));
     }
     return new ceres::AutoDiffCostFunction<LdvSpeedResidual, 2, 4, 3, 3, 3, 3, 2, 3, 1>(new LdvSpeedResidual(r));
   }
+  /// Throws std::invalid_argument unless the sums are set, with the rate where use_time_offset.
+  void CheckSums() const;
 };
 
 /// LdvFrequencyResidual with analytic Jacobians (the derivation is in the file comment; right

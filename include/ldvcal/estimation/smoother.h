@@ -26,11 +26,14 @@ enum class SmootherBiasModel {
   kConstant,    ///< one gyro and one accelerometer bias for the whole drive (turn-on bias)
   kRandomWalk,  ///< a bias per node, tied by a random walk between nodes
   /// the turn-on bias plus a first-order Gauss-Markov wander per node (bias instability), with
-  /// dataset.yaml's imu.gyro_bias_instability_dph / accel_bias_instability_ug and
-  /// imu.bias_correlation_s; a sensor whose instability is not declared keeps a constant bias
+  /// dataset.yaml's imu.gyro_bias_instability_dph / accel_bias_instability_ug (declared 0: a
+  /// constant bias) and imu.bias_correlation_s (else bias_wander_default_tau_s); a sensor whose
+  /// instability is not declared has its sigma estimated from the drive
   kGaussMarkov,
-  /// kGaussMarkov for the sensors whose bias instability dataset.yaml declares (> 0, with the
-  /// correlation time), a constant bias for the others
+  /// kGaussMarkov for the sensors whose bias instability dataset.yaml declares; where it does
+  /// not, the wander with its sigma estimated where the DGPS model is estimated too (its rounds
+  /// run anyway), else only where the constant-bias solution shows one
+  /// (bias_wander_test_level), a constant bias otherwise
   kAuto,
 };
 
@@ -64,6 +67,9 @@ enum class SmootherInitialization {
   kDgpsMechanization,  ///< static coarse alignment + attitude from the gyros + DGPS positions
 };
 
+/// The loose scale-factor prior for SmootherOptions::unknown_scale_factor_prior_ppm (ppm).
+inline constexpr double kLooseScaleFactorPriorPpm = 1000.0;
+
 struct SmootherOptions {
   /// Spacing of the state nodes, s (rounded to whole IMU intervals). 2 s: on paper-sim the
   /// sigmas equal those at 1 s (heading 0.00148 vs 0.00147 deg, tilt 3.36e-5 vs 3.34e-5 deg)
@@ -87,8 +93,17 @@ struct SmootherOptions {
   /// Estimate the IMU scale-factor errors (gyro and accelerometer, per axis) as static
   /// parameters with a zero-mean prior of dataset.yaml's imu.gyro_scale_factor_ppm /
   /// accel_scale_factor_ppm, where it declares them (> 0); reported as gyro_scale_factor_*_ppm,
-  /// accel_scale_factor_*_ppm. Undeclared: not modelled (noise_model says so).
+  /// accel_scale_factor_*_ppm. Declared 0: not modelled. Undeclared (unknown, SPEC §3): see
+  /// unknown_scale_factor_prior_ppm.
   bool estimate_scale_factors = true;
+  /// A sensor whose scale-factor sigma dataset.yaml does not declare (unknown, SPEC §3): where
+  /// > 0, its scale factors are estimated with a loose zero-mean prior of this 1-sigma (ppm), so
+  /// that the calibration's sigma includes what they may do (docs/smoother.md §3.4), and
+  /// noise_model reports the drive's own estimate of their sigma. 1000 ppm (kLooseScaleFactorPriorPpm)
+  /// is above the scale-factor errors of tactical-grade IMUs (a few hundred ppm; Groves 2013
+  /// §4.4.2). 0 (the default, session 7: the option is new and not yet verified over every
+  /// scenario and test): an unknown scale factor is taken as 0, not modelled.
+  double unknown_scale_factor_prior_ppm = 0.0;
   /// Estimate the LDV time offset tau_L (s; the sample stamped t measures the velocity at
   /// t - tau_L, as sim::LdvScenario::time_offset_s), reported as ldv_time_offset_s. It is seen
   /// only through the vehicle's accelerations (docs/smoother.md §4.4); starts at 0. Off by
@@ -101,6 +116,24 @@ struct SmootherOptions {
   double side_slip_sigma_mps = 0.02;
 
   SmootherBiasModel bias_model = SmootherBiasModel::kAuto;
+  /// kAuto, a sensor whose bias instability dataset.yaml does not declare (unknown, SPEC §3), on
+  /// a drive whose DGPS white model stands (or whose DGPS process is declared): the
+  /// constant-bias solution's per-node accelerometer bias scores are tested for a wander (KPSS,
+  /// level_stationarity.h) at this family-wise level over the three axes; where one is found,
+  /// both sensors' wander is modelled with its sigma estimated from the drive (the evidence
+  /// update in the estimation rounds; docs/smoother.md §3.3). Where the DGPS model is estimated,
+  /// and with kGaussMarkov, the wander goes into the rounds without the test. 0.05: a white-noise
+  /// drive gets the wander (and the rounds' cost) in ~5 % of drives, with a sigma near 0 (none
+  /// in paper-sim's 50 runs).
+  double bias_wander_test_level = 0.05;
+  /// The wander's correlation time where dataset.yaml does not declare imu.bias_correlation_s, s.
+  /// An 80-min drive cannot tell a tau of an hour or more from a random walk: over the drive the
+  /// wander's variance grows as 2 sigma^2 t / tau, so the data fix sigma^2 / tau and the estimated
+  /// sigma scales with sqrt(tau). A tau shorter than the true one would let the model's wander
+  /// saturate too early and its sigmas be optimistic between distant parts of the drive; a longer
+  /// one only errs on the side of more wander. 1 h is at the long end of navigation-grade IMUs'
+  /// correlation times and about the drive's length (docs/smoother.md §3.3).
+  double bias_wander_default_tau_s = 3600.0;
   /// Random-walk densities for kRandomWalk: rad/s/sqrt(s) and m/s^2/sqrt(s). The defaults let a
   /// navigation-grade bias wander ~0.001 deg/h and ~1 micro-g over an hour.
   double gyro_bias_random_walk_radpsps = 1e-10;
@@ -122,10 +155,13 @@ struct SmootherOptions {
   /// kAuto: the white model's DGPS residuals are taken as correlated when the whiteness test's
   /// sigma_optimism_factor of an axis exceeds this (1.2: its sigmas would be >= 20 % optimistic).
   double gnss_whiteness_threshold = 1.2;
-  /// Estimation of an unknown correlated part: solve with the error states, fit sigma and tau
-  /// to the estimated states (gauss_markov.h), solve again, until both change by less than
-  /// gnss_model_tolerance (relative) or after gnss_model_max_rounds fits.
-  int gnss_model_max_rounds = 4;
+  /// Estimation of what the drive must tell (an unknown DGPS correlated part, an unknown bias
+  /// wander's sigma): solve, update the values from the solution (gauss_markov.h), solve again,
+  /// until they change by less than gnss_model_tolerance (relative; a wander sigma also by less
+  /// than half its own 1-sigma) or after gnss_model_max_rounds solves. 6: realistic settles in 3,
+  /// the 300-s DGPS drive in 4, a bias wander estimated from the turn-on sigma in 4-6
+  /// (docs/results.md "Undeclared bias instability (session 7)").
+  int gnss_model_max_rounds = 6;
   double gnss_model_tolerance = 0.03;
   /// The first round's tau (s) and correlated share of the total variance, where unknown.
   double gnss_markov_initial_tau_s = 60.0;

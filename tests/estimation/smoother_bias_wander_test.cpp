@@ -1,0 +1,94 @@
+// An IMU bias instability that dataset.yaml leaves unknown (smoother_bias_wander.h,
+// docs/smoother.md §3.3): the smoother's wander test finds a strong one on a short drive and its
+// sigma comes from the drive; a drive without one keeps the constant bias, with the test's
+// statistics in noise_model.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "ldvcal/core/units.h"
+#include "ldvcal/estimation/smoother.h"
+#include "ldvcal/sim/simulate.h"
+#include "smoother_test_util.h"
+
+namespace ldvcal {
+namespace {
+
+using smoother::testing::ShortPaperSim;
+
+const NoiseModelValue* FindNoise(const SmootherRun& run, const std::string& name) {
+  for (const NoiseModelValue& v : run.result.noise_model) {
+    if (v.name == name) return &v;
+  }
+  return nullptr;
+}
+
+double ValueOf(const SmootherRun& run, const char* name) { return run.result.Find(name)->value; }
+double SigmaOf(const SmootherRun& run, const char* name) { return run.result.Find(name)->sigma; }
+
+// A 19-min drive (shortened paper-sim, white DGPS) with an accelerometer bias instability of
+// 150 micro-g and a gyro one of 0.03 deg/h, tau 1 h (the default the smoother assumes where the
+// correlation time is unknown too), none of it declared. The wander test finds it, the rounds
+// estimate both sigmas (one realisation of a wander seen over a third of its tau: measured 160 +-
+// 9 micro-g for the accelerometers, asserted within a factor 1.6; the gyro's, 0.012 deg/h, is
+// barely seen, gamma ~2, and not asserted), and the pitch misalignment, which the constant-bias
+// model takes 6.6 sigma off on this seed, comes within 3 sigma of the truth (measured 0.11).
+TEST(SmootherBiasWander, AnUndeclaredWanderIsFoundAndItsSigmaEstimated) {
+  sim::Scenario s = ShortPaperSim(120.0, 300.0);
+  s.imu.accel_bias_instability_mps2 = 150.0 * kMicroGToMps2;
+  s.imu.gyro_bias_instability_radps = 0.03 * kDphToRadps;
+  s.imu.bias_correlation_s = 3600.0;
+  const Dataset d = sim::Simulate(s, 3);
+  ASSERT_FALSE(d.config.imu.accel_bias_instability_mps2.has_value());  // unknown, not zero
+
+  const SmootherRun run = RunSmoother(d);
+  const NoiseModelValue* accel = FindNoise(run, "accel_bias_instability_ug");
+  const NoiseModelValue* gyro = FindNoise(run, "gyro_bias_instability_dph");
+  ASSERT_NE(accel, nullptr);
+  ASSERT_NE(gyro, nullptr);
+  EXPECT_EQ(accel->source.rfind("estimated", 0), 0u) << accel->source;
+  EXPECT_EQ(gyro->source.rfind("estimated", 0), 0u) << gyro->source;
+  EXPECT_GT(accel->value, 150.0 / 1.6);
+  EXPECT_LT(accel->value, 150.0 * 1.6);
+  EXPECT_GT(accel->sigma, 0.0);
+  EXPECT_LT(accel->sigma, accel->value);
+  const NoiseModelValue* tau = FindNoise(run, "bias_correlation_s");
+  ASSERT_NE(tau, nullptr);
+  EXPECT_EQ(tau->value, 3600.0);
+  EXPECT_EQ(tau->source.rfind("default", 0), 0u) << tau->source;
+  EXPECT_GT(run.result.summary.at("bias_wander_kpss_max"), run.result.summary.at("bias_wander_kpss_critical"));
+  EXPECT_FALSE(run.summary.gnss_markov);  // the DGPS stays white: the wander is the IMU's
+  EXPECT_TRUE(run.summary.converged);
+
+  const double pitch_z = (ValueOf(run, "pitch_misalignment_deg") - 0.5) / SigmaOf(run, "pitch_misalignment_deg");
+  EXPECT_LT(std::abs(pitch_z), 3.0);
+  SmootherOptions constant;
+  constant.bias_model = SmootherBiasModel::kConstant;
+  const SmootherRun plain = RunSmoother(d, constant);
+  const double plain_z = (ValueOf(plain, "pitch_misalignment_deg") - 0.5) / SigmaOf(plain, "pitch_misalignment_deg");
+  std::printf("pitch z %.2f (wander) %.2f (constant); accel %.1f +- %.1f ug, gyro %.4f dph\n", pitch_z, plain_z, accel->value, accel->sigma, gyro->value);
+  EXPECT_GT(std::abs(plain_z), 2.0 * std::abs(pitch_z));
+}
+
+// The same drive without the wander: the test finds none, the bias stays constant and the run
+// is the constant-bias model's (one solve pass, the same calibration), and noise_model says so.
+TEST(SmootherBiasWander, AWhiteDriveKeepsTheConstantBias) {
+  const Dataset d = sim::Simulate(ShortPaperSim(120.0, 300.0), 3);
+  const SmootherRun run = RunSmoother(d);
+  const NoiseModelValue* accel = FindNoise(run, "accel_bias_instability_ug");
+  ASSERT_NE(accel, nullptr);
+  EXPECT_NE(accel->source.find("not modelled"), std::string::npos) << accel->source;
+  EXPECT_NE(accel->source.find("all below"), std::string::npos) << accel->source;
+  EXPECT_EQ(FindNoise(run, "bias_correlation_s"), nullptr);
+  EXPECT_EQ(run.summary.gnss_model_rounds, 0);
+  SmootherOptions constant;
+  constant.bias_model = SmootherBiasModel::kConstant;
+  const SmootherRun plain = RunSmoother(d, constant);
+  EXPECT_EQ(ValueOf(run, "pitch_misalignment_deg"), ValueOf(plain, "pitch_misalignment_deg"));
+  EXPECT_EQ(SigmaOf(run, "tilt_error_deg"), SigmaOf(plain, "tilt_error_deg"));
+}
+
+}  // namespace
+}  // namespace ldvcal
