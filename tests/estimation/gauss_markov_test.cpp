@@ -189,6 +189,38 @@ TEST(GaussMarkovChainMoments, FitOfKnownStatesRecoversSigmaAndTau) {
   }
 }
 
+// The exact posterior (Rauch-Tung-Striebel) of one axis of a chain of Gauss-Markov states of
+// variance q and correlation time tau observed through white noise of variance r:
+// y_k = g_k + w_k. Smoothed means, variances and lag-one cross-covariances.
+struct AxisPosterior {
+  std::vector<double> mean, variance, lag_one;
+};
+AxisPosterior RtsSmoothAxis(const std::vector<double>& t, const std::vector<double>& y, double q, double r, double tau) {
+  const size_t n = t.size();
+  std::vector<double> mf(n), Pf(n), Pp(n), phi(n, 1.0);
+  for (size_t k = 0; k < n; ++k) {
+    double mp = 0.0, P = q;
+    if (k > 0) {
+      const GaussMarkovStep step = GaussMarkovStep::Over(t[k] - t[k - 1], tau);
+      phi[k] = step.phi;
+      mp = step.phi * mf[k - 1];
+      P = step.phi * step.phi * Pf[k - 1] + q * step.noise_factor * step.noise_factor;
+    }
+    Pp[k] = P;
+    const double K = P / (P + r);
+    mf[k] = mp + K * (y[k] - mp);
+    Pf[k] = (1.0 - K) * P;
+  }
+  AxisPosterior p{mf, Pf, std::vector<double>(n > 0 ? n - 1 : 0, 0.0)};
+  for (size_t k = n - 1; k-- > 0;) {
+    const double J = Pf[k] * phi[k + 1] / Pp[k + 1];
+    p.mean[k] = mf[k] + J * (p.mean[k + 1] - phi[k + 1] * mf[k]);
+    p.variance[k] = Pf[k] + J * J * (p.variance[k + 1] - Pp[k + 1]);
+    p.lag_one[k] = J * p.variance[k + 1];
+  }
+  return p;
+}
+
 // EM over error states observed through white noise, y_k = e_k + w_k (one axis per ENU axis, one
 // observation per node): the E-step is the exact Rauch-Tung-Striebel smoother of the chain, the
 // M-step FitGaussMarkovChainMoments with sigma_w^2 = mean((y - mean)^2 + variance). EM's fixed
@@ -209,27 +241,8 @@ ChainEmResult ChainEm(const std::vector<double>& t, const std::vector<double> y[
     Eigen::Vector3d white2 = Eigen::Vector3d::Zero();
     for (int a = 0; a < 3; ++a) {
       const double q = theta.markov(a) * theta.markov(a), r = theta.white(a) * theta.white(a);
-      std::vector<double> mf(n), Pf(n), Pp(n), phi(n, 1.0);
-      for (size_t k = 0; k < n; ++k) {
-        double mp = 0.0, P = q;
-        if (k > 0) {
-          const GaussMarkovStep step = GaussMarkovStep::Over(t[k] - t[k - 1], theta.tau);
-          phi[k] = step.phi;
-          mp = step.phi * mf[k - 1];
-          P = step.phi * step.phi * Pf[k - 1] + q * step.noise_factor * step.noise_factor;
-        }
-        Pp[k] = P;
-        const double K = P / (P + r);
-        mf[k] = mp + K * (y[a][k] - mp);
-        Pf[k] = (1.0 - K) * P;
-      }
-      std::vector<double> ms(mf), Ps(Pf), lag(n, 0.0);
-      for (size_t k = n - 1; k-- > 0;) {
-        const double J = Pf[k] * phi[k + 1] / Pp[k + 1];
-        ms[k] = mf[k] + J * (ms[k + 1] - phi[k + 1] * mf[k]);
-        Ps[k] = Pf[k] + J * J * (Ps[k + 1] - Pp[k + 1]);
-        lag[k] = J * Ps[k + 1];
-      }
+      const AxisPosterior post = RtsSmoothAxis(t, y[a], q, r, theta.tau);
+      const std::vector<double>&ms = post.mean, &Ps = post.variance, &lag = post.lag_one;
       m.second[a].resize(n);
       m.lag_one[a].resize(n - 1);
       for (size_t k = 0; k < n; ++k) {
@@ -314,27 +327,9 @@ GaussMarkovChainPosterior ChainPosterior(const std::vector<double>& t, const std
   p.lag_one.assign(n - 1, Eigen::Vector3d::Zero());
   const double q = sigma * sigma, r = white * white;
   for (int a = 0; a < 3; ++a) {
-    std::vector<double> mf(n), Pf(n), Pp(n), phi(n, 1.0);
-    for (size_t k = 0; k < n; ++k) {
-      double mp = 0.0, P = q;
-      if (k > 0) {
-        const GaussMarkovStep step = GaussMarkovStep::Over(t[k] - t[k - 1], tau);
-        phi[k] = step.phi;
-        mp = step.phi * mf[k - 1];
-        P = step.phi * step.phi * Pf[k - 1] + q * step.noise_factor * step.noise_factor;
-      }
-      Pp[k] = P;
-      const double K = P / (P + r);
-      mf[k] = mp + K * (y[a][k] - mp);
-      Pf[k] = (1.0 - K) * P;
-    }
-    std::vector<double> ms(mf), Ps(Pf);
-    for (size_t k = n - 1; k-- > 0;) {
-      const double J = Pf[k] * phi[k + 1] / Pp[k + 1];
-      ms[k] = mf[k] + J * (ms[k + 1] - phi[k + 1] * mf[k]);
-      Ps[k] = Pf[k] + J * J * (Ps[k + 1] - Pp[k + 1]);
-      p.lag_one[k](a) = J * Ps[k + 1];
-    }
+    const AxisPosterior post = RtsSmoothAxis(t, y[a], q, r, tau);
+    const std::vector<double>&ms = post.mean, &Ps = post.variance;
+    for (size_t k = 0; k + 1 < n; ++k) p.lag_one[k](a) = post.lag_one[k];
     for (size_t k = 0; k < n; ++k) {
       p.mean[k](a) = ms[k];
       p.variance[k](a) = Ps[k];
