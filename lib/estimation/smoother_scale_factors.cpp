@@ -82,7 +82,8 @@ void FinishUnknownScaleFactors(const UnknownScaleFactors& u, Parameters* x, Stat
   int g = 0;
   for (const Sensor& s : sensors) {
     if (!s.unknown) continue;
-    mean -= sc->covariance.middleCols(OffsetOf(*sc, s.block), 3) * u.gradient.segment<3>(g);
+    const int off = OffsetOf(*sc, s.block);
+    if (off >= 0) mean -= sc->covariance.middleCols(off, 3) * u.gradient.segment<3>(g);
     g += 3;
   }
   for (size_t i = 0; i < sc->blocks.size(); ++i) {
@@ -94,6 +95,7 @@ void FinishUnknownScaleFactors(const UnknownScaleFactors& u, Parameters* x, Stat
   for (const Sensor& s : sensors) {
     if (!s.unknown) continue;
     const int off = OffsetOf(*sc, s.block);
+    if (off < 0) continue;  // not in the covariance (held): nothing to fit
     const PriorSigmaFit fit = FitPriorSigma(mean.segment<3>(off), sc->covariance.block<3, 3>(off, off), u.loose_sigma);
     char source[200];
     std::snprintf(source, sizeof source,
