@@ -13,12 +13,19 @@ LDVCAL_BUILD_DIR="$build_dir" bash scripts/build.sh -DLDVCAL_SANITIZE=ON -DLDVCA
 # detect_leaks: a leak is a finding too; halt_on_error stops a test at its first report.
 export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:halt_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
-# The seed sweeps (a method's sigma against its spread over many simulated drives) run every
-# code path of the single-drive tests, only many times: under the sanitizers they took 610 s of
-# CPU of the suite's 3280 s (session 6), so by default they run in the Release suite only
-# (scripts/test.sh runs it before this). LDVCAL_SANITIZE_SEED_SWEEPS=1 runs them here too
-# (they pass: docs/results.md "Sanitizers (ASan + UBSan) and fuzzing, in CI").
-seed_sweeps='SpreadOverSeeds|OverAMonteCarlo'
+# Two kinds of test run no code path under the sanitizers that a cheaper test does not, only
+# more of it, and by default run in the Release suite only (scripts/test.sh runs it before this):
+#  - repetitions: a method's sigma against its spread over many simulated drives (the seed
+#    sweeps), the later seeds of a seeded test, a Monte Carlo campaign run again in shards;
+#  - long drives: hour-long mechanization and preintegration checks, whose length is their point
+#    in accuracy, not in code (EndToEnd.MechanizationReproducesAShortJoltingDrive... and the
+#    short ImuPreintegration tests run the same code).
+# Under the sanitizers they took 610 + 330 s of CPU of the suite's 3280 s (sessions 6-7); the CI
+# budget is 45 min (docs/results.md "Sanitizers (ASan + UBSan) and fuzzing, in CI").
+# LDVCAL_SANITIZE_ALL=1 runs them here too (they pass); LDVCAL_SANITIZE_SEED_SWEEPS=1, the older
+# name, does the same.
+repetitions='SpreadOverSeeds|OverAMonteCarlo|SpreadOnAShortDrive|^Seeds/SmootherNoisy\..*/[23]$|ShardsMergeToTheWholeCampaign'
+long_drives='OverAnHour$|ForAnHour$|^EndToEnd\.MechanizationReproducesPerfectPaper(Drive|Sim)$'
 exclude=()
-if [ "${LDVCAL_SANITIZE_SEED_SWEEPS:-0}" != 1 ]; then exclude=(-E "$seed_sweeps"); fi
+if [ "${LDVCAL_SANITIZE_ALL:-${LDVCAL_SANITIZE_SEED_SWEEPS:-0}}" != 1 ]; then exclude=(-E "$repetitions|$long_drives"); fi
 ctest --test-dir "$build_dir" --output-on-failure --parallel "$(nproc)" --timeout 1500 "${exclude[@]}"

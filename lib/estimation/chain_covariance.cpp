@@ -106,6 +106,7 @@ bool Accumulate(const ceres::Problem& problem, const Assigned& a,
   if (!TangentJacobian(problem, a, info, d_k, d_k1, node_k, &J, &where, why)) return false;
   const Eigen::MatrixXd JtJ = J.transpose() * J;
   if (kept != nullptr) {
+    // Into the storage sized on the calling thread (same size: no reallocation).
     kept->JtJ = JtJ;
     kept->where = where;
   }
@@ -313,6 +314,7 @@ ChainCovarianceResult ComputeChainMarginalCovariance(const ceres::Problem& probl
     Assigned a{id, {}};
     problem.GetParameterBlocksForResidualBlock(id, &a.blocks);
     int lo = std::numeric_limits<int>::max(), hi = -1;
+    int free_coordinates = 0;  // the columns of the block's tangent Jacobian (TangentJacobian)
     for (const double* block : a.blocks) {
       auto it = info.find(block);
       if (it == info.end()) {
@@ -325,6 +327,7 @@ ChainCovarianceResult ComputeChainMarginalCovariance(const ceres::Problem& probl
         describe(block, kStatic, &unused);
         it = info.find(block);
       }
+      free_coordinates += it->second.tangent_size;
       if (it->second.node == kStatic || it->second.tangent_size == 0) continue;
       lo = std::min(lo, it->second.node);
       hi = std::max(hi, it->second.node);
@@ -332,6 +335,10 @@ ChainCovarianceResult ComputeChainMarginalCovariance(const ceres::Problem& probl
     if (const auto w = job_of.find(id); w != job_of.end()) {
       jobs[w->second].node = hi < 0 ? kStatic : lo;
       job_found[w->second] = true;
+      // Allocated here, on the calling thread, and filled in place by the workers (see the
+      // records below).
+      jobs[w->second].kept.JtJ.resize(free_coordinates, free_coordinates);
+      jobs[w->second].kept.where.reserve(static_cast<size_t>(free_coordinates));
     }
     if (hi < 0) {
       static_only.push_back(std::move(a));
@@ -354,13 +361,22 @@ ChainCovarianceResult ComputeChainMarginalCovariance(const ceres::Problem& probl
   };
 
   // ---- Information per node record [x_k | x_{k+1} | s], evaluated in parallel. ----
+  // The records (and the kept J^T J above) are allocated on the calling thread, which frees them
+  // during the elimination: memory a worker thread allocates comes from that thread's malloc
+  // arena, and once freed it stays resident there, out of reach of the calling thread's later
+  // allocations (glibc trims a thread's heap only above M_TRIM_THRESHOLD; docs/results.md
+  // "Memory on long drives (session 7)": 56 MiB of the 10-h drive's peak RSS).
   std::vector<NodeRecord> record(static_cast<size_t>(n));
+  for (int k = 0; k < n; ++k) {
+    const int dr = d[static_cast<size_t>(k)] + d[static_cast<size_t>(k) + 1] + ds;
+    record[static_cast<size_t>(k)].H.resize(dr, dr);
+  }
   std::vector<std::string> errors(static_cast<size_t>(std::max(1, options.num_threads)));
   auto work = [&](int begin, int end, std::string* why) {
     for (int k = begin; k < end && why->empty(); ++k) {
       const int dk = d[static_cast<size_t>(k)], dk1 = d[static_cast<size_t>(k) + 1];
       Eigen::MatrixXd& H = record[static_cast<size_t>(k)].H;
-      H.setZero(dk + dk1 + ds, dk + dk1 + ds);
+      H.setZero();
       for (const Assigned& a : by_node[static_cast<size_t>(k)]) {
         if (!Accumulate(problem, a, info, dk, dk1, k, &H, why, kept_for(a.id))) return;
       }

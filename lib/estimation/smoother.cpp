@@ -97,6 +97,16 @@ struct SolveOutcome {
 /// linear solve later, in the step that no longer lowers the cost; ending after the step saves
 /// that linear solve in every solve. The test is in cost units, a distance in sigmas whatever the
 /// drive's length (the cost grows with it).
+///
+/// A step the quadratic model predicted (Ceres' relative_decrease rho, actual over predicted
+/// decrease, within kLinearStepRho of 1) may be larger (session 8): what the next step finds is
+/// then the linearisation's error, not a distance the model knew of. On realistic and paper-sim
+/// seed 1 the next decrease was 3.5e-4 of such a step's at most (15.8 then 0.0055 at rho 1.012;
+/// 55 then 0.0055 at 1.0035; 2.7 then 4.6e-5; 288 then 0.0025), so after a linear step of
+/// decrease < linear_cost_decrease (20: a next decrease <= 0.007, <= 0.12 sigma along its
+/// direction) the solve ends too: one linear solve and one Jacobian fewer in the Gauss-Markov
+/// round that re-converges after an EM update (realistic seed 1: the calibration moved by
+/// <= 2e-4 sigma, the DGPS model by <= 0.004 of its sigma; docs/results.md "Speed, session 8").
 struct SolveStop {
   /// Converged once a Gauss-Newton step lowered the cost by less than this (cost units).
   double cost_decrease = 1.0;
@@ -106,7 +116,13 @@ struct SolveStop {
   /// true ends the solve as abandoned (its optimum is not wanted: SolveWhiteModel's probe).
   std::function<bool()> abandon;
   double probe_decrease = 0.0;
+  /// Converged too once a Gauss-Newton step within kLinearStepRho of the model lowered the cost
+  /// by less than this (cost units).
+  double linear_cost_decrease = 20.0;
 };
+/// How close to 1 a step's relative_decrease (actual / the quadratic model's decrease) is for
+/// SolveStop::linear_cost_decrease: the steps above had 1.0000 to 1.032.
+constexpr double kLinearStepRho = 0.05;
 /// A step is a Gauss-Newton step while Levenberg-Marquardt's damping is negligible: the trust
 /// region still at least this (the solves start at 1e12; only rejected steps reduce it).
 constexpr double kGaussNewtonRadius = 1e11;
@@ -126,7 +142,8 @@ class ConvergenceCheck final : public ceres::IterationCallback {
     ++steps_;
     const bool gauss_newton = s.trust_region_radius >= kGaussNewtonRadius;
     const double decrease = std::abs(s.cost_change);
-    converged_ = gauss_newton && decrease < stop_.cost_decrease;
+    const bool linear = std::abs(s.relative_decrease - 1.0) <= kLinearStepRho;
+    converged_ = gauss_newton && (decrease < stop_.cost_decrease || (linear && decrease < stop_.linear_cost_decrease));
     if (!converged_ && !probed_ && stop_.abandon && gauss_newton && decrease < stop_.probe_decrease) {
       probed_ = true;  // once: the residuals change little after
       abandoned_ = stop_.abandon();
@@ -160,13 +177,20 @@ SolveOutcome Solve(ceres::Problem* problem, const SmootherOptions& o, ceres::Ite
   so.minimizer_progress_to_stdout = false;
   so.logging_type = ceres::SILENT;
   // The problem is nearly linear once the attitude is right: start close to Gauss-Newton.
-  // Levenberg-Marquardt damps each Jacobi-scaled direction by 1 / radius of its diagonal: at
+  // Levenberg-Marquardt damps each direction by 1 / radius of its diagonal of J^T J: at
   // 1e8 that held back the slow modes of the bias wander and of the correlated DGPS error
   // (curvature ~1e-8 of their diagonal), and a Gauss-Markov round took 5 iterations where 2
   // reach the optimum, stopping 21 cost units short of it (realistic seed 1, session 7).
   so.initial_trust_region_radius = 1e12;
   so.function_tolerance = function_tolerance;
   so.gradient_tolerance = 1e-14;
+  // No Jacobi scaling of the columns: Cholesky's rounding errors are invariant under a diagonal
+  // scaling (Higham 2002, sec. 10.1), and Levenberg-Marquardt's damping is diag(J^T J) / radius
+  // either way, so the steps are the same but for rounding (realistic seed 1: the calibration and
+  // its sigma within 2e-7 sigma, the same 6 iterations), while the scaling cost a pass over the
+  // Jacobian after every evaluation on the solve's thread (BlockSparseMatrix::ScaleColumns, 1.2 %
+  // of the run's CPU in perf).
+  so.jacobi_scaling = false;
   so.parameter_tolerance = 1e-12;
   if (outlier_check != nullptr) {
     so.callbacks.push_back(outlier_check);
@@ -216,7 +240,7 @@ DriveSolve::DriveSolve(const Dataset& dataset, const SmootherOptions& o, Progres
       options(o),
       layout(MakeLayout(dataset.imu, o.node_interval_s)),
       times(MakeSensorTimes(dataset)),
-      c{dataset, options, layout, Eigen::Vector3d::Zero(), {}, {}, {}, 1.0},
+      c{dataset, options, layout, Eigen::Vector3d::Zero(), {}, {}, 1.0},
       t_start(Clock::now()),
       report([progress = std::move(progress)](double f) {
         if (progress) progress(f);
@@ -424,7 +448,12 @@ Parameters InitialParameters(GuessSource source, const SensorTimes& times, Conte
     init.accel_bias_mps2 = guess->accel_bias_b_mps2;
     init.calibration = guess->calibration;
   }
-  s->intervals = PreintegrateAll(d, layout, times, init.gyro_bias_radps, init.accel_bias_mps2, o);
+  // Beside the filter (source.pending) on this thread alone: the filter is the longer of the
+  // two, and a second preintegration thread would take its core (the numbers are the same on
+  // any number of threads: each interval is integrated on its own).
+  SmootherOptions preintegration = o;
+  if (source.pending != nullptr) preintegration.num_threads = 1;
+  s->intervals = PreintegrateAll(d, layout, times, init.gyro_bias_radps, init.accel_bias_mps2, preintegration);
   run->summary.time_preintegration_s += SecondsSince(t0);
   t0 = Clock::now();
   if (guess != nullptr) {
@@ -799,6 +828,26 @@ bool StartUnknownBiasWander(const Context& c, bool test, PassState* s, Parameter
   return x->gyro_wander_estimated || x->accel_wander_estimated;
 }
 
+/// The least DGPS sigma of the Gauss-Markov model, as a fraction of the median total sigma per
+/// axis (for its correlated and its white part alike). Below it a part carries < 1e-6 of the
+/// variance: negligible for any calibration, while a sigma at 0 divides the prior and the fix
+/// factors by zero. An axis declared without a correlated part keeps this much of one; EM, which
+/// on a drive without that part converges to the boundary (on perfect sensors both parts go
+/// to 0: session 7 saw NaN sigmas and a failed CHOLMOD solve), stops there.
+constexpr double kMinGnssSigmaFraction = 1e-3;
+
+/// The estimated DGPS model's values at least kMinGnssSigmaFraction of the total; a value that
+/// is not finite (nothing should make one) at that floor too, so the next solve stays defined.
+void FloorGnssModel(GnssNoiseModel* m) {
+  const Eigen::Vector3d floor = kMinGnssSigmaFraction * m->median_total_sigma_enu_m;
+  for (int a = 0; a < 3; ++a) {
+    if (!(m->markov_sigma_enu_m(a) >= floor(a))) m->markov_sigma_enu_m(a) = floor(a);
+    if (m->white_sigma_at_median_enu_m && !((*m->white_sigma_at_median_enu_m)(a) >= floor(a))) {
+      (*m->white_sigma_at_median_enu_m)(a) = floor(a);
+    }
+  }
+}
+
 /// The DGPS model's values where it goes Gauss-Markov: dataset.yaml's, or where unknown the
 /// first guess (half the total variance, gnss_markov_initial_tau_s); the error states at 0.
 void StartGnssMarkov(bool declared, Context* c, Parameters* x) {
@@ -811,10 +860,8 @@ void StartGnssMarkov(bool declared, Context* c, Parameters* x) {
   x->sg_held = x->sa_held = false;
   m.median_total_sigma_enu_m = MedianTotalSigma(c->d);
   if (declared) {
-    // An axis declared without a correlated part keeps a negligible one (the prior needs a
-    // sigma > 0): 1e-3 of its total.
-    constexpr double kMinMarkovFraction = 1e-3;
-    m.markov_sigma_enu_m = gc.markov_sigma_enu_m->cwiseMax(kMinMarkovFraction * m.median_total_sigma_enu_m);
+    m.markov_sigma_enu_m = *gc.markov_sigma_enu_m;
+    FloorGnssModel(&m);
     m.markov_tau_s = *gc.markov_tau_s;
   } else {
     m.markov_sigma_enu_m = std::sqrt(o.gnss_markov_initial_variance_share) * m.median_total_sigma_enu_m;
@@ -907,6 +954,7 @@ bool EstimationRounds(const SensorTimes& times, bool from_white, bool test_wande
       next.markov_sigma_enu_m = fit->markov_sigma;
       next.markov_tau_s = fit->tau_s;
       next.white_sigma_at_median_enu_m = fit->white_sigma;
+      FloorGnssModel(&next);
     }
     const bool wander[2] = {e.gyro, e.accel};
     const bool wander_updated = wander_solved && update.ok;
@@ -929,6 +977,7 @@ bool EstimationRounds(const SensorTimes& times, bool from_white, bool test_wande
         next.markov_tau_s = std::clamp(std::exp(z(0)), o.gnss_markov_min_tau_s, o.gnss_markov_max_tau_s);
         next.markov_sigma_enu_m = z.segment<3>(1).array().exp();
         next.white_sigma_at_median_enu_m = Eigen::Vector3d(z.segment<3>(4).array().exp());
+        FloorGnssModel(&next);
         gnss_iterates = {GnssLogValues(next)};
       }
     }

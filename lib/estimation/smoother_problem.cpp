@@ -378,33 +378,30 @@ void SetGnssWhitening(Context* c) {
   const Dataset& d = c->d;
   GnssNoiseModel& m = c->gnss_model;
   const std::vector<double>& t = c->layout.time_s;
-  c->gnss_whitening.resize(d.gnss.size());
-  if (m.markov) m.white_sigma_enu_m.resize(d.gnss.size());
+  if (!m.markov) return;  // each fix is whitened with its own total sigma (AddGnssNodeFactor)
+  m.white_sigma_enu_m.resize(d.gnss.size());
   for (size_t i = 0; i < d.gnss.size(); ++i) {
     const GnssSample& g = d.gnss[i];
-    Eigen::Vector3d sigma = g.sigma_enu_m;
-    if (m.markov) {
-      // The white part: the total less the correlated part (floored: a receiver's total below
-      // the model's correlated sigma leaves kMinWhiteFraction of it), plus what the bridge
-      // between the two nodes around the fix leaves of the correlated part.
-      constexpr double kMinWhiteFraction = 0.1;
-      const size_t k = std::min<size_t>(
-          t.size() - 1, std::upper_bound(t.begin(), t.end(), g.time_s + kSameTime_s) - t.begin() - 1);
-      const double T = k + 1 < t.size() ? t[k + 1] - t[k] : 0.0;
-      const GaussMarkovBridge bridge = GaussMarkovBridge::At(g.time_s - t[k], T, m.markov_tau_s);
-      for (int a = 0; a < 3; ++a) {
-        const double total2 = g.sigma_enu_m(a) * g.sigma_enu_m(a);
-        const double markov2 = m.markov_sigma_enu_m(a) * m.markov_sigma_enu_m(a);
-        double white2 = std::max(total2 - markov2, kMinWhiteFraction * kMinWhiteFraction * total2);
-        if (m.white_sigma_at_median_enu_m) {
-          const double ratio = (*m.white_sigma_at_median_enu_m)(a) / m.median_total_sigma_enu_m(a);
-          white2 = ratio * ratio * total2;
-        }
-        sigma(a) = std::sqrt(white2 + bridge.variance_fraction * markov2);
+    Eigen::Vector3d sigma;
+    // The white part: the total less the correlated part (floored: a receiver's total below
+    // the model's correlated sigma leaves kMinWhiteFraction of it), plus what the bridge
+    // between the two nodes around the fix leaves of the correlated part.
+    constexpr double kMinWhiteFraction = 0.1;
+    const size_t k = std::min<size_t>(
+        t.size() - 1, std::upper_bound(t.begin(), t.end(), g.time_s + kSameTime_s) - t.begin() - 1);
+    const double T = k + 1 < t.size() ? t[k + 1] - t[k] : 0.0;
+    const GaussMarkovBridge bridge = GaussMarkovBridge::At(g.time_s - t[k], T, m.markov_tau_s);
+    for (int a = 0; a < 3; ++a) {
+      const double total2 = g.sigma_enu_m(a) * g.sigma_enu_m(a);
+      const double markov2 = m.markov_sigma_enu_m(a) * m.markov_sigma_enu_m(a);
+      double white2 = std::max(total2 - markov2, kMinWhiteFraction * kMinWhiteFraction * total2);
+      if (m.white_sigma_at_median_enu_m) {
+        const double ratio = (*m.white_sigma_at_median_enu_m)(a) / m.median_total_sigma_enu_m(a);
+        white2 = ratio * ratio * total2;
       }
-      m.white_sigma_enu_m[i] = sigma;
+      sigma(a) = std::sqrt(white2 + bridge.variance_fraction * markov2);
     }
-    c->gnss_whitening[i] = GnssResidual::Whitening(g.lat_rad, g.lon_rad, sigma);
+    m.white_sigma_enu_m[i] = sigma;
   }
 }
 
@@ -557,7 +554,12 @@ void AddGnssNodeFactor(const Context& c, const IntervalData& iv, size_t k,
     const size_t fix = iv.gnss.Fix(j);
     if (rejected[fix]) continue;
     GnssFixTerms& t = terms.emplace_back();
-    t.Set(at[j].tau_s, c.origin, c.fixes_e[fix], c.gnss_whitening[fix], G_k, dG, T);
+    // The whitening diag(1 / sigma) C_n_e is recomputed here, not kept per fix for the drive
+    // (72 bytes a fix, 26 MB at 10 h): four sines and cosines beside Set's own ExpSO3.
+    const GnssSample& g = c.d.gnss[fix];
+    const Eigen::Vector3d& white_sigma_enu_m = markov ? c.gnss_model.white_sigma_enu_m[fix] : g.sigma_enu_m;
+    t.Set(at[j].tau_s, c.origin, c.fixes_e[fix], GnssResidual::Whitening(g.lat_rad, g.lon_rad, white_sigma_enu_m),
+          G_k, dG, T);
     if (markov) {
       const GaussMarkovBridge bridge =
           GaussMarkovBridge::At(at[j].tau_s, k + 1 < n ? T : 0.0, c.gnss_model.markov_tau_s);
@@ -567,7 +569,7 @@ void AddGnssNodeFactor(const Context& c, const IntervalData& iv, size_t k,
     }
     index.push_back(static_cast<uint32_t>(j));
     node.fixes.push_back(fix);
-    node.sigma_enu.push_back(markov ? c.gnss_model.white_sigma_enu_m[fix] : c.d.gnss[fix].sigma_enu_m);
+    node.sigma_enu.push_back(white_sigma_enu_m);
   }
   if (terms.empty()) return;
   const int error_blocks = static_cast<int>(node.blocks.size()) - 5;

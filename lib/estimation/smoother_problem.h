@@ -192,7 +192,6 @@ struct Context {
   const NodeLayout& layout;
   Eigen::Vector3d origin;
   std::vector<Eigen::Vector3d> fixes_e;  // DGPS antenna positions, ECEF
-  std::vector<Eigen::Matrix3d> gnss_whitening;  // GnssResidual::Whitening of each fix (white sigma)
   GnssNoiseModel gnss_model;
   double sigma_f_hz = 1.0;
   /// Stops found in the data (DetectedStops); the static factors go there as in the
@@ -204,7 +203,9 @@ struct Context {
 /// (PassState), fast removal off (only DropRejectedFixes removes, a few blocks per pass).
 std::shared_ptr<ceres::Problem> NewSmootherProblem();
 
-/// The whitening of every fix under `model` (its white sigma), into c->gnss_whitening.
+/// The white sigma of every fix under c->gnss_model, into its white_sigma_enu_m where the model
+/// is Gauss-Markov (a white model whitens each fix with its own total sigma). The whitening
+/// itself, diag(1 / sigma) C_n_e, is made per fix by each build (BuildProblem), not kept.
 void SetGnssWhitening(Context* c);
 
 /// Builds the whole problem at the current values of *x (gravitation at the node positions),

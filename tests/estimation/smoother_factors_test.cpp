@@ -541,10 +541,14 @@ TEST(GnssFactor, JacobiansMatchNumericDifferencesAtAndBetweenNodes) {
     Eigen::Vector3d v = RandomVector(20.0), p = fix - kOrigin + RandomVector(3.0);
     Eigen::Vector3d bg = RandomVector(1e-6), ba = RandomVector(1e-3);
     std::vector<double*> params = {q.coeffs().data(), v.data(), p.data(), bg.data(), ba.data()};
-    // The residual is affine in the biases (GnssResidual: x_b = x_b0 + B_g b_g + B_a b_a), so a
-    // 1000x wider step there has no truncation error and lifts the difference above the rounding
-    // of the ~2000-sigma terms that cancel in the residual (2e-16 * 2000 / 2e-7 = 2e-6 at h = 1e-7).
-    ExpectJacobiansCorrect(*cost, {&so3, nullptr, nullptr, nullptr, nullptr}, params, {1.0, 1.0, 1.0, 1e3, 1e3});
+    // The ~2000-sigma terms that cancel in the residual (fix and position ~1000 m apart from the
+    // origin, sigma 0.5 m) round to ~2e-16 * 2000 = 4e-13 per evaluation: 2e-6 of a Jacobian entry
+    // at h = 1e-7, as large as the tolerance (it failed on half of the random draws,
+    // --gtest_repeat=300). So wider steps: the residual is affine in the biases (GnssResidual:
+    // x_b = x_b0 + B_g b_g + B_a b_a), no truncation error at 1000x; in the attitude it is
+    // R (lever arm + preintegrated displacement), whose second derivative (~|lever| / sigma ~ 3)
+    // makes the truncation at h = 1e-5 ~ 3e-10, against rounding 4e-13 / 1e-5 = 4e-8.
+    ExpectJacobiansCorrect(*cost, {&so3, nullptr, nullptr, nullptr, nullptr}, params, {1e2, 1.0, 1.0, 1e3, 1e3});
     // The analytic factor evaluates the same residual as the templated model.
     Eigen::Vector3d r_analytic, r_reference;
     cost->Evaluate(params.data(), r_analytic.data(), nullptr);

@@ -619,6 +619,44 @@ TEST(SmootherGnssModel, DeclaredValuesAreUsedAndPerfectDataGiveTheTruth) {
   EXPECT_GT(Sigma(run, "heading_misalignment_deg"), Sigma(white, "heading_misalignment_deg"));
 }
 
+// Estimated on noise-free data, the DGPS model has no error to find: EM drives both its parts
+// towards 0 (the boundary), where they stop at 1e-3 of the total sigma (smoother.cpp
+// kMinGnssSigmaFraction) instead of dividing the factors by zero (session 7: NaN sigmas, a
+// singular covariance and every parameter "poorly observable"). The calibration is the truth,
+// with a finite sigma.
+TEST(SmootherGnssModel, EstimatedOnPerfectDataStopsAtItsFloorAndGivesTheTruth) {
+  const Dataset d = sim::Simulate(PerfectWithCalibration(ShortPaperSim(120.0, 300.0), 1.0 * kDegToRad,
+                                                         0.5 * kDegToRad, 1.0 * kDegToRad),
+                                  1);
+  SmootherInitialGuess guess;
+  guess.trajectory = TruthTrajectory(d);
+  guess.calibration.heading_misalignment_rad = 1.0 * kDegToRad;
+  guess.calibration.pitch_misalignment_rad = 0.5 * kDegToRad;
+  guess.calibration.tilt_error_beam1_rad = guess.calibration.tilt_error_beam2_rad = 1.0 * kDegToRad;
+  SmootherOptions markov;
+  markov.gnss_model = SmootherGnssModel::kGaussMarkov;
+  const SmootherRun run = RunSmoother(d, markov, guess);
+  ASSERT_TRUE(run.summary.gnss_markov);
+  const Eigen::Vector3d total = d.gnss.front().sigma_enu_m;  // every fix's: perfect data
+  const char* axes[3] = {"e", "n", "u"};
+  for (int a = 0; a < 3; ++a) {
+    for (const std::string part : {"markov", "white"}) {
+      const std::string name = "gnss_" + part + "_sigma_" + axes[a] + "_m";
+      const double value = NoiseValue(run, name);
+      EXPECT_TRUE(std::isfinite(value)) << name;
+      EXPECT_GE(value, 1e-3 * total(a) * (1.0 - 1e-12)) << name;
+      // Nothing to find: at (or next to) the floor, far below the total.
+      EXPECT_LT(value, 0.01 * total(a)) << name;
+    }
+  }
+  for (const char* name : {"heading_misalignment_deg", "tilt_error_deg", "pitch_misalignment_deg"}) {
+    EXPECT_TRUE(std::isfinite(Sigma(run, name))) << name;
+  }
+  EXPECT_NEAR(Value(run, "heading_misalignment_deg"), 1.0, 1e-4);
+  EXPECT_NEAR(Value(run, "tilt_error_deg"), 1.0, 1e-6);
+  EXPECT_NEAR(Value(run, "pitch_misalignment_deg"), 0.5, 1e-4);
+}
+
 // Declared bias instability: the biases wander about the turn-on bias (bias_factor.h); the
 // reported bias is the turn-on one, with a sigma, and the chain covariance still applies.
 TEST(SmootherBiasModel, DeclaredInstabilityGivesAWanderAboutTheTurnOnBias) {

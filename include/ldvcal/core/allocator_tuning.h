@@ -14,6 +14,8 @@
 //    MADV_HUGEPAGE on what malloc takes from the kernel), one fault per 2 MiB instead of 512.
 // The tunable is read only when a process starts, so the program re-executes itself once with it
 // set (UseTransparentHugePages). LDVCAL_HUGEPAGES=0 in the environment leaves it off.
+// A third setting is for the peak memory of long drives: one malloc arena for all threads
+// (kMallocArenas), so that what a worker thread frees is reused by the others.
 
 #if defined(__linux__) && defined(__GLIBC__)
 #include <malloc.h>
@@ -34,11 +36,23 @@ inline constexpr int kMmapThreshold_bytes = 32 * 1024 * 1024;
 /// frees and re-allocates its buffers, and returning them would bring the page faults back.
 inline constexpr int kTrimThreshold_bytes = 1024 * 1024 * 1024;
 
-/// Applies the two settings above where the C library is glibc; elsewhere does nothing.
+/// All threads allocate from the one (main) arena. glibc gives each new thread an arena of its
+/// own (up to 8 per core); what a worker thread frees there stays resident (its heap is trimmed
+/// only above kTrimThreshold_bytes) and no other thread can reuse it: at the 10-h drive's peak two
+/// worker arenas held 112 and 67 MB with < 10 kB in use (docs/results.md "Memory on long drives
+/// (session 7)"). With the chain covariance's records allocated on the calling thread, one arena
+/// took 67 MiB off that peak (~40 of it the arena's) and 30-55 MiB off the 80-min drives', at no
+/// measurable CPU cost, also with two Monte Carlo runs side by side ("... (session 8)"). Small
+/// blocks go through each thread's tcache without the arena's lock anyway. Set before the first
+/// thread starts (arenas are made when a thread first allocates).
+inline constexpr int kMallocArenas = 1;
+
+/// Applies the three settings above where the C library is glibc; elsewhere does nothing.
 inline void TuneAllocatorForLargeBatches() {
 #if defined(__linux__) && defined(__GLIBC__)
   mallopt(M_MMAP_THRESHOLD, kMmapThreshold_bytes);
   mallopt(M_TRIM_THRESHOLD, kTrimThreshold_bytes);
+  mallopt(M_ARENA_MAX, kMallocArenas);
 #endif
 }
 
