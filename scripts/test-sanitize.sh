@@ -16,15 +16,16 @@ export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
 # Two kinds of test run no code path under the sanitizers that a cheaper test does not, only
 # more of it, and by default run in the Release suite only (scripts/test.sh runs it before this):
 #  - repetitions: a method's sigma against its spread over many simulated drives (the seed
-#    sweeps), the later seeds of a seeded test, a Monte Carlo campaign run again in shards;
+#    sweeps), the later seeds of a seeded test, a Monte Carlo campaign run again in shards and
+#    through the examples/ recipes (the same CLI runs as the smoke tests);
 #  - long drives: hour-long mechanization and preintegration checks, whose length is their point
 #    in accuracy, not in code (EndToEnd.MechanizationReproducesAShortJoltingDrive... and the
 #    short ImuPreintegration tests run the same code).
-# Under the sanitizers they took 610 + 330 s of CPU of the suite's 3280 s (sessions 6-7); the CI
+# Under the sanitizers they took ~1000 s of the suite's ~3300 s of CPU (sessions 6-8); the CI
 # budget is 45 min (docs/results.md "Sanitizers (ASan + UBSan) and fuzzing, in CI").
-# LDVCAL_SANITIZE_ALL=1 runs them here too (they pass); LDVCAL_SANITIZE_SEED_SWEEPS=1, the older
-# name, does the same.
-repetitions='SpreadOverSeeds|OverAMonteCarlo|SpreadOnAShortDrive|^Seeds/SmootherNoisy\..*/[23]$|ShardsMergeToTheWholeCampaign'
+# LDVCAL_SANITIZE_ALL=1 runs them here too (they passed there in sessions 5-7);
+# LDVCAL_SANITIZE_SEED_SWEEPS=1, the older name, does the same.
+repetitions='SpreadOverSeeds|OverAMonteCarlo|SpreadOnAShortDrive|^Seeds/SmootherNoisy\..*/[23]$|ShardsMergeToTheWholeCampaign|^evaluation\.Examples\.ParallelRecipes$'
 long_drives='OverAnHour$|ForAnHour$|^EndToEnd\.MechanizationReproducesPerfectPaper(Drive|Sim)$'
 exclude=()
 if [ "${LDVCAL_SANITIZE_ALL:-${LDVCAL_SANITIZE_SEED_SWEEPS:-0}}" != 1 ]; then exclude=(-E "$repetitions|$long_drives"); fi

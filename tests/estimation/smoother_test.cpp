@@ -24,6 +24,7 @@ namespace {
 
 using smoother::testing::PerfectWithCalibration;
 using smoother::testing::ShortPaperSim;
+using smoother::testing::TruthGuess;
 using smoother::testing::TruthTrajectory;
 
 const SensorResidualStatistics& Stats(const SmootherRun& run, const std::string& sensor) {
@@ -83,11 +84,7 @@ TEST(SmootherOptions, DefaultsAreValidAndBadValuesAreRejected) {
 // preintegration) stays far below the noise the factors are weighted with.
 TEST(Smoother, TruthIsAZeroResidualPointWithPerfectSensors) {
   const Dataset d = PerfectDrive(1.0, 0.5, 1.0);
-  SmootherInitialGuess truth;
-  truth.trajectory = TruthTrajectory(d);
-  truth.calibration.heading_misalignment_rad = 1.0 * kDegToRad;
-  truth.calibration.pitch_misalignment_rad = 0.5 * kDegToRad;
-  truth.calibration.tilt_error_beam1_rad = truth.calibration.tilt_error_beam2_rad = 1.0 * kDegToRad;
+  const SmootherInitialGuess truth = TruthGuess(d, 1.0 * kDegToRad, 0.5 * kDegToRad, 1.0 * kDegToRad);
   SmootherOptions o;
   o.max_iterations = 0;
   const SmootherRun run = RunSmoother(d, o, truth);
@@ -526,6 +523,7 @@ namespace {
 
 using smoother::testing::PerfectWithCalibration;
 using smoother::testing::ShortPaperSim;
+using smoother::testing::TruthGuess;
 using smoother::testing::TruthTrajectory;
 
 // A short paper-sim drive (~25 min) whose DGPS error is white 0.3/0.3/0.5 m plus a Gauss-Markov
@@ -597,11 +595,7 @@ TEST(SmootherGnssModel, DeclaredValuesAreUsedAndPerfectDataGiveTheTruth) {
                             1);
   d.config.gnss.markov_sigma_enu_m = Eigen::Vector3d(0.2, 0.2, 0.3);
   d.config.gnss.markov_tau_s = 45.0;
-  SmootherInitialGuess guess;
-  guess.trajectory = TruthTrajectory(d);
-  guess.calibration.heading_misalignment_rad = 1.0 * kDegToRad;
-  guess.calibration.pitch_misalignment_rad = 0.5 * kDegToRad;
-  guess.calibration.tilt_error_beam1_rad = guess.calibration.tilt_error_beam2_rad = 1.0 * kDegToRad;
+  const SmootherInitialGuess guess = TruthGuess(d, 1.0 * kDegToRad, 0.5 * kDegToRad, 1.0 * kDegToRad);
   const SmootherRun run = RunSmoother(d, SmootherOptions{}, guess);
   ASSERT_TRUE(run.summary.gnss_markov);
   EXPECT_EQ(run.summary.gnss_model_rounds, 1);
@@ -628,11 +622,7 @@ TEST(SmootherGnssModel, EstimatedOnPerfectDataStopsAtItsFloorAndGivesTheTruth) {
   const Dataset d = sim::Simulate(PerfectWithCalibration(ShortPaperSim(120.0, 300.0), 1.0 * kDegToRad,
                                                          0.5 * kDegToRad, 1.0 * kDegToRad),
                                   1);
-  SmootherInitialGuess guess;
-  guess.trajectory = TruthTrajectory(d);
-  guess.calibration.heading_misalignment_rad = 1.0 * kDegToRad;
-  guess.calibration.pitch_misalignment_rad = 0.5 * kDegToRad;
-  guess.calibration.tilt_error_beam1_rad = guess.calibration.tilt_error_beam2_rad = 1.0 * kDegToRad;
+  const SmootherInitialGuess guess = TruthGuess(d, 1.0 * kDegToRad, 0.5 * kDegToRad, 1.0 * kDegToRad);
   SmootherOptions markov;
   markov.gnss_model = SmootherGnssModel::kGaussMarkov;
   const SmootherRun run = RunSmoother(d, markov, guess);

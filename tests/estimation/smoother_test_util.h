@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "ldvcal/core/units.h"
+#include "ldvcal/estimation/smoother.h"
 #include "ldvcal/ins/nav_state.h"
 #include "ldvcal/io/dataset.h"
 #include "ldvcal/math/rotation.h"
@@ -52,6 +53,17 @@ inline std::vector<NavState> TruthTrajectory(const Dataset& d) {
   out.reserve(d.truth.size());
   for (size_t i = 0; i < d.truth.size(); ++i) out.push_back(TruthNav(d, i));
   return out;
+}
+
+/// The smoother's start at the truth: the true trajectory and a calibration of the given
+/// misalignment and common beam tilt error (PerfectWithCalibration's).
+inline SmootherInitialGuess TruthGuess(const Dataset& d, double heading_rad, double pitch_rad, double tilt_rad) {
+  SmootherInitialGuess guess;
+  guess.trajectory = TruthTrajectory(d);
+  guess.calibration.heading_misalignment_rad = heading_rad;
+  guess.calibration.pitch_misalignment_rad = pitch_rad;
+  guess.calibration.tilt_error_beam1_rad = guess.calibration.tilt_error_beam2_rad = tilt_rad;
+  return guess;
 }
 
 }  // namespace ldvcal::smoother::testing
