@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <functional>
 #include <limits>
 #include <thread>
 #include <unordered_map>
@@ -238,6 +239,86 @@ bool BackwardPass(const ChainPosteriorRequest& request, const std::unordered_map
   return true;
 }
 
+/// The information J^T J of each node record [x_k | x_k+1 | s] (tangent sizes d[k], d[k+1], ds)
+/// from the residual blocks assigned to node k, on num_threads threads, each its share of the
+/// nodes. The records (and the kept J^T J of ComputeChainMarginalCovariance) are allocated on the
+/// calling thread, which frees them during the elimination: memory a worker thread allocates
+/// comes from that thread's malloc arena, and once freed it stays resident there, out of reach of
+/// the calling thread's later allocations (glibc trims a thread's heap only above
+/// M_TRIM_THRESHOLD; docs/results.md "Memory on long drives (session 7)": 56 MiB of the 10-h
+/// drive's peak RSS). Returns each thread's error ("" where none).
+std::vector<std::string> NodeInformation(const ceres::Problem& problem,
+                                         const std::unordered_map<const double*, BlockInfo>& info,
+                                         const std::vector<int>& d, int ds,
+                                         const std::vector<std::vector<Assigned>>& by_node,
+                                         const std::function<KeptInformation*(ceres::ResidualBlockId)>& kept_for,
+                                         int num_threads, std::vector<NodeRecord>* record) {
+  const int n = static_cast<int>(by_node.size());
+  record->assign(static_cast<size_t>(n), NodeRecord{});
+  for (int k = 0; k < n; ++k) {
+    const int dr = d[static_cast<size_t>(k)] + d[static_cast<size_t>(k) + 1] + ds;
+    (*record)[static_cast<size_t>(k)].H.resize(dr, dr);
+  }
+  std::vector<std::string> errors(static_cast<size_t>(std::max(1, num_threads)));
+  auto work = [&](int begin, int end, std::string* why) {
+    for (int k = begin; k < end && why->empty(); ++k) {
+      const int dk = d[static_cast<size_t>(k)], dk1 = d[static_cast<size_t>(k) + 1];
+      Eigen::MatrixXd& H = (*record)[static_cast<size_t>(k)].H;
+      H.setZero();
+      for (const Assigned& a : by_node[static_cast<size_t>(k)]) {
+        if (!Accumulate(problem, a, info, dk, dk1, k, &H, why, kept_for(a.id))) return;
+      }
+    }
+  };
+  const int threads = std::max(1, std::min(num_threads, n));
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t)
+    pool.emplace_back(work, n * t / threads, n * (t + 1) / threads, &errors[static_cast<size_t>(t)]);
+  work(0, n / threads, &errors[0]);
+  for (auto& th : pool) th.join();
+  return errors;
+}
+
+/// The Jacobi scaling of the whole problem, 1 / sqrt(diag(J^T J)), per node (its coordinates'
+/// diagonal gathered from the records of nodes k - 1 and k) and for the static block. Returns
+/// false, with *message, where a coordinate has no information.
+bool JacobiScales(const std::vector<NodeRecord>& record, const std::vector<int>& d, int ds,
+                  const Eigen::MatrixXd& H_static, std::vector<Eigen::VectorXd>* s_node, Eigen::VectorXd* s_static,
+                  std::string* message) {
+  const int n = static_cast<int>(record.size());
+  std::vector<Eigen::VectorXd> diag_node(static_cast<size_t>(n));
+  Eigen::VectorXd diag_static = H_static.diagonal();
+  for (int k = 0; k < n; ++k) {
+    const int dk = d[static_cast<size_t>(k)];
+    const Eigen::MatrixXd& H = record[static_cast<size_t>(k)].H;
+    diag_node[static_cast<size_t>(k)] = H.diagonal().head(dk);
+    if (k > 0) {
+      const int dp = d[static_cast<size_t>(k) - 1];
+      diag_node[static_cast<size_t>(k)] += record[static_cast<size_t>(k) - 1].H.diagonal().segment(dp, dk);
+    }
+    diag_static += H.diagonal().tail(ds);
+  }
+  auto scale_of = [&](const Eigen::VectorXd& diag, const std::string& where, Eigen::VectorXd* s) {
+    *s = Eigen::VectorXd(diag.size());
+    for (Eigen::Index i = 0; i < diag.size(); ++i) {
+      if (!(diag(i) > 0.0)) {
+        *message = "rank deficient: a coordinate of " + where + " has no information";
+        return false;
+      }
+      (*s)(i) = 1.0 / std::sqrt(diag(i));
+    }
+    return true;
+  };
+  if (!scale_of(diag_static, "the static parameters", s_static)) return false;
+  s_node->resize(static_cast<size_t>(n));
+  for (int k = 0; k < n; ++k) {
+    if (!scale_of(diag_node[static_cast<size_t>(k)], "node " + std::to_string(k), &(*s_node)[static_cast<size_t>(k)])) {
+      return false;
+    }
+  }
+  return true;
+}
+
 }  // namespace
 
 ChainCovarianceResult ComputeChainMarginalCovariance(const ceres::Problem& problem, const ChainLayout& layout,
@@ -361,33 +442,9 @@ ChainCovarianceResult ComputeChainMarginalCovariance(const ceres::Problem& probl
   };
 
   // ---- Information per node record [x_k | x_{k+1} | s], evaluated in parallel. ----
-  // The records (and the kept J^T J above) are allocated on the calling thread, which frees them
-  // during the elimination: memory a worker thread allocates comes from that thread's malloc
-  // arena, and once freed it stays resident there, out of reach of the calling thread's later
-  // allocations (glibc trims a thread's heap only above M_TRIM_THRESHOLD; docs/results.md
-  // "Memory on long drives (session 7)": 56 MiB of the 10-h drive's peak RSS).
-  std::vector<NodeRecord> record(static_cast<size_t>(n));
-  for (int k = 0; k < n; ++k) {
-    const int dr = d[static_cast<size_t>(k)] + d[static_cast<size_t>(k) + 1] + ds;
-    record[static_cast<size_t>(k)].H.resize(dr, dr);
-  }
-  std::vector<std::string> errors(static_cast<size_t>(std::max(1, options.num_threads)));
-  auto work = [&](int begin, int end, std::string* why) {
-    for (int k = begin; k < end && why->empty(); ++k) {
-      const int dk = d[static_cast<size_t>(k)], dk1 = d[static_cast<size_t>(k) + 1];
-      Eigen::MatrixXd& H = record[static_cast<size_t>(k)].H;
-      H.setZero();
-      for (const Assigned& a : by_node[static_cast<size_t>(k)]) {
-        if (!Accumulate(problem, a, info, dk, dk1, k, &H, why, kept_for(a.id))) return;
-      }
-    }
-  };
-  const int threads = std::max(1, std::min(options.num_threads, n));
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t)
-    pool.emplace_back(work, n * t / threads, n * (t + 1) / threads, &errors[static_cast<size_t>(t)]);
-  work(0, n / threads, &errors[0]);
-  for (auto& th : pool) th.join();
+  std::vector<NodeRecord> record;
+  std::vector<std::string> errors =
+      NodeInformation(problem, info, d, ds, by_node, kept_for, options.num_threads, &record);
   Eigen::MatrixXd H_static = Eigen::MatrixXd::Zero(ds, ds);
   std::string why;
   for (const Assigned& a : static_only) {
@@ -404,38 +461,9 @@ ChainCovarianceResult ComputeChainMarginalCovariance(const ceres::Problem& probl
   }
 
   // ---- Jacobi scaling: the diagonal of J^T J over the whole problem. ----
-  std::vector<Eigen::VectorXd> diag_node(static_cast<size_t>(n));
-  Eigen::VectorXd diag_static = H_static.diagonal();
-  for (int k = 0; k < n; ++k) {
-    const int dk = d[static_cast<size_t>(k)], dk1 = d[static_cast<size_t>(k) + 1];
-    const Eigen::MatrixXd& H = record[static_cast<size_t>(k)].H;
-    diag_node[static_cast<size_t>(k)] = H.diagonal().head(dk);
-    if (k > 0) {
-      const int dp = d[static_cast<size_t>(k) - 1];
-      diag_node[static_cast<size_t>(k)] += record[static_cast<size_t>(k) - 1].H.diagonal().segment(dp, dk);
-    }
-    diag_static += H.diagonal().tail(ds);
-    (void)dk1;
-  }
-  auto scale_of = [&](const Eigen::VectorXd& diag, const std::string& where, Eigen::VectorXd* s) {
-    *s = Eigen::VectorXd(diag.size());
-    for (Eigen::Index i = 0; i < diag.size(); ++i) {
-      if (!(diag(i) > 0.0)) {
-        out.message = "rank deficient: a coordinate of " + where + " has no information";
-        return false;
-      }
-      (*s)(i) = 1.0 / std::sqrt(diag(i));
-    }
-    return true;
-  };
   Eigen::VectorXd s_static;
-  if (!scale_of(diag_static, "the static parameters", &s_static)) return out;
-  std::vector<Eigen::VectorXd> s_node(static_cast<size_t>(n));
-  for (int k = 0; k < n; ++k) {
-    if (!scale_of(diag_node[static_cast<size_t>(k)], "node " + std::to_string(k), &s_node[static_cast<size_t>(k)])) {
-      return out;
-    }
-  }
+  std::vector<Eigen::VectorXd> s_node;
+  if (!JacobiScales(record, d, ds, H_static, &s_node, &s_static, &out.message)) return out;
 
   // ---- Elimination in time order (Schur complements onto node k+1 and the static block). ----
   out.min_pivot = std::numeric_limits<double>::infinity();
