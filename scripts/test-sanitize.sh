@@ -20,13 +20,20 @@ export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
 #    through the examples/ recipes (the same CLI runs as the smoke tests);
 #  - long drives: hour-long mechanization and preintegration checks, whose length is their point
 #    in accuracy, not in code (EndToEnd.MechanizationReproducesAShortJoltingDrive... and the
-#    short ImuPreintegration tests run the same code).
-# Under the sanitizers they took ~1000 s of the suite's ~3300 s of CPU (sessions 6-8); the CI
+#    short ImuPreintegration tests run the same code);
+#  - same path: the robustness suite's calibrations of a simulated fault against the clean drive,
+#    whose smoother paths a cheaper test runs on its own (outlier rejection:
+#    Smoother.RejectsDgpsOutliersAndKeepsTheEstimate; lost and missing LDV samples:
+#    Smoother.SkipsLostAndMissingLdvSamples; a DGPS outage: FaultyData.PerfectDataWithAnOutage...
+#    and Smoother.RebuildsTheGravityAfterAnOutage...) and whose fault injection the sim tests
+#    (Faults.*) run.
+# Under the sanitizers they took ~1120 s of the suite's ~3400 s of test time (sessions 6-9); the CI
 # budget is 45 min (docs/results.md "Sanitizers (ASan + UBSan) and fuzzing, in CI").
 # LDVCAL_SANITIZE_ALL=1 runs them here too (they passed there in sessions 5-7);
 # LDVCAL_SANITIZE_SEED_SWEEPS=1, the older name, does the same.
 repetitions='SpreadOverSeeds|OverAMonteCarlo|SpreadOnAShortDrive|^Seeds/SmootherNoisy\..*/[23]$|ShardsMergeToTheWholeCampaign|^evaluation\.Examples\.ParallelRecipes$'
 long_drives='OverAnHour$|ForAnHour$|^EndToEnd\.MechanizationReproducesPerfectPaper(Drive|Sim)$'
+same_path='^FaultyData\.(SmootherRejectsTwoPercentGnssOutliersAndStaysWithinOneSigma|LdvDropoutsAreSkippedNotReadAsZeroSpeed|SmootherBridgesAFiveMinuteGnssOutage)$'
 exclude=()
-if [ "${LDVCAL_SANITIZE_ALL:-${LDVCAL_SANITIZE_SEED_SWEEPS:-0}}" != 1 ]; then exclude=(-E "$repetitions|$long_drives"); fi
+if [ "${LDVCAL_SANITIZE_ALL:-${LDVCAL_SANITIZE_SEED_SWEEPS:-0}}" != 1 ]; then exclude=(-E "$repetitions|$long_drives|$same_path"); fi
 ctest --test-dir "$build_dir" --output-on-failure --parallel "$(nproc)" --timeout 1500 "${exclude[@]}"

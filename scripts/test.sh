@@ -3,8 +3,8 @@
 # the library and builds and runs examples/ against the installed package only; then runs the
 # suite again (but for its seed sweeps, which the Release run above covers) under
 # AddressSanitizer + UndefinedBehaviorSanitizer (scripts/test-sanitize.sh)
-# and every libFuzzer target for LDVCAL_FUZZ_SECONDS (default 30, two at a time, to keep CI
-# under 30 minutes on 2 cores) seconds (scripts/fuzz.sh).
+# and every libFuzzer target for LDVCAL_FUZZ_SECONDS (default 20, two at a time: the CI budget is
+# 45 minutes on 2 cores, docs/results.md "Sanitizers ... in CI") seconds (scripts/fuzz.sh).
 # A failing build, test, sanitizer report or fuzzer finding makes this script fail; nothing here
 # hides a failure. LDVCAL_SKIP_SANITIZE=1 / LDVCAL_SKIP_FUZZ=1 skip those stages for a quick
 # local run (CI runs them all).
@@ -25,6 +25,6 @@ if [ "${LDVCAL_SKIP_SANITIZE:-0}" != 1 ]; then
 fi
 if [ "${LDVCAL_SKIP_FUZZ:-0}" != 1 ]; then
   stage "fuzzing"
-  bash scripts/fuzz.sh "${LDVCAL_FUZZ_SECONDS:-30}"
+  bash scripts/fuzz.sh "${LDVCAL_FUZZ_SECONDS:-20}"
 fi
 stage "all passed"

@@ -5,9 +5,11 @@
 // (docs/report.md). A parameter the method finds poorly observable is always warned about on
 // stderr with its sigma, --quiet or not.
 
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <future>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -147,10 +149,8 @@ void WriteReport(const CalibrateOptions& options, const CalibrateConfig& config,
   if (!options.quiet) std::printf("wrote the report %s\n", outcome.report_path.c_str());
 }
 
-// One dataset as calibrate uses it: read, checked (inspect), the configuration's overrides
-// applied; its data and configuration warnings into *warnings, the configuration echo returned.
-Dataset PrepareDataset(const std::string& directory, const CalibrateOptions& options, const CalibrateConfig& config,
-                       std::vector<std::string>* warnings, std::string* echo) {
+// The dataset of a directory as calibrate reads it, its reader's warnings printed.
+Dataset ReadForCalibration(const std::string& directory, const CalibrateOptions& options) {
   // truth.csv, the simulated true trajectory, is used only by the report (the true speed in the
   // LDV speed figure); no estimator reads it, and it is the largest file of a simulated drive
   // (about half the reading time of paper-sim, issue #5). truth.yaml is read either way.
@@ -160,30 +160,52 @@ Dataset PrepareDataset(const std::string& directory, const CalibrateOptions& opt
   for (const std::string& w : dataset.warnings) {
     if (!options.quiet) std::fprintf(stderr, "ldvcal calibrate: warning: %s\n", w.c_str());
   }
-  // The plausibility checks first (issue #14, docs/inspect.md): an error stops the calibration
-  // with its one line before anything is written; warnings go to stderr (always, as the
-  // poor-observability ones, once the calibration has succeeded: a failure is one line) and into
-  // calibration.json's warnings and the report.
-  if (!options.no_inspect) {
-    InspectionOptions inspection_options;
-    inspection_options.files = FilesOf(directory);
-    const InspectionReport inspection = InspectDataset(dataset, inspection_options);
-    const std::vector<const CheckResult*> errors = inspection.WithStatus(CheckStatus::kError);
-    if (!errors.empty()) {
-      std::string more;
-      if (errors.size() > 1) more = " (and " + std::to_string(errors.size() - 1) + " more: ldvcal inspect " + directory + ")";
-      throw InputError(errors.front()->message + more);
-    }
-    for (const CheckResult* w : inspection.WithStatus(CheckStatus::kWarning)) warnings->push_back(w->message);
-  }
-  // The echo shows the dataset's own noise figures where the configuration overrides none.
-  // ... and where the DGPS sigma keys apply on this dataset's fixes (issue #14 item 5).
-  *echo = FormatConfigEcho(config, DescribeCalibrateConfig(config, dataset));
-  for (const std::string& w : NotAppliedConfigKeys(config, dataset)) warnings->push_back(w);
-  dataset.config = ApplySensorOverrides(config.overrides, dataset.config);
-  ApplyDataOverrides(config.overrides, &dataset);
   return dataset;
 }
+
+// The plausibility checks (issue #14, docs/inspect.md) of the dataset as read: an error stops the
+// calibration with its one line before anything is written; warnings go to stderr (always, as
+// the poor-observability ones, once the calibration has succeeded: a failure is one line) and
+// into calibration.json's warnings and the report.
+void CheckDataset(const Dataset& dataset, const std::string& directory, const CalibrateOptions& options,
+                  std::vector<std::string>* warnings) {
+  if (options.no_inspect) return;
+  InspectionOptions inspection_options;
+  inspection_options.files = FilesOf(directory);
+  const InspectionReport inspection = InspectDataset(dataset, inspection_options);
+  const std::vector<const CheckResult*> errors = inspection.WithStatus(CheckStatus::kError);
+  if (!errors.empty()) {
+    std::string more;
+    if (errors.size() > 1) more = " (and " + std::to_string(errors.size() - 1) + " more: ldvcal inspect " + directory + ")";
+    throw InputError(errors.front()->message + more);
+  }
+  for (const CheckResult* w : inspection.WithStatus(CheckStatus::kWarning)) warnings->push_back(w->message);
+}
+
+// The configuration's overrides applied to the dataset as read; the configuration echo returned,
+// the keys that do not apply on this dataset into *warnings.
+std::string ConfigureDataset(const CalibrateConfig& config, Dataset* dataset, std::vector<std::string>* warnings) {
+  // The echo shows the dataset's own noise figures where the configuration overrides none.
+  // ... and where the DGPS sigma keys apply on this dataset's fixes (issue #14 item 5).
+  std::string echo = FormatConfigEcho(config, DescribeCalibrateConfig(config, *dataset));
+  for (const std::string& w : NotAppliedConfigKeys(config, *dataset)) warnings->push_back(w);
+  dataset->config = ApplySensorOverrides(config.overrides, dataset->config);
+  ApplyDataOverrides(config.overrides, dataset);
+  return echo;
+}
+
+// One dataset as calibrate uses it: read, checked, the configuration's overrides applied; its
+// data and configuration warnings into *warnings, the configuration echo returned.
+Dataset PrepareDataset(const std::string& directory, const CalibrateOptions& options, const CalibrateConfig& config,
+                       std::vector<std::string>* warnings, std::string* echo) {
+  Dataset dataset = ReadForCalibration(directory, options);
+  CheckDataset(dataset, directory, options, warnings);
+  *echo = ConfigureDataset(config, &dataset, warnings);
+  return dataset;
+}
+
+// Thrown by the progress callback of a filter started beside the checks once they failed.
+struct FilterAbandoned {};
 
 std::string TrajectoryPath(const std::string& out, const std::string& suffix) {
   const std::filesystem::path out_path(out);
@@ -284,7 +306,37 @@ int RunCalibrate(const CalibrateOptions& options) {
   const std::string& directory = options.directories.front();
   std::vector<std::string> inspection_warnings;
   std::string echo;
-  Dataset dataset = PrepareDataset(directory, options, config, &inspection_warnings, &echo);
+  // The smoother's start from the filter (its critical path before the first solve,
+  // docs/results.md "Speed, session 9") runs beside the checks: on a copy of the dataset as read
+  // the checks see what they would see first, while the filter reads the configured dataset, as
+  // RunSmoother would. A failed check abandons the filter and stops with the same line.
+  const bool filter_beside_checks = options.method == "smoother" &&
+                                    config.smoother.initialization == SmootherInitialization::kKalmanFilter &&
+                                    config.smoother.num_threads > 1;
+  Dataset dataset = ReadForCalibration(directory, options);
+  std::atomic<bool> abandon_filter{false};
+  std::future<SmootherInitialGuess> filter_start;  // destroyed (joined) before the dataset it reads
+  if (filter_beside_checks) {
+    std::optional<Dataset> as_read;
+    if (!options.no_inspect) as_read = dataset;
+    std::vector<std::string> config_warnings;
+    echo = ConfigureDataset(config, &dataset, &config_warnings);
+    filter_start = std::async(std::launch::async, [&dataset, &abandon_filter] {
+      return KalmanFilterStart(dataset, [&abandon_filter](double) {
+        if (abandon_filter.load()) throw FilterAbandoned{};
+      });
+    });
+    try {
+      if (as_read) CheckDataset(*as_read, directory, options, &inspection_warnings);
+    } catch (...) {
+      abandon_filter = true;
+      throw;
+    }
+    inspection_warnings.insert(inspection_warnings.end(), config_warnings.begin(), config_warnings.end());
+  } else {
+    CheckDataset(dataset, directory, options, &inspection_warnings);
+    echo = ConfigureDataset(config, &dataset, &inspection_warnings);
+  }
   if (!options.quiet) std::fprintf(stderr, "%s", echo.c_str());
 
   CalibrationResult result;
@@ -306,7 +358,9 @@ int RunCalibrate(const CalibrateOptions& options) {
   } else {  // "smoother"
     const SmootherOptions& smoother_options = config.smoother;
     ProgressBar bar("calibrate smoother", options.quiet);
-    smoother_run = RunSmoother(dataset, smoother_options, bar.Callback());
+    smoother_run = filter_start.valid()
+                       ? RunSmoother(dataset, smoother_options, std::move(filter_start), bar.Callback())
+                       : RunSmoother(dataset, smoother_options, bar.Callback());
     bar.Finish();
     result = smoother_run.result;
   }

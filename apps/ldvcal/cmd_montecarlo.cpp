@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <system_error>
@@ -119,6 +120,7 @@ int RunMonteCarloCommand(const MonteCarloCliOptions& o) {
   options.threads = o.threads;
   evaluation::CampaignPart part;
   part.campaign.config = o.config;
+  std::optional<SensorOverrides> overrides_read;  // --config's, for the bound's dataset.yaml
   if (!o.config.empty()) {
     // What calibrate would run: its smoother and filter options (the smoother then starts from
     // the filter unless the file says smoother.initialization: dgps) and its sensor overrides.
@@ -131,10 +133,13 @@ int RunMonteCarloCommand(const MonteCarloCliOptions& o) {
       d->config = ApplySensorOverrides(overrides, d->config);
       ApplyDataOverrides(overrides, &d->gnss);
     };
+    overrides_read = overrides;
   }
   std::string why;
   if (!options.IsValid(&why)) throw InputError("montecarlo: " + why);
   const sim::Scenario scenario = sim::LoadScenario(o.scenario);
+  std::optional<SensorConfig> declared;  // the dataset.yaml the methods read, where not the scenario's
+  if (overrides_read) declared = ApplySensorOverrides(*overrides_read, scenario.DeclaredSensors());
 
   // The campaign, and the part of it this process runs (the whole campaign is shard 1/1).
   part.campaign.scenario = o.scenario;
@@ -160,7 +165,8 @@ int RunMonteCarloCommand(const MonteCarloCliOptions& o) {
     ProgressBar bar("crlb", o.quiet);
     SmootherOptions smoother = options.smoother;
     smoother.num_threads = o.threads;
-    const evaluation::CrlbResult crlb = evaluation::ComputeCrlb(scenario, smoother, bar.Callback());
+    const evaluation::CrlbResult crlb =
+        evaluation::ComputeCrlb(scenario, smoother, bar.Callback(), declared ? &*declared : nullptr);
     evaluation::AttachCrlb(crlb, &part.result);
     part.crlb = crlb.parameters;
   }

@@ -10,7 +10,8 @@
 # DRIVES_DIR/S`; the datasheet config (docs/results.md "Speed, session 7") is written there as
 # imu-datasheet.yaml if missing. Each line of OUT.txt: binary, case (r: realistic with the
 # datasheet config, rn: realistic without config, p: paper-sim), wall s, user s, sys s,
-# max RSS kB, 1-min load average before the run.
+# max RSS kB, 1-min load average before the run, and the smoother's wait for the filter's start
+# (calibration.json summary.time_initialization_s, s; docs/results.md "Speed, session 9").
 set -euo pipefail
 out=$1
 n=$2
@@ -42,7 +43,9 @@ for _ in $(seq "$n"); do
       load=$(cut -d' ' -f1 /proc/loadavg)
       /usr/bin/time -o "$scratch/time.txt" -f "%e %U %S %M" \
         "$binary" calibrate "${args[@]}" --method smoother --out "$scratch/calibration.json" --quiet >/dev/null 2>&1
-      echo "$(basename "$binary") $case $(tail -1 "$scratch/time.txt") $load" >> "$out"
+      wait_s=$(python3 -c 'import json, sys; print(json.load(open(sys.argv[1]))["summary"]["time_initialization_s"])' \
+        "$scratch/calibration.json")
+      echo "$(basename "$binary") $case $(tail -1 "$scratch/time.txt") $load $wait_s" >> "$out"
     done
   done
 done

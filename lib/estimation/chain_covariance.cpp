@@ -319,6 +319,93 @@ bool JacobiScales(const std::vector<NodeRecord>& record, const std::vector<int>&
   return true;
 }
 
+/// The elimination in time order (Schur complements onto node k+1 and the static block) of the
+/// Jacobi-scaled records [x_k | x_k+1 | s] (tangent sizes d[k], d[k+1], ds; scales s_node, s_static),
+/// each record freed as it is eliminated: node k's block A_k (with what node k-1 carried onto it)
+/// is factored, its Schur complement carried onto node k+1 and the static block (Dellaert & Kaess
+/// 2017 §3.3). Gives the static block's scaled covariance and, with `backward`, what
+/// BackwardPass needs per node (A_k^-1, G_k and the record's scale). Every pivot is tested
+/// against min_relative_pivot (the file comment of chain_covariance.h); the smallest seen goes to
+/// *min_pivot_out (lowered, not reset). Returns false, with *message, at the first pivot below it.
+bool EliminateInTimeOrder(const std::vector<int>& d, int ds, const Eigen::MatrixXd& H_static,
+                          const std::vector<Eigen::VectorXd>& s_node, const Eigen::VectorXd& s_static,
+                          double min_relative_pivot, bool backward, std::vector<NodeRecord>* record_in,
+                          std::vector<Conditional>* conditional_out, std::vector<Eigen::VectorXd>* record_scale_out,
+                          Eigen::MatrixXd* static_cov_scaled, double* min_pivot_out, std::string* message) {
+  const int n = static_cast<int>(record_in->size());
+  auto pivots_ok = [&](const Eigen::LLT<Eigen::MatrixXd>& llt, const std::string& where) {
+    const Eigen::VectorXd pivots = llt.matrixLLT().diagonal().cwiseAbs2();
+    const double min_pivot = pivots.size() > 0 ? pivots.minCoeff() : 1.0;
+    *min_pivot_out = std::min(*min_pivot_out, min_pivot);
+    if (llt.info() != Eigen::Success || !(min_pivot >= min_relative_pivot)) {
+      *message = "rank deficient at " + where + " (scaled pivot " + Format("%.3g", min_pivot) + ")";
+      return false;
+    }
+    return true;
+  };
+  Eigen::MatrixXd S = H_static.cwiseProduct(s_static * s_static.transpose());  // static block
+  Eigen::MatrixXd carry_nn, carry_ns;                                          // onto node k from node k-1
+  std::vector<Conditional>& conditional = *conditional_out;
+  std::vector<Eigen::VectorXd>& record_scale = *record_scale_out;
+  conditional.assign(backward ? static_cast<size_t>(n) : 0, Conditional{});
+  record_scale.assign(backward ? static_cast<size_t>(n) : 0, Eigen::VectorXd());
+  std::vector<NodeRecord>& record = *record_in;
+  for (int k = 0; k < n; ++k) {
+    const int dk = d[static_cast<size_t>(k)], dk1 = d[static_cast<size_t>(k) + 1];
+    Eigen::VectorXd scale(dk + dk1 + ds);
+    scale.head(dk) = s_node[static_cast<size_t>(k)];
+    if (dk1 > 0) scale.segment(dk, dk1) = s_node[static_cast<size_t>(k) + 1];
+    scale.tail(ds) = s_static;
+    const Eigen::MatrixXd H = record[static_cast<size_t>(k)].H.cwiseProduct(scale * scale.transpose());
+    record[static_cast<size_t>(k)].H.resize(0, 0);  // free as we go
+    Eigen::MatrixXd A = H.topLeftCorner(dk, dk);
+    Eigen::MatrixXd C = H.block(0, dk + dk1, dk, ds);
+    if (k > 0) {
+      A += carry_nn;
+      C += carry_ns;
+    }
+    const Eigen::MatrixXd B = H.block(0, dk, dk, dk1);
+    S += H.bottomRightCorner(ds, ds);
+    Eigen::MatrixXd next_nn = H.block(dk, dk, dk1, dk1);
+    Eigen::MatrixXd next_ns = H.block(dk, dk + dk1, dk1, ds);
+    if (dk > 0) {
+      const Eigen::LLT<Eigen::MatrixXd> llt(A);
+      if (!pivots_ok(llt, "node " + std::to_string(k))) return false;
+      Conditional* kept = backward ? &conditional[static_cast<size_t>(k)] : nullptr;
+      if (kept != nullptr) {
+        kept->A_inv = llt.solve(Eigen::MatrixXd::Identity(dk, dk));
+        kept->G.setZero(dk, dk1 + ds);
+        record_scale[static_cast<size_t>(k)] = scale;
+      }
+      // (Empty blocks skipped: the last node has no successor, and Eigen's triangular solve
+      // binds a reference to the null data of a matrix without columns.)
+      if (dk1 > 0) {
+        const Eigen::MatrixXd AiB = llt.solve(B);
+        next_nn.noalias() -= B.transpose() * AiB;
+        if (kept != nullptr) kept->G.leftCols(dk1) = AiB;
+      }
+      if (ds > 0) {
+        const Eigen::MatrixXd AiC = llt.solve(C);
+        if (dk1 > 0) next_ns.noalias() -= B.transpose() * AiC;
+        S.noalias() -= C.transpose() * AiC;
+        if (kept != nullptr) kept->G.rightCols(ds) = AiC;
+      }
+    } else if (backward) {
+      record_scale[static_cast<size_t>(k)] = scale;
+    }
+    carry_nn = std::move(next_nn);
+    carry_ns = std::move(next_ns);
+  }
+  Eigen::MatrixXd& tangent_cov = *static_cov_scaled;
+  tangent_cov = Eigen::MatrixXd::Zero(ds, ds);
+  if (ds > 0) {
+    const Eigen::LLT<Eigen::MatrixXd> llt(S);
+    if (!pivots_ok(llt, "the static parameters")) return false;
+    tangent_cov = llt.solve(Eigen::MatrixXd::Identity(ds, ds));
+  }
+  return true;
+}
+
 }  // namespace
 
 ChainCovarianceResult ComputeChainMarginalCovariance(const ceres::Problem& problem, const ChainLayout& layout,
@@ -467,71 +554,12 @@ ChainCovarianceResult ComputeChainMarginalCovariance(const ceres::Problem& probl
 
   // ---- Elimination in time order (Schur complements onto node k+1 and the static block). ----
   out.min_pivot = std::numeric_limits<double>::infinity();
-  auto pivots_ok = [&](const Eigen::LLT<Eigen::MatrixXd>& llt, const std::string& where) {
-    const Eigen::VectorXd pivots = llt.matrixLLT().diagonal().cwiseAbs2();
-    const double min_pivot = pivots.size() > 0 ? pivots.minCoeff() : 1.0;
-    out.min_pivot = std::min(out.min_pivot, min_pivot);
-    if (llt.info() != Eigen::Success || !(min_pivot >= options.min_relative_pivot)) {
-      out.message = "rank deficient at " + where + " (scaled pivot " + Format("%.3g", min_pivot) + ")";
-      return false;
-    }
-    return true;
-  };
-  Eigen::MatrixXd S = H_static.cwiseProduct(s_static * s_static.transpose());  // static block
-  Eigen::MatrixXd carry_nn, carry_ns;                                          // onto node k from node k-1
-  std::vector<Conditional> conditional(backward ? static_cast<size_t>(n) : 0);
-  std::vector<Eigen::VectorXd> record_scale(backward ? static_cast<size_t>(n) : 0);
-  for (int k = 0; k < n; ++k) {
-    const int dk = d[static_cast<size_t>(k)], dk1 = d[static_cast<size_t>(k) + 1];
-    Eigen::VectorXd scale(dk + dk1 + ds);
-    scale.head(dk) = s_node[static_cast<size_t>(k)];
-    if (dk1 > 0) scale.segment(dk, dk1) = s_node[static_cast<size_t>(k) + 1];
-    scale.tail(ds) = s_static;
-    const Eigen::MatrixXd H = record[static_cast<size_t>(k)].H.cwiseProduct(scale * scale.transpose());
-    record[static_cast<size_t>(k)].H.resize(0, 0);  // free as we go
-    Eigen::MatrixXd A = H.topLeftCorner(dk, dk);
-    Eigen::MatrixXd C = H.block(0, dk + dk1, dk, ds);
-    if (k > 0) {
-      A += carry_nn;
-      C += carry_ns;
-    }
-    const Eigen::MatrixXd B = H.block(0, dk, dk, dk1);
-    S += H.bottomRightCorner(ds, ds);
-    Eigen::MatrixXd next_nn = H.block(dk, dk, dk1, dk1);
-    Eigen::MatrixXd next_ns = H.block(dk, dk + dk1, dk1, ds);
-    if (dk > 0) {
-      const Eigen::LLT<Eigen::MatrixXd> llt(A);
-      if (!pivots_ok(llt, "node " + std::to_string(k))) return out;
-      Conditional* kept = backward ? &conditional[static_cast<size_t>(k)] : nullptr;
-      if (kept != nullptr) {
-        kept->A_inv = llt.solve(Eigen::MatrixXd::Identity(dk, dk));
-        kept->G.setZero(dk, dk1 + ds);
-        record_scale[static_cast<size_t>(k)] = scale;
-      }
-      // (Empty blocks skipped: the last node has no successor, and Eigen's triangular solve
-      // binds a reference to the null data of a matrix without columns.)
-      if (dk1 > 0) {
-        const Eigen::MatrixXd AiB = llt.solve(B);
-        next_nn.noalias() -= B.transpose() * AiB;
-        if (kept != nullptr) kept->G.leftCols(dk1) = AiB;
-      }
-      if (ds > 0) {
-        const Eigen::MatrixXd AiC = llt.solve(C);
-        if (dk1 > 0) next_ns.noalias() -= B.transpose() * AiC;
-        S.noalias() -= C.transpose() * AiC;
-        if (kept != nullptr) kept->G.rightCols(ds) = AiC;
-      }
-    } else if (backward) {
-      record_scale[static_cast<size_t>(k)] = scale;
-    }
-    carry_nn = std::move(next_nn);
-    carry_ns = std::move(next_ns);
-  }
-  Eigen::MatrixXd tangent_cov = Eigen::MatrixXd::Zero(ds, ds);
-  if (ds > 0) {
-    const Eigen::LLT<Eigen::MatrixXd> llt(S);
-    if (!pivots_ok(llt, "the static parameters")) return out;
-    tangent_cov = llt.solve(Eigen::MatrixXd::Identity(ds, ds));
+  std::vector<Conditional> conditional;
+  std::vector<Eigen::VectorXd> record_scale;
+  Eigen::MatrixXd tangent_cov;
+  if (!EliminateInTimeOrder(d, ds, H_static, s_node, s_static, options.min_relative_pivot, backward, &record,
+                            &conditional, &record_scale, &tangent_cov, &out.min_pivot, &out.message)) {
+    return out;
   }
   if (backward) {
     std::string backward_why;

@@ -257,6 +257,7 @@ class KalmanCalibrator {
   Eigen::Vector3d gyro_bias_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d accel_bias_ = Eigen::Vector3d::Zero();
   kf::LdvEstimate ldv_;
+  kf::LdvGeometry ldv_geometry_{ldv_};  // of ldv_, renewed where ldv_ changes (Feedback)
 
   // Method A.
   std::vector<Window> windows_;
@@ -294,6 +295,7 @@ void KalmanCalibrator::Initialize() {
   ldv_.heading_misalignment_rad = options_.initial_heading_misalignment_rad;
   ldv_.tilt_error_rad = options_.initial_tilt_error_rad;
   ldv_.design_tilt_rad = data_.config.ldv.design_tilt_rad;
+  ldv_geometry_ = kf::LdvGeometry(ldv_);
 
   // P(0): the alignment's covariance (with its heading / East-gyro and tilt / accelerometer
   // correlations), the static DGPS mean for the position, wide priors for the LDV.
@@ -324,6 +326,13 @@ void KalmanCalibrator::Initialize() {
   accel_psd_ = Eigen::Vector3d::Constant(std::pow(data_.config.imu.accel_vrw_mpspsqrts, 2));
 
   trajectory_ = alignment_.trajectory;
+  // One state per update interval and one history row per history interval to the end of the
+  // data, reserved rather than grown by doubling (each growth copies the whole trajectory);
+  // + 2 for the last epoch and the rounding of the division.
+  const double remaining_s = std::max(0.0, data_.imu.back().time_s - start.time_s);
+  trajectory_.reserve(trajectory_.size() + static_cast<std::size_t>(remaining_s / options_.update_interval_s) + 2);
+  history_.reserve(
+      static_cast<std::size_t>(remaining_s / std::max(options_.history_interval_s, options_.update_interval_s)) + 2);
   while (next_gnss_ < data_.gnss.size() && data_.gnss[next_gnss_].time_s <= start.time_s) ++next_gnss_;
   while (next_ldv_ < data_.ldv.samples.size() && data_.ldv.samples[next_ldv_].time_s <= start.time_s) {
     ++next_ldv_;
@@ -424,6 +433,7 @@ void KalmanCalibrator::Feedback(const StateVector& x) {
   accel_bias_.head<2>() += x.segment<2>(kf::kAccelBias);
   ldv_.heading_misalignment_rad += x(kf::kHeadingMis);
   ldv_.tilt_error_rad += x(kf::kTiltError);
+  ldv_geometry_ = kf::LdvGeometry(ldv_);
   // Residuals already formed but not yet used were formed against the old estimate.
   // Only the window being filled and the next can hold samples.
   for (std::size_t w = next_window_; w < std::min(windows_.size(), next_window_ + 2); ++w) {
@@ -545,7 +555,7 @@ void KalmanCalibrator::RecordSamples(const NavState& a, const NavState& b, const
   }
   // LDV samples in (a.time, b.time].
   const LdvConfig& ldv_config = data_.config.ldv;
-  const kf::LdvGeometry geometry(ldv_);
+  const kf::LdvGeometry& geometry = ldv_geometry_;
   Eigen::Vector3d omega_eb_b = Eigen::Vector3d::Zero();
   bool have_omega_eb = false;
   for (; next_ldv_ < data_.ldv.samples.size() && data_.ldv.samples[next_ldv_].time_s <= b.time_s; ++next_ldv_) {

@@ -85,32 +85,44 @@ NoiseMatrix NoiseInputMatrix(const Eigen::Matrix3d& C_n_b) {
 void Discretize(const StateMatrix& F, const NoiseMatrix& G, const Eigen::Vector3d& gyro_psd,
                 const Eigen::Vector3d& accel_psd, double dt_s, StateMatrix* Phi, StateMatrix* Q) {
   // The third-order series of DiscretizeLinearModel (ins/alignment.h), evaluated with the
-  // structure of this model: the white noise drives only the attitude and velocity states (the
-  // first kDriven), so F Qc and its products need only those columns. Third order is the lowest
-  // that carries the position response to a gyro bias (eps -> phi -> dV -> dL) and the exact
-  // t^3/3 growth of position variance under accelerometer white noise.
+  // structure of this model. Third order is the lowest that carries the position response to a
+  // gyro bias (eps -> phi -> dV -> dL) and the exact t^3/3 growth of position variance under
+  // accelerometer white noise. With the rows of the random constants zero (SystemMatrix),
+  // A = F dt = [a c; 0 0] (a: INS x INS, c: INS x constants), and every power of A is
+  // [a^k a^(k-1) c; 0 0]; the white noise drives only the attitude and velocity states (the first
+  // kDriven), so Qc' = G Qc G^T is zero outside its kDriven x kDriven corner and every term of Q
+  // outside the INS x INS corner. Products of these small fixed blocks are coefficient-based
+  // (lazyProduct): Eigen's blocked GEMM would pack them first (docs/results.md "Speed, session 9").
+  constexpr int kIns = kNumInsStates;
+  constexpr int kConst = kNumStates - kIns;
   constexpr int kDriven = kVelocity + 2;
+  using InsMatrix = Eigen::Matrix<double, kIns, kIns>;
   Eigen::Matrix<double, kNumNoises, 1> psd;
   psd << gyro_psd, accel_psd;
   const Eigen::Matrix<double, kDriven, kNumNoises> G_driven = G.topRows<kDriven>();
   const Eigen::Matrix<double, kDriven, kDriven> Qc = G_driven * psd.asDiagonal() * G_driven.transpose();
-  // Horner form of I + A + A^2/2 + A^3/6 with A = F dt, whose rows below the INS states are 0.
-  constexpr int kIns = kNumInsStates;
-  const Eigen::Matrix<double, kIns, kNumStates> A = F.topRows<kIns>() * dt_s;
-  StateMatrix inner = StateMatrix::Identity();
-  inner.topRows<kIns>() += A / 3.0;
-  StateMatrix middle = StateMatrix::Identity();
-  middle.topRows<kIns>() += 0.5 * A.lazyProduct(inner);
+  // Horner form of I + A + A^2/2 + A^3/6 = I + A (I + A/2 (I + A/3)): with N = I + a/2 (I + a/3)
+  // the INS rows are [I + a N, N c].
+  const InsMatrix a = F.topLeftCorner<kIns, kIns>() * dt_s;
+  const Eigen::Matrix<double, kIns, kConst> c = F.topRightCorner<kIns, kConst>() * dt_s;
+  const InsMatrix inner = InsMatrix::Identity() + a / 3.0;
+  const InsMatrix N = InsMatrix::Identity() + 0.5 * a.lazyProduct(inner);
   *Phi = StateMatrix::Identity();
-  Phi->topRows<kIns>() += A.lazyProduct(middle);
-  const Eigen::Matrix<double, kNumStates, kDriven> FQ = F.leftCols<kDriven>() * Qc;
-  const Eigen::Matrix<double, kNumStates, kDriven> F2Q = F * FQ;
-  const StateMatrix FQFt = FQ * F.leftCols<kDriven>().transpose();
-  StateMatrix first = StateMatrix::Zero(), second = StateMatrix::Zero();
+  Phi->topLeftCorner<kIns, kIns>() += a.lazyProduct(N);
+  Phi->topRightCorner<kIns, kConst>() = N.lazyProduct(c);
+  // F Qc' has its rows in the INS states and its columns in the driven ones, and
+  // F^2 Qc' = F_INS,INS (F Qc').
+  const Eigen::Matrix<double, kIns, kDriven> F_driven = F.topLeftCorner<kIns, kDriven>();
+  const Eigen::Matrix<double, kIns, kDriven> FQ = F_driven.lazyProduct(Qc);
+  const Eigen::Matrix<double, kIns, kDriven> F2Q = F.topLeftCorner<kIns, kIns>().lazyProduct(FQ);
+  const InsMatrix FQFt = FQ.lazyProduct(F_driven.transpose());
+  InsMatrix first = InsMatrix::Zero(), second = InsMatrix::Zero();
   first.leftCols<kDriven>() = FQ;
   second.leftCols<kDriven>() = F2Q;
   const double dt2 = dt_s * dt_s, dt3 = dt2 * dt_s;
-  *Q = (first + first.transpose()) * (dt2 / 2.0) + (second + 2.0 * FQFt + second.transpose()) * (dt3 / 6.0);
+  Q->setZero();
+  Q->topLeftCorner<kIns, kIns>() =
+      (first + first.transpose()) * (dt2 / 2.0) + (second + 2.0 * FQFt + second.transpose()) * (dt3 / 6.0);
   Q->topLeftCorner<kDriven, kDriven>() += Qc * dt_s;
 }
 

@@ -17,6 +17,7 @@
 #include "ldvcal/estimation/gauss_markov.h"
 #include "ldvcal/estimation/kalman_calibrator.h"
 #include "ldvcal/estimation/residual_whiteness.h"
+#include "ldvcal/estimation/smoother_convergence.h"
 #include "ldvcal/estimation/smoother_initialization.h"
 #include "ldvcal/estimation/so3_manifold.h"
 #include "ldvcal/geodesy/coordinates.h"
@@ -87,78 +88,12 @@ struct SolveOutcome {
   std::string report;
 };
 
-/// Where a solve stops (ConvergenceCheck). For a Gauss-Newton step the cost falls by
-/// 1/2 dx^T H dx, H the information, so a step that lowered the cost by delta moved the estimate
-/// by sqrt(2 delta) posterior sigmas along its direction (and no parameter by more). From that
-/// close the linearisation error is tiny: the next step's decrease is ~1e-4 of the last one's on
-/// the realistic drives (seed 1: 270 then 1.4e-5; 3.97 then 3.5e-4; 0.42 then 3.4e-5), so a
-/// solve that ends after a Gauss-Newton step of decrease < 1 is within ~0.01 sigma of its
-/// optimum. Ceres' own test (function_tolerance, relative to the cost) sees convergence one
-/// linear solve later, in the step that no longer lowers the cost; ending after the step saves
-/// that linear solve in every solve. The test is in cost units, a distance in sigmas whatever the
-/// drive's length (the cost grows with it).
-///
-/// A step the quadratic model predicted (Ceres' relative_decrease rho, actual over predicted
-/// decrease, within kLinearStepRho of 1) may be larger (session 8): what the next step finds is
-/// then the linearisation's error, not a distance the model knew of. On realistic and paper-sim
-/// seed 1 the next decrease was 3.5e-4 of such a step's at most (15.8 then 0.0055 at rho 1.012;
-/// 55 then 0.0055 at 1.0035; 2.7 then 4.6e-5; 288 then 0.0025), so after a linear step of
-/// decrease < linear_cost_decrease (20: a next decrease <= 0.007, <= 0.12 sigma along its
-/// direction) the solve ends too: one linear solve and one Jacobian fewer in the Gauss-Markov
-/// round that re-converges after an EM update (realistic seed 1: the calibration moved by
-/// <= 2e-4 sigma, the DGPS model by <= 0.004 of its sigma; docs/results.md "Speed, session 8").
-struct SolveStop {
-  /// Converged once a Gauss-Newton step lowered the cost by less than this (cost units).
-  double cost_decrease = 1.0;
-  /// At most this many successful steps (0: no limit).
-  int max_steps = 0;
-  /// Called, where set, once a Gauss-Newton step lowered the cost by less than probe_decrease;
-  /// true ends the solve as abandoned (its optimum is not wanted: SolveWhiteModel's probe).
-  std::function<bool()> abandon;
-  double probe_decrease = 0.0;
-  /// Converged too once a Gauss-Newton step within kLinearStepRho of the model lowered the cost
-  /// by less than this (cost units).
-  double linear_cost_decrease = 20.0;
-};
-/// How close to 1 a step's relative_decrease (actual / the quadratic model's decrease) is for
-/// SolveStop::linear_cost_decrease: the steps above had 1.0000 to 1.032.
-constexpr double kLinearStepRho = 0.05;
-/// A step is a Gauss-Newton step while Levenberg-Marquardt's damping is negligible: the trust
-/// region still at least this (the solves start at 1e12; only rejected steps reduce it).
-constexpr double kGaussNewtonRadius = 1e11;
 /// The solve of a Gauss-Markov round whose solution only feeds the maximum-likelihood fit of
 /// the DGPS-minus-trajectory series (the first round, never the last): one Gauss-Newton step
 /// from the white solution (the error states enter linearly). On realistic seed 1 the fit after
 /// it is the fit at the round's optimum to the printed digits (tau 51.78 s, sigma_m 0.269 /
 /// 0.289 / 0.487 m); the next round solves fully and fits again (docs/smoother.md §5.3).
 const SolveStop kFitRoundStop{1.0, 1, {}, 0.0};
-
-/// Ends a solve at its SolveStop (Ceres' function_tolerance stays as the backstop).
-class ConvergenceCheck final : public ceres::IterationCallback {
- public:
-  explicit ConvergenceCheck(const SolveStop& stop) : stop_(stop) {}
-  ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
-    if (s.iteration == 0 || !s.step_is_successful) return ceres::SOLVER_CONTINUE;
-    ++steps_;
-    const bool gauss_newton = s.trust_region_radius >= kGaussNewtonRadius;
-    const double decrease = std::abs(s.cost_change);
-    const bool linear = std::abs(s.relative_decrease - 1.0) <= kLinearStepRho;
-    converged_ = gauss_newton && (decrease < stop_.cost_decrease || (linear && decrease < stop_.linear_cost_decrease));
-    if (!converged_ && !probed_ && stop_.abandon && gauss_newton && decrease < stop_.probe_decrease) {
-      probed_ = true;  // once: the residuals change little after
-      abandoned_ = stop_.abandon();
-    }
-    const bool enough = stop_.max_steps > 0 && steps_ >= stop_.max_steps;
-    return converged_ || abandoned_ || enough ? ceres::SOLVER_TERMINATE_SUCCESSFULLY : ceres::SOLVER_CONTINUE;
-  }
-  bool converged() const { return converged_; }
-  bool abandoned() const { return abandoned_; }
-
- private:
-  const SolveStop& stop_;
-  int steps_ = 0;
-  bool converged_ = false, abandoned_ = false, probed_ = false;
-};
 
 /// Ceres' function_tolerance, the backstop of ConvergenceCheck (and the test of
 /// SolveAssembled): it ends a solve when an iteration lowers the cost by less than 1e-10 of it
@@ -233,6 +168,27 @@ SmootherRun RunSmoother(const Dataset& d, const SmootherOptions& o, const Smooth
   return std::move(ds->run);
 }
 
+SmootherRun RunSmoother(const Dataset& d, const SmootherOptions& o, std::future<SmootherInitialGuess> filter_start,
+                        ProgressCallback progress) {
+  if (!filter_start.valid()) throw InputError("smoother: no filter start given");
+  if (o.initialization != SmootherInitialization::kKalmanFilter) {
+    throw InputError("smoother: a filter start given, but options.initialization is not the filter");
+  }
+  const std::unique_ptr<DriveSolve> ds = SolveDrive(d, o, nullptr, std::move(progress), &filter_start);
+  FinishDrive(ds.get());
+  return std::move(ds->run);
+}
+
+SmootherInitialGuess KalmanFilterStart(const Dataset& d, ProgressCallback progress) {
+  const KalmanRun kf = RunKalmanCalibration(d, KalmanOptions{}, std::move(progress));
+  SmootherInitialGuess g;
+  g.trajectory = kf.trajectory;
+  g.gyro_bias_b_radps = kf.gyro_bias_b_radps;
+  g.accel_bias_b_mps2 = kf.accel_bias_b_mps2;
+  g.calibration = kf.result.calibration;
+  return g;
+}
+
 namespace smoother {
 
 DriveSolve::DriveSolve(const Dataset& dataset, const SmootherOptions& o, ProgressCallback progress)
@@ -247,12 +203,17 @@ DriveSolve::DriveSolve(const Dataset& dataset, const SmootherOptions& o, Progres
       }) {}
 
 std::unique_ptr<DriveSolve> SolveDrive(const Dataset& d, const SmootherOptions& o, const SmootherInitialGuess* guess,
-                                       ProgressCallback progress) {
+                                       ProgressCallback progress, std::future<SmootherInitialGuess>* filter_start) {
   std::string why;
   if (!o.IsValid(&why)) throw InputError("smoother options: " + why);
   if (d.imu.size() < 3) throw InputError("smoother: the dataset has no IMU data");
   if (d.gnss.empty()) throw InputError("smoother: the dataset has no DGPS data");
   auto ds = std::make_unique<DriveSolve>(d, o, std::move(progress));
+  if (filter_start != nullptr) {  // the filter below, started by the caller
+    ds->filter = std::move(*filter_start);
+    SolveDriveImpl(ds.get(), {nullptr, &ds->filter});
+    return ds;
+  }
   if (guess != nullptr || o.initialization != SmootherInitialization::kKalmanFilter) {
     SolveDriveImpl(ds.get(), {guess, nullptr});
     return ds;
@@ -263,15 +224,7 @@ std::unique_ptr<DriveSolve> SolveDrive(const Dataset& d, const SmootherOptions& 
   // of a navigation-grade IMU's biases (it is redone at the filter's biases where it is not).
   // The filter is sequential, so the two overlap on two cores (docs/smoother.md §7). With
   // num_threads = 1 (e.g. Monte Carlo runs side by side) it runs first, on this thread.
-  const auto filter_guess = [&d] {
-    const KalmanRun kf = RunKalmanCalibration(d);
-    SmootherInitialGuess g;
-    g.trajectory = kf.trajectory;
-    g.gyro_bias_b_radps = kf.gyro_bias_b_radps;
-    g.accel_bias_b_mps2 = kf.accel_bias_b_mps2;
-    g.calibration = kf.result.calibration;
-    return g;
-  };
+  const auto filter_guess = [&d] { return KalmanFilterStart(d); };
   if (o.num_threads <= 1) {
     const SmootherInitialGuess g = filter_guess();
     ds->run.summary.time_initialization_s += SecondsSince(ds->t_start);
@@ -493,8 +446,14 @@ Parameters InitialParameters(GuessSource source, const SensorTimes& times, Conte
   x.scale_factors = ScaleFactorsModelled(o, imu);
   if (x.scale_factors) {
     const double loose = o.unknown_scale_factor_prior_ppm * kPpm;
-    x.sg_unknown = x.sg_held = !imu.gyro_scale_factor.has_value() && loose > 0.0;
-    x.sa_unknown = x.sa_held = !imu.accel_scale_factor.has_value() && loose > 0.0;
+    x.sg_unknown = !imu.gyro_scale_factor.has_value() && loose > 0.0;
+    x.sa_unknown = !imu.accel_scale_factor.has_value() && loose > 0.0;
+    // Held at 0 in the white solve for the Gauss-Newton step after it, but solved for where the
+    // beam tilts are estimated: that problem is rank deficient by construction (p and h enter
+    // as p - h), its covariance holds p and h, and a step conditioned on them would leave p - h
+    // at its s = 0 value (session 9: 1e-4 deg from the tilts-fixed run's p; smoother_scale_factors.h).
+    x.sg_held = x.sg_unknown && !o.estimate_beam_tilts;
+    x.sa_held = x.sa_unknown && !o.estimate_beam_tilts;
     x.sg_prior_sigma = x.sg_unknown ? loose : imu.gyro_scale_factor.value_or(0.0);
     x.sa_prior_sigma = x.sa_unknown ? loose : imu.accel_scale_factor.value_or(0.0);
   }

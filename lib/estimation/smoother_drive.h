@@ -73,8 +73,10 @@ struct DriveSolve {
 /// Solves one drive: initial values (options.initialization, or `guess` where not null), the
 /// DGPS error model stage with its solve, outlier and re-linearisation passes. The covariance
 /// and the outputs are FinishDrive's.
+/// `filter_start` (not null): the filter's start, computed by the caller (RunSmoother with a future).
 std::unique_ptr<DriveSolve> SolveDrive(const Dataset& d, const SmootherOptions& o, const SmootherInitialGuess* guess,
-                                       ProgressCallback progress);
+                                       ProgressCallback progress,
+                                       std::future<SmootherInitialGuess>* filter_start = nullptr);
 
 /// The covariance (`given`, e.g. a joint calibration's, or computed from ds->s.built) and every
 /// output of the run into ds->run: parameters, assumptions, the beam-tilt check, trajectory,

@@ -3,7 +3,7 @@
 /// IMU scale factors that dataset.yaml leaves unknown (internal to lib/estimation). SPEC §3:
 /// an absent key means unknown, not zero. A sensor whose scale-factor sigma is not declared
 /// gets its three scale factors as static blocks with a loose zero-mean prior
-/// (SmootherOptions::unknown_scale_factor_prior_ppm, 1000 ppm: above any tactical-grade IMU's),
+/// (SmootherOptions::unknown_scale_factor_prior_ppm, 1000 ppm by default: above any tactical-grade IMU's),
 /// so that the calibration's sigma includes what they may do. Under the white DGPS model (the
 /// one solve of a white-noise drive) they are held at 0 in the solve, which then costs what it
 /// did without them, and after it one Gauss-Newton step gives the loose-prior posterior of
@@ -12,7 +12,9 @@
 /// factors included. Linear in the scale factors, exact to their second order (1e-4 of an
 /// increment moves it by 1e-4 of itself). The nodes (trajectory) stay the solve's, at s = 0.
 /// Under the Gauss-Markov DGPS model they are solved for (an error they leave in the trajectory
-/// would feed the DGPS error model's fit), the step then 0. The drive's own estimate of their
+/// would feed the DGPS error model's fit), the step then 0; so too where the beam tilts are
+/// estimated (the covariance then holds the pitch and the tilts' half difference, and the step
+/// conditioned on them would not move their observable difference). The drive's own estimate of their
 /// sigma (type-II maximum likelihood, math/prior_variance.h) is reported, not used as the
 /// prior: from three axes per sensor it is too uncertain, and shrinking to it made the tilt's
 /// sigma 1.28x optimistic on realistic drives (docs/smoother.md §3.4).

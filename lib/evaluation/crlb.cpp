@@ -4,6 +4,7 @@
 #include <limits>
 
 #include "ldvcal/core/error.h"
+#include "ldvcal/core/units.h"
 #include "ldvcal/math/rotation.h"
 #include "ldvcal/sim/simulate.h"
 
@@ -26,7 +27,8 @@ double CrlbResult::Sigma(const std::string& name) const {
   return std::numeric_limits<double>::quiet_NaN();
 }
 
-CrlbResult ComputeCrlb(const sim::Scenario& scenario, const SmootherOptions& options, ProgressCallback progress) {
+CrlbResult ComputeCrlb(const sim::Scenario& scenario, const SmootherOptions& options, ProgressCallback progress,
+                       const SensorConfig* declared) {
   const sim::Scenario noise_free = NoiseFreeWithTrueCalibration(scenario);
   // Half the work is the simulation, half the evaluation.
   auto sub = [&progress](double offset) -> ProgressCallback {
@@ -42,10 +44,21 @@ CrlbResult ComputeCrlb(const sim::Scenario& scenario, const SmootherOptions& opt
     data.config.gnss.markov_tau_s = scenario.gnss.markov_tau_s;
   }
   if (scenario.ldv.velocity_noise_rel > 0.0) data.config.ldv.velocity_noise_rel = scenario.ldv.velocity_noise_rel;
-  if (scenario.imu.gyro_scale_factor_sigma > 0.0) data.config.imu.gyro_scale_factor = scenario.imu.gyro_scale_factor_sigma;
-  if (scenario.imu.accel_scale_factor_sigma > 0.0) {
-    data.config.imu.accel_scale_factor = scenario.imu.accel_scale_factor_sigma;
-  }
+  // The scale factors are parameters, not noise: the bound is that of the model the smoother
+  // uses on the method's dataset.yaml (SPEC §3), their prior the declared sigma where it
+  // declares one and options.unknown_scale_factor_prior_ppm (the loose prior) where it leaves
+  // them unknown, whatever the scenario's truth (docs/results.md "Unknown scale factors").
+  // (The scenario's own declarations, not the noise-free one's: that declares its zeros.) The
+  // loose prior goes in as declared: the same information, without the Gauss-Newton step an
+  // unknown one takes after the solve, which would move the values off the truth by the
+  // model's interpolation error (1.3e-5 deg of heading on the test's short drive).
+  const SensorConfig scenario_declared = scenario.DeclaredSensors();
+  const ImuConfig& declared_imu = declared ? declared->imu : scenario_declared.imu;
+  const double loose = options.unknown_scale_factor_prior_ppm * kPpm;
+  data.config.imu.gyro_scale_factor = declared_imu.gyro_scale_factor;
+  data.config.imu.accel_scale_factor = declared_imu.accel_scale_factor;
+  if (!declared_imu.gyro_scale_factor && loose > 0.0) data.config.imu.gyro_scale_factor = loose;
+  if (!declared_imu.accel_scale_factor && loose > 0.0) data.config.imu.accel_scale_factor = loose;
   if (scenario.imu.bias_correlation_s > 0.0 &&
       (scenario.imu.gyro_bias_instability_radps > 0.0 || scenario.imu.accel_bias_instability_mps2 > 0.0)) {
     data.config.imu.gyro_bias_instability_radps = scenario.imu.gyro_bias_instability_radps;
@@ -76,10 +89,6 @@ CrlbResult ComputeCrlb(const sim::Scenario& scenario, const SmootherOptions& opt
   o.max_iterations = 0;  // evaluate the information at the truth, do not move
   o.gnss_model = SmootherGnssModel::kAuto;  // the true model above, whatever the method assumed
   o.bias_model = SmootherBiasModel::kAuto;
-  o.estimate_scale_factors = true;
-  // A process the scenario does not have is known to be absent here (the scale factors it
-  // lacks are 0, not unknown): the bound is of the true model.
-  o.unknown_scale_factor_prior_ppm = 0.0;
   if (guess.trajectory.empty()) throw InputError("crlb: the simulation produced no truth trajectory");
   const SmootherRun run = RunSmoother(data, o, guess, sub(0.5));
 

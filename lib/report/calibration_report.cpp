@@ -1015,13 +1015,20 @@ ReportOutcome WriteCalibrationReport(const std::string& directory, const Calibra
     std::string given;
     if (imu.gyro_scale_factor) given += ", gyro " + Num(*imu.gyro_scale_factor * 1e6, "%.3g") + " ppm";
     if (imu.accel_scale_factor) given += ", accelerometer " + Num(*imu.accel_scale_factor * 1e6, "%.3g") + " ppm";
-    // The smoother estimates declared IMU scale factors (its noise_model says so per sensor).
-    const auto estimated = [&r](const char* name) {
+    // The smoother estimates the IMU scale factors dataset.yaml declares with their prior, and
+    // those it leaves unknown with the loose one (its noise_model says which, per sensor).
+    std::string priors;
+    const auto add_prior = [&r, &priors](const char* name, const char* sensor) {
       const NoiseModelValue* v = FindNoise(r, name);
-      return v != nullptr && v->source.find("estimated") != std::string::npos;
+      if (v == nullptr || v->source.find("estimated") == std::string::npos) return;
+      const bool loose = v->source.rfind("unknown", 0) == 0;
+      priors += std::string(priors.empty() ? "" : ", ") + sensor + " " + Num(v->value, "%.4g") + " ppm" +
+                (loose ? " (not declared: smoother.unknown_scale_factor_prior_ppm)" : " (dataset.yaml)");
     };
-    if (smoother_run && (estimated("gyro_scale_factor_ppm") || estimated("accel_scale_factor_ppm"))) {
-      md += "- IMU scale factors: estimated as static parameters with the 1σ priors of dataset.yaml" + given +
+    add_prior("gyro_scale_factor_ppm", "gyro");
+    add_prior("accel_scale_factor_ppm", "accelerometer");
+    if (smoother_run && !priors.empty()) {
+      md += "- IMU scale factors: estimated as static parameters with zero-mean priors of 1σ " + priors +
             " (their σ are in the σ above); the LDV's scale beyond the tilt error: not modelled (taken as exact).\n";
     } else {
       md += "- Scale factors of the gyros, accelerometers and LDV: not modelled (taken as exact)" +

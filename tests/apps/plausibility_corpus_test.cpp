@@ -114,6 +114,35 @@ TEST_F(PlausibilityCli, EveryCorpusFaultStopsCalibrateWithOneLineAndInspectWithI
   EXPECT_GE(cases, 10);
 }
 
+// The smoother's start from the filter runs beside the checks (apps/ldvcal/cmd_calibrate.cpp):
+// a failed check abandons it and stops with the line the filter's sequential path gives, nothing
+// written; a warning comes first on stderr and in calibration.json, as there.
+TEST_F(PlausibilityCli, SmootherStopsWithTheSameLineAsTheFilterWhileItsStartRunsBesideTheChecks) {
+  for (const test::PlausibilityCase& fault : test::PlausibilityCorpus()) {
+    SCOPED_TRACE(fault.name);
+    Dataset d = ShortDrive();
+    fault.transform(&d);
+    const std::string dir = Write(fault.name, d);
+    const fs::path out = OutDir(fault.name);
+    const std::string kf_json = (out / "kf.json").string(), smoother_json = (out / "smoother.json").string();
+    const Result kf = RunCli(scratch_, "calibrate " + dir + " --method kf --out " + kf_json + " --quiet");
+    const Result smoother = RunCli(scratch_, "calibrate " + dir + " --method smoother --out " + smoother_json + " --quiet");
+    if (fault.status == CheckStatus::kError) {
+      EXPECT_NE(smoother.status, 0);
+      EXPECT_EQ(smoother.status, kf.status);
+      EXPECT_EQ(smoother.err, kf.err);
+      EXPECT_TRUE(fs::is_empty(out)) << "calibrate wrote output for an implausible dataset";
+    } else {
+      ASSERT_EQ(smoother.status, 0) << smoother.err;
+      ASSERT_FALSE(smoother.ErrLines().empty());
+      EXPECT_EQ(smoother.ErrLines()[0], kf.ErrLines()[0]);
+      const nlohmann::json c = nlohmann::json::parse(Slurp(smoother_json));
+      ASSERT_TRUE(c.contains("warnings")) << c.dump();
+      EXPECT_THAT(c["warnings"][0].get<std::string>(), HasSubstr(fault.fragment));
+    }
+  }
+}
+
 TEST_F(PlausibilityCli, NoInspectCalibratesAnImplausibleDatasetAsItIs) {
   Dataset d = ShortDrive();
   for (ImuSample& s : d.imu) s.dtheta_b_rad *= kRadToDeg;

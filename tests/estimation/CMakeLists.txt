@@ -10,6 +10,8 @@ ldvcal_add_test(estimation residual_whiteness_test.cpp level_stationarity_test.c
 ldvcal_add_test(estimation beam_tilt_check_test.cpp smoother_identifiability_test.cpp)
 # The smoother's static factors in the stops found in the data, and the filter's ZUPTs there.
 ldvcal_add_test(estimation smoother_stops_test.cpp kf_stops_test.cpp)
+# Where a solve stops (smoother_convergence.h).
+ldvcal_add_test(estimation smoother_convergence_test.cpp)
 # An IMU bias instability dataset.yaml leaves unknown: found in the drive and estimated.
 ldvcal_add_test(estimation smoother_bias_wander_test.cpp)
 # Several drives in one problem: the shared LDV parameters and the agreement test.

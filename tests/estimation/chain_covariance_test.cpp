@@ -333,7 +333,9 @@ void ExpectSameAsCeres(const Dataset& d, SmootherOptions o) {
     const CalibrationParameter& a = chain.result.parameters[i];
     const CalibrationParameter& b = ceres_run.result.parameters[i];
     ASSERT_EQ(a.name, b.name);
-    EXPECT_EQ(a.value, b.value) << a.name;  // the solve is the same
+    // The solve is the same; the values then take the unknown scale factors' Gauss-Newton step
+    // m0 - P g (smoother_scale_factors.h) through each method's covariance: to its 1e-7.
+    EXPECT_NEAR(a.value, b.value, 1e-7 * b.sigma) << a.name;
     EXPECT_TRUE(std::isfinite(a.sigma)) << a.name;
     EXPECT_NEAR(a.sigma, b.sigma, 1e-7 * b.sigma) << a.name;
     EXPECT_EQ(a.observable, b.observable) << a.name;

@@ -18,6 +18,7 @@
 
 #include "ldvcal/core/units.h"
 #include "ldvcal/geodesy/earth.h"
+#include "ldvcal/ins/alignment.h"
 #include "ldvcal/math/rotation.h"
 #include "ldvcal/sensors/janus_ldv.h"
 
@@ -224,6 +225,39 @@ TEST(KfErrorModel, DiscretizationMatchesFineStepIntegration) {
         EXPECT_EQ(Q(i, j), 0.0);
       } else {
         EXPECT_NEAR(Q(i, j) / scale, Q_ref(i, j) / scale, 1e-3) << i << "," << j;
+      }
+    }
+  }
+}
+
+// Discretize evaluates the series in blocks (the constants' rows of F and the undriven states'
+// noise are zero); the dense series of the alignment (DiscretizeLinearModel) is the reference.
+TEST(KfErrorModel, StructuredDiscretizationEqualsTheDenseSeries) {
+  LinearizationPoint point;
+  point.C_n_b = DcmFromEuler({0.02, -0.01, 1.0});
+  point.v_n_mps = {10.0, -5.0, 0.2};
+  point.lat_rad = 0.7;
+  point.f_n_mps2 = {0.5, 1.0, 9.8};
+  const StateMatrix F = SystemMatrix(point);
+  const NoiseMatrix G = NoiseInputMatrix(point.C_n_b);
+  const Eigen::Vector3d gyro_psd(1e-12, 2e-12, 3e-12), accel_psd(4e-8, 5e-8, 6e-8);
+  Eigen::Matrix<double, kNumNoises, 1> psd;
+  psd << gyro_psd, accel_psd;
+  const StateMatrix Qc = G * psd.asDiagonal() * G.transpose();
+  // 10 s (100 update intervals) makes the third-order terms large enough to matter.
+  for (const double dt : {0.1, 10.0}) {
+    StateMatrix Phi, Q, Phi_dense, Q_dense;
+    Discretize(F, G, gyro_psd, accel_psd, dt, &Phi, &Q);
+    DiscretizeLinearModel<kNumStates>(F, Qc, dt, &Phi_dense, &Q_dense);
+    EXPECT_LT((Phi - Phi_dense).cwiseAbs().maxCoeff(), 1e-14 * Phi_dense.cwiseAbs().maxCoeff()) << dt;
+    for (int i = 0; i < kNumStates; ++i) {
+      for (int j = 0; j < kNumStates; ++j) {
+        const double scale = std::sqrt(Q_dense(i, i) * Q_dense(j, j));
+        if (scale == 0.0) {
+          EXPECT_EQ(Q(i, j), 0.0) << i << "," << j;
+        } else {
+          EXPECT_NEAR(Q(i, j) / scale, Q_dense(i, j) / scale, 1e-13) << i << "," << j << " dt " << dt;
+        }
       }
     }
   }

@@ -127,7 +127,8 @@ TEST(SmootherIdentifiability, AssumptionsFollowTheOptions) {
   EXPECT_TRUE(AnyContains(a, "roll misalignment held at 0 deg"));
   EXPECT_TRUE(AnyContains(a, "gyro bias: one constant (turn-on) bias"));
   EXPECT_TRUE(AnyContains(a, "zero-mean prior of 1-sigma 0.01 deg/h"));
-  EXPECT_TRUE(AnyContains(a, "gyro scale factors 0 (not declared in dataset.yaml)"));
+  EXPECT_TRUE(AnyContains(a, "gyro scale factors not declared in dataset.yaml: estimated with a loose zero-mean prior "
+                             "of 1-sigma 1000 ppm"));
   EXPECT_FALSE(AnyContains(a, "pitch misalignment held"));
 
   SmootherOptions o;
@@ -152,7 +153,9 @@ TEST(SmootherIdentifiability, AssumptionsFollowTheOptions) {
 TEST(SmootherIdentifiability, DeclaredScaleFactorsAreListedWithTheirPrior) {
   Dataset d = EqualDrive();
   d.config.imu.gyro_scale_factor = 10.0 * kPpm;
-  const SmootherRun run = RunSmoother(d);
+  SmootherOptions o;
+  o.unknown_scale_factor_prior_ppm = 0.0;  // the undeclared accelerometers' then taken as 0
+  const SmootherRun run = RunSmoother(d, o);
   EXPECT_TRUE(AnyContains(run.result.assumptions, "gyro scale factors estimated with a zero-mean prior of 1-sigma 10 ppm"));
   EXPECT_TRUE(AnyContains(run.result.assumptions, "accelerometer scale factors 0 (not declared in dataset.yaml)"));
 }

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <limits>
 #include <cstdio>
+#include <future>
 #include <string>
 #include <vector>
 
@@ -139,17 +140,32 @@ TEST(Smoother, RebuildsTheGravityAfterAnOutageThroughATurnAndGivesTheTruth) {
   }
   ASSERT_EQ(all.gnss.size() - cut.gnss.size(), 2000u);  // 200 s at 10 Hz
 
-  const SmootherRun run = RunSmoother(cut);
+  // The scale factors held at 0, as the simulation has them: with them free (the default, none
+  // declared) the model's interpolation error on these noise-free data reaches the tilt through
+  // them (below), which would hide a gravity error of that size.
+  SmootherOptions no_scale_factors;
+  no_scale_factors.unknown_scale_factor_prior_ppm = 0.0;
+  const SmootherRun run = RunSmoother(cut, no_scale_factors);
   EXPECT_NEAR(Value(run, "tilt_error_deg"), 1.0, 1e-6);
   EXPECT_NEAR(Value(run, "heading_misalignment_deg"), 1.0, 1e-4);
   EXPECT_TRUE(run.summary.converged) << run.summary.solver_report;
   // One rebuild, after which the nodes settle (the second solve moves them by ~6 cm).
   EXPECT_EQ(run.summary.gravity_relinearizations, 1);
   EXPECT_LT(run.summary.max_node_move_m, SmootherOptions().relinearize_position_m);
+  // Free (the default): still the truth, to a small fraction of sigma, as on a drive without
+  // the outage (SmootherScaleFactors.UnknownScaleFactorsOnAPerfectDrive...; measured: tilt
+  // +3.4e-6 deg = 0.019 sigma, heading -1.0e-5 deg = 0.006 sigma).
+  const SmootherRun free = RunSmoother(cut);
+  EXPECT_EQ(free.summary.gravity_relinearizations, 1);
+  for (const char* name : {"tilt_error_deg", "heading_misalignment_deg"}) {
+    std::printf("scale factors free: %s error %.3g deg, sigma %.3g deg\n", name, Value(free, name) - 1.0,
+                Sigma(free, name));
+    EXPECT_NEAR(Value(free, name), 1.0, 0.05 * Sigma(free, name)) << name;
+  }
 
   // The same data without the rebuild: the first solve moved nodes by > 1 km and its tilt is
   // 20x the tolerance above; this is what the rebuild is for.
-  SmootherOptions frozen;
+  SmootherOptions frozen = no_scale_factors;
   frozen.relinearize_position_m = 1e9;
   const SmootherRun stale = RunSmoother(cut, frozen);
   EXPECT_EQ(stale.summary.gravity_relinearizations, 0);
@@ -233,6 +249,28 @@ TEST(Smoother, FilterStartGivesTheSameResultBesideTheBuildAsBeforeIt) {
   }
 }
 
+// The filter's start computed by the caller (`ldvcal calibrate` starts it beside the dataset's
+// checks) is the concurrent path above with its filter started sooner: the same run, bit for bit.
+TEST(Smoother, FilterStartFromTheCallerGivesTheSameRun) {
+  const Dataset d = sim::Simulate(ShortPaperSim(300.0, 200.0), 5);
+  SmootherOptions o;
+  o.initialization = SmootherInitialization::kKalmanFilter;
+  o.num_threads = 2;
+  const SmootherRun own = RunSmoother(d, o);
+  const SmootherRun given = RunSmoother(d, o, std::async(std::launch::async, [&d] { return KalmanFilterStart(d); }));
+  ASSERT_EQ(given.result.parameters.size(), own.result.parameters.size());
+  for (size_t i = 0; i < own.result.parameters.size(); ++i) {
+    EXPECT_EQ(given.result.parameters[i].value, own.result.parameters[i].value) << own.result.parameters[i].name;
+    EXPECT_EQ(given.result.parameters[i].sigma, own.result.parameters[i].sigma) << own.result.parameters[i].name;
+  }
+  EXPECT_EQ(given.summary.iterations, own.summary.iterations);
+  EXPECT_EQ(given.summary.solves, own.summary.solves);
+  // What the filter threw comes out of RunSmoother.
+  std::promise<SmootherInitialGuess> failing;
+  failing.set_exception(std::make_exception_ptr(InputError("kalman filter: no IMU data after the static period")));
+  EXPECT_THROW(RunSmoother(d, o, failing.get_future()), InputError);
+}
+
 TEST(Smoother, RejectsDgpsOutliersAndKeepsTheEstimate) {
   Dataset d = sim::Simulate(ShortPaperSim(300.0, 200.0), 4);
   const SmootherRun clean = RunSmoother(d);
@@ -313,7 +351,10 @@ TEST(SmootherCovariance, CompressedDgpsGivesTheSameSigmas) {
     const CalibrationParameter& b = full.result.parameters[i];
     EXPECT_EQ(a.name, b.name);
     EXPECT_NEAR(a.sigma, b.sigma, 1e-3 * b.sigma) << b.name;
-    EXPECT_DOUBLE_EQ(a.value, b.value) << b.name;
+    // The solve is the same; the values then take the unknown scale factors' Gauss-Newton step
+    // m0 - P g (smoother_scale_factors.h), through each covariance P: to its 1e-3 of a sigma.
+    std::printf("%s: values %.3g sigma apart\n", b.name.c_str(), std::abs(a.value - b.value) / b.sigma);
+    EXPECT_NEAR(a.value, b.value, 1e-3 * b.sigma) << b.name;
   }
   EXPECT_LT((compressed.result.covariance - full.result.covariance).norm(), 2e-3 * full.result.covariance.norm());
 }
@@ -595,6 +636,10 @@ TEST(SmootherGnssModel, DeclaredValuesAreUsedAndPerfectDataGiveTheTruth) {
                             1);
   d.config.gnss.markov_sigma_enu_m = Eigen::Vector3d(0.2, 0.2, 0.3);
   d.config.gnss.markov_tau_s = 45.0;
+  // And the IMU scale factors the simulation has: none (unknown, they would be free and take up
+  // the model's interpolation error, 1.5e-6 deg of tilt here; SmootherScaleFactors.* test that).
+  d.config.imu.gyro_scale_factor = 0.0;
+  d.config.imu.accel_scale_factor = 0.0;
   const SmootherInitialGuess guess = TruthGuess(d, 1.0 * kDegToRad, 0.5 * kDegToRad, 1.0 * kDegToRad);
   const SmootherRun run = RunSmoother(d, SmootherOptions{}, guess);
   ASSERT_TRUE(run.summary.gnss_markov);

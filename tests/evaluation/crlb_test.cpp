@@ -73,6 +73,9 @@ TEST(Crlb, BoundScalesWithTheNoise) {
   const sim::Scenario s = ShortPaperSim();
   SmootherOptions o;
   o.num_threads = 1;
+  // The bound of the noise alone: the scale factors' prior (a parameter's, not noise) held out.
+  // (With them free the LDV holds less of the tilt's information, measured x1.23, not x1.47.)
+  o.unknown_scale_factor_prior_ppm = 0.0;
   const CrlbResult base = ComputeCrlb(s, o);
 
   constexpr double k = 2.0;
@@ -112,8 +115,9 @@ TEST(Crlb, BoundScalesWithTheNoise) {
 
 // The coloured-noise bound (crlb.h): with the same total DGPS sigma, putting half of its
 // variance into a Gauss-Markov part (tau 60 s) raises the bound of every LDV parameter (the
-// correlated part no longer averages down over the fixes), and the bias wander and the scale
-// factors raise it further; each is the model's own sigma at the truth (no estimation).
+// correlated part no longer averages down over the fixes), and the bias wander raises it
+// further (the scale factors, undeclared, are in all three with the loose prior); each is the
+// model's own sigma at the truth (no estimation).
 TEST(Crlb, ColouredNoiseRaisesTheBound) {
   const sim::Scenario s = ShortPaperSim();
   SmootherOptions o;
@@ -133,11 +137,45 @@ TEST(Crlb, ColouredNoiseRaisesTheBound) {
   more.imu.accel_scale_factor_sigma = 45e-6;
   const CrlbResult all = ComputeCrlb(more, o);
   for (const std::string& name : kParameters) {
-    std::printf("%s: white %.3g, + Gauss-Markov DGPS %.3g, + bias wander and scale factors %.3g\n", name.c_str(),
+    std::printf("%s: white %.3g, + Gauss-Markov DGPS %.3g, + bias wander %.3g\n", name.c_str(),
                 white.Sigma(name), gm.Sigma(name), all.Sigma(name));
     EXPECT_GT(gm.Sigma(name), white.Sigma(name)) << name;
     EXPECT_GE(all.Sigma(name), gm.Sigma(name) * (1.0 - 1e-9)) << name;
   }
+}
+
+// The scale factors are parameters: the bound has them as the smoother models them on the
+// method's dataset.yaml (crlb.h), whatever the scenario's truth (here none). Three more unknowns
+// per sensor never lower a bound, and a tighter prior gives one between: not modelled (prior 0)
+// <= declared 7 / 45 ppm <= the loose 1000 ppm (the default for undeclared ones).
+TEST(Crlb, ScaleFactorsEnterAsTheSmootherModelsThem) {
+  const sim::Scenario s = ShortPaperSim();
+  SmootherOptions o;
+  o.num_threads = 1;
+  const CrlbResult loose = ComputeCrlb(s, o);
+  SensorConfig datasheet = s.DeclaredSensors();
+  datasheet.imu.gyro_scale_factor = 7e-6;
+  datasheet.imu.accel_scale_factor = 45e-6;
+  const CrlbResult declared = ComputeCrlb(s, o, {}, &datasheet);
+  SmootherOptions zero = o;
+  zero.unknown_scale_factor_prior_ppm = 0.0;
+  const CrlbResult none = ComputeCrlb(s, zero);
+  for (const CrlbResult* r : {&loose, &declared}) {
+    EXPECT_TRUE(std::isfinite(r->Sigma("gyro_scale_factor_z_ppm")));
+    EXPECT_TRUE(std::isfinite(r->Sigma("accel_scale_factor_x_ppm")));
+  }
+  EXPECT_TRUE(std::isnan(none.Sigma("gyro_scale_factor_z_ppm")));
+  // A prior's 1-sigma bounds the parameter's (the data only add information).
+  EXPECT_LE(declared.Sigma("gyro_scale_factor_x_ppm"), 7.0 * (1.0 + 1e-9));
+  EXPECT_LE(loose.Sigma("gyro_scale_factor_x_ppm"), 1000.0 * (1.0 + 1e-9));
+  for (const std::string& name : kParameters) {
+    std::printf("%s: bound %.4g (not modelled), %.4g (declared 7 / 45 ppm), %.4g (loose 1000 ppm)\n", name.c_str(),
+                none.Sigma(name), declared.Sigma(name), loose.Sigma(name));
+    EXPECT_GE(declared.Sigma(name), none.Sigma(name) * (1.0 - 1e-9)) << name;
+    EXPECT_GE(loose.Sigma(name), declared.Sigma(name) * (1.0 - 1e-9)) << name;
+  }
+  // On this drive the loose scale factors cost the pitch most (session 7, paper-sim: +15 %).
+  EXPECT_GT(loose.Sigma("pitch_misalignment_deg"), 1.05 * none.Sigma("pitch_misalignment_deg"));
 }
 
 }  // namespace

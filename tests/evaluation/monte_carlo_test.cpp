@@ -6,11 +6,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "evaluation_test_util.h"
 #include "ldvcal/core/error.h"
@@ -80,6 +82,71 @@ TEST(MonteCarloOptions, MethodListsAndBadValues) {
   EXPECT_THROW(RunMonteCarlo(ShortPaperSim(), o), InputError);
 }
 
+// Where two records of one seed and method part, for a failure message: the estimates'
+// difference in sigmas and the summary entries that differ (iterations, solves, costs, rejected
+// fixes, the noise model's values; the times left out, they always differ).
+std::string WhereTheyPart(const MethodRunRecord& a, const MethodRunRecord& b) {
+  std::ostringstream out;
+  out.precision(17);
+  out << "\n  seed " << a.seed << " " << MethodName(a.method) << ":";
+  for (std::size_t k = 0; k < a.parameters.size() && k < b.parameters.size(); ++k) {
+    const ParameterRecord &p = a.parameters[k], &q = b.parameters[k];
+    if (p.estimate != q.estimate) {
+      out << "\n    " << p.name << " " << p.estimate << " vs " << q.estimate << " ("
+          << (q.estimate - p.estimate) / p.sigma << " sigma)";
+    }
+  }
+  for (const auto& [key, value] : a.summary) {
+    if (key.rfind("time_", 0) == 0) continue;
+    const auto it = b.summary.find(key);
+    if (it == b.summary.end()) {
+      out << "\n    summary " << key << " only in the first";
+    } else if (!(it->second == value) && !(std::isnan(value) && std::isnan(it->second))) {
+      out << "\n    summary " << key << " " << value << " vs " << it->second;
+    }
+  }
+  return out.str();
+}
+
+// Expects the records of two Monte Carlo runs of the same seeds to be the same: the estimates
+// bit for bit, the sigmas to rounding.
+void ExpectSameRecords(const MonteCarloResult& one, const MonteCarloResult& two, const std::string& what) {
+  SCOPED_TRACE(what);
+  ASSERT_EQ(one.runs.size(), two.runs.size());
+  for (std::size_t i = 0; i < one.runs.size(); ++i) {
+    const MethodRunRecord &a = one.runs[i], &b = two.runs[i];
+    EXPECT_EQ(a.seed, b.seed);
+    EXPECT_EQ(a.method, b.method);
+    ASSERT_TRUE(a.ok) << a.failure;
+    ASSERT_TRUE(b.ok) << b.failure;
+    ASSERT_EQ(a.parameters.size(), b.parameters.size());
+    bool same = true;
+    for (std::size_t k = 0; k < a.parameters.size(); ++k) {
+      EXPECT_EQ(a.parameters[k].estimate, b.parameters[k].estimate) << a.parameters[k].name;  // bit for bit
+      same = same && a.parameters[k].estimate == b.parameters[k].estimate;
+      // The smoother's sigma comes from the chain elimination (smoother.covariance_algorithm's
+      // default), in time order: bit for bit in every run measured (session 9). Rounding is
+      // allowed for ceres::Covariance, its fallback where the problem is not a chain, whose
+      // sparse QR orders the parameter blocks by address (1e-14 relative, measured when it was
+      // the default).
+      EXPECT_NEAR(a.parameters[k].sigma, b.parameters[k].sigma, 1e-10 * a.parameters[k].sigma)
+          << a.parameters[k].name;
+    }
+    EXPECT_NEAR(a.joint_nees, b.joint_nees, 1e-8 * a.joint_nees);
+    if (!same) ADD_FAILURE() << "the runs part:" << WhereTheyPart(a, b);
+  }
+}
+
+// The records depend neither on the number of workers (runs one after the other on this thread,
+// or two at a time, each on a worker) nor on where the heap puts the parameter blocks: a third
+// pass, after blocks of many sizes were allocated and every other one freed on this thread
+// (whose arena the one-thread pass uses), must give the same bits. Ceres keeps its parameter
+// blocks in maps and sets keyed by address (ProblemImpl::parameter_map, ParameterBlockOrdering's
+// std::set<double*>), but the solve orders the columns by the problem's insertion order (one
+// ordering group: AMD on the program's block structure) and the chain covariance by the chain's
+// (its maps keyed by address are only looked up); only ceres::Covariance's fallback problem takes
+// its blocks in address order. The smoother of each run has num_threads = 1 (monte_carlo.cpp):
+// its filter runs before the solve, on the same thread, not beside it.
 TEST(MonteCarlo, ResultsDoNotDependOnTheNumberOfThreads) {
   MonteCarloOptions o;
   o.runs = 2;
@@ -92,23 +159,23 @@ TEST(MonteCarlo, ResultsDoNotDependOnTheNumberOfThreads) {
   const MonteCarloResult two = RunMonteCarlo(scenario, o);
   ASSERT_EQ(one.runs.size(), 4u);
   ASSERT_EQ(two.runs.size(), 4u);
-  for (std::size_t i = 0; i < one.runs.size(); ++i) {
-    const MethodRunRecord &a = one.runs[i], &b = two.runs[i];
-    EXPECT_EQ(a.seed, 11u + i / 2);
-    EXPECT_EQ(a.seed, b.seed);
-    EXPECT_EQ(a.method, b.method);
-    ASSERT_TRUE(a.ok) << a.failure;
-    ASSERT_EQ(a.parameters.size(), b.parameters.size());
-    for (std::size_t k = 0; k < a.parameters.size(); ++k) {
-      EXPECT_EQ(a.parameters[k].estimate, b.parameters[k].estimate) << a.parameters[k].name;  // bit for bit
-      // The smoother's sigma comes from ceres::Covariance, whose sparse QR orders the parameter
-      // blocks by memory address: two runs in one process differ in the last digits (measured
-      // 1e-14 relative) whatever the threads. Far below anything reported.
-      EXPECT_NEAR(a.parameters[k].sigma, b.parameters[k].sigma, 1e-10 * a.parameters[k].sigma)
-          << a.parameters[k].name;
-    }
-    EXPECT_NEAR(a.joint_nees, b.joint_nees, 1e-8 * a.joint_nees);
+  for (std::size_t i = 0; i < one.runs.size(); ++i) EXPECT_EQ(one.runs[i].seed, 11u + i / 2);
+  ExpectSameRecords(one, two, "threads 1 and 2");
+
+  // Stir the heap: 400 blocks from 16 B to 256 KiB (above glibc's initial mmap threshold of
+  // 128 KiB too), every other one freed, the rest held through the third pass.
+  constexpr std::size_t kBlocks = 400, kMaxBlock_bytes = 256 * 1024;
+  std::vector<std::vector<char>> held;
+  std::uint32_t lcg = 12345u;  // Numerical Recipes' LCG: fixed sizes, no library dependence
+  for (std::size_t j = 0; j < kBlocks; ++j) {
+    lcg = 1664525u * lcg + 1013904223u;
+    held.emplace_back(16 + (lcg >> 8) % kMaxBlock_bytes, '\0');
   }
+  for (std::size_t j = 0; j < held.size(); j += 2) std::vector<char>().swap(held[j]);
+  o.threads = 1;
+  const MonteCarloResult stirred = RunMonteCarlo(scenario, o);
+  ExpectSameRecords(one, stirred, "before and after stirring the heap");
+
   // Different seeds give different errors (the seeds really change the data).
   EXPECT_NE(one.runs[0].parameters[0].estimate, one.runs[2].parameters[0].estimate);
 }

@@ -135,7 +135,9 @@ TEST_F(ReportOnShortDrive, ReportMdHasEverySection) {
   for (const char* series : {"| gnss_east |", "| gnss_north |", "| gnss_up |"}) EXPECT_THAT(md, HasSubstr(series));
   EXPECT_THAT(md, HasSubstr("σ optimism factor"));
   EXPECT_THAT(md, HasSubstr("Assumptions of these σ and verdicts"));
-  EXPECT_THAT(md, HasSubstr("Scale factors of the gyros, accelerometers and LDV: not modelled"));
+  // dataset.yaml declares no IMU scale factor: the smoother estimates them with the loose prior.
+  EXPECT_THAT(md, HasSubstr("IMU scale factors: estimated as static parameters with zero-mean priors of 1σ gyro 1000 "
+                            "ppm (not declared: smoother.unknown_scale_factor_prior_ppm), accelerometer 1000 ppm"));
   // The drive's excitation: two 90 deg turns (the Earth rate, 0.14 deg/min here, removed).
   std::smatch turning;
   ASSERT_TRUE(std::regex_search(md, turning, std::regex("total turning ([0-9]+) deg")));

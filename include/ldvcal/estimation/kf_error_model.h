@@ -72,7 +72,9 @@ NoiseMatrix NoiseInputMatrix(const Eigen::Matrix3d& C_n_b);
 /// Discrete transition and process noise over dt_s for constant F, G, to third order in F dt:
 /// Phi = I + A + A^2/2 + A^3/6 (A = F dt), Q = Qc' dt + (F Qc' + Qc' F^T) dt^2/2
 /// + (F^2 Qc' + 2 F Qc' F^T + Qc' F^2T) dt^3/6 with Qc' = G Qc G^T and
-/// Qc = diag(gyro_psd (3), accel_psd (3)) in (rad/s)^2/Hz and (m/s^2)^2/Hz.
+/// Qc = diag(gyro_psd (3), accel_psd (3)) in (rad/s)^2/Hz and (m/s^2)^2/Hz. Evaluated in blocks
+/// for F and G of SystemMatrix and NoiseInputMatrix: F's rows for the random constants and G's
+/// rows below the velocity are zero (docs/kalman-filter.md §4).
 void Discretize(const StateMatrix& F, const NoiseMatrix& G, const Eigen::Vector3d& gyro_psd,
                 const Eigen::Vector3d& accel_psd, double dt_s, StateMatrix* Phi, StateMatrix* Q);
 

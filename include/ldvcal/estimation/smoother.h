@@ -9,6 +9,7 @@
 /// The math of every factor, with sources: docs/smoother.md. The library prints nothing.
 
 #include <Eigen/Core>
+#include <future>
 #include <string>
 #include <vector>
 
@@ -101,9 +102,11 @@ struct SmootherOptions {
   /// that the calibration's sigma includes what they may do (docs/smoother.md §3.4), and
   /// noise_model reports the drive's own estimate of their sigma. 1000 ppm (kLooseScaleFactorPriorPpm)
   /// is above the scale-factor errors of tactical-grade IMUs (a few hundred ppm; Groves 2013
-  /// §4.4.2). 0 (the default, session 7: the option is new and not yet verified over every
-  /// scenario and test): an unknown scale factor is taken as 0, not modelled.
-  double unknown_scale_factor_prior_ppm = 0.0;
+  /// §4.4.2). The default since session 9: on `realistic` with nothing declared (7 / 45 ppm in
+  /// the data) taking them as 0 made the tilt's NEES 1.96 over 20 runs, outside [0.48, 1.71],
+  /// and this prior 0.81; on a drive without them it costs some sigma (docs/results.md
+  /// "Unknown scale factors"). 0: an unknown scale factor is taken as 0, not modelled.
+  double unknown_scale_factor_prior_ppm = kLooseScaleFactorPriorPpm;
   /// Estimate the LDV time offset tau_L (s; the sample stamped t measures the velocity at
   /// t - tau_L, as sim::LdvScenario::time_offset_s), reported as ldv_time_offset_s. It is seen
   /// only through the vehicle's accelerations (docs/smoother.md §4.4); starts at 0. Off by
@@ -316,5 +319,16 @@ SmootherRun RunSmoother(const Dataset& dataset, const SmootherOptions& options =
 /// solved: the run reports the residuals and covariance at the given values.
 SmootherRun RunSmoother(const Dataset& dataset, const SmootherOptions& options, const SmootherInitialGuess& guess,
                         ProgressCallback progress = {});
+
+/// The start SmootherInitialization::kKalmanFilter takes: the paper's filter (method A,
+/// RunKalmanCalibration with the default KalmanOptions) on `dataset`, its closed-loop trajectory,
+/// biases and calibration. `progress` goes to the filter (a callback that throws abandons it).
+SmootherInitialGuess KalmanFilterStart(const Dataset& dataset, ProgressCallback progress = {});
+/// RunSmoother(dataset, options) with options.initialization = kKalmanFilter and
+/// options.num_threads > 1, the filter started by the caller: `filter_start` yields
+/// KalmanFilterStart(dataset) (std::async, e.g. beside the dataset's checks, so that it ends
+/// sooner); the same run as that call. What the filter threw is rethrown.
+SmootherRun RunSmoother(const Dataset& dataset, const SmootherOptions& options,
+                        std::future<SmootherInitialGuess> filter_start, ProgressCallback progress = {});
 
 }  // namespace ldvcal

@@ -24,9 +24,13 @@
 /// noise, the bound is that of the model that includes them at their true values (the
 /// coloured-noise bound): the Gauss-Markov DGPS error states and their exact prior
 /// (docs/smoother.md §5.3), the white part of the DGPS error as the total less the correlated
-/// part, the Gauss-Markov bias wander about the turn-on bias, the heteroscedastic LDV beams and
-/// the IMU scale factors with their 1-sigma as prior, whatever noise model the method under test
-/// assumed.
+/// part, the Gauss-Markov bias wander about the turn-on bias and the heteroscedastic LDV beams,
+/// whatever noise model the method under test assumed. The IMU scale factors are parameters
+/// with a prior, and enter as the smoother models them on the method's dataset.yaml (SPEC §3):
+/// with the declared 1-sigma as prior where it declares one, with
+/// SmootherOptions::unknown_scale_factor_prior_ppm (the loose prior, the default) where it
+/// leaves them unknown — also on a scenario without them, which the smoother cannot know —
+/// and not at all where it declares 0 or estimate_scale_factors is off.
 ///
 /// What it is not: a bound for errors the model lacks (the LDV's roll misalignment, which the
 /// smoother does not estimate; side slip beyond its sigma; the LDV scale wander, which the
@@ -42,6 +46,7 @@
 #include "ldvcal/estimation/calibration_result.h"
 #include "ldvcal/estimation/smoother.h"
 #include "ldvcal/evaluation/monte_carlo.h"
+#include "ldvcal/sensors/sensor_config.h"
 #include "ldvcal/sim/scenario.h"
 
 namespace ldvcal::evaluation {
@@ -66,10 +71,12 @@ struct CrlbResult {
 };
 
 /// The CRLB of `scenario` (see the file comment). `options` are the smoother's (its noise model
-/// and parameter set define the bound); max_iterations is overridden to 0. Throws InputError
-/// for an invalid scenario or options.
+/// and parameter set define the bound); max_iterations is overridden to 0. `declared`: the
+/// dataset.yaml the method reads where it is not the scenario's own (montecarlo --config's
+/// sensor overrides); only its IMU scale-factor keys are used. Throws InputError for an
+/// invalid scenario or options.
 CrlbResult ComputeCrlb(const sim::Scenario& scenario, const SmootherOptions& options = {},
-                       ProgressCallback progress = {});
+                       ProgressCallback progress = {}, const SensorConfig* declared = nullptr);
 
 /// Sets crlb_sigma and efficiency = crlb_sigma / rms_error of every parameter statistic whose
 /// name the bound has.
