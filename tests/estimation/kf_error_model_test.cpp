@@ -25,6 +25,32 @@
 namespace ldvcal::kf {
 namespace {
 
+// A linearisation point away from every special case: tilted, turning heading, moving in three
+// axes, accelerating, at 40 deg latitude.
+LinearizationPoint ManoeuvringPoint() {
+  LinearizationPoint point;
+  point.C_n_b = DcmFromEuler({0.02, -0.01, 1.0});
+  point.v_n_mps = {10.0, -5.0, 0.2};
+  point.lat_rad = 0.7;
+  point.f_n_mps2 = {0.5, 1.0, 9.8};
+  return point;
+}
+
+// Q against a reference, entry by entry relative to sqrt(Q_ref_ii Q_ref_jj) (the correlation
+// scale); where the reference's scale is 0 the entry must be exactly 0.
+void ExpectCovarianceNear(const StateMatrix& Q, const StateMatrix& Q_ref, double tolerance, const std::string& what) {
+  for (int i = 0; i < kNumStates; ++i) {
+    for (int j = 0; j < kNumStates; ++j) {
+      const double scale = std::sqrt(Q_ref(i, i) * Q_ref(j, j));
+      if (scale == 0.0) {
+        EXPECT_EQ(Q(i, j), 0.0) << i << "," << j << " " << what;
+      } else {
+        EXPECT_NEAR(Q(i, j) / scale, Q_ref(i, j) / scale, tolerance) << i << "," << j << " " << what;
+      }
+    }
+  }
+}
+
 // A true (or computed) navigation state with the sensed body rate and specific force.
 struct Kinematics {
   Eigen::Matrix3d C_n_b;
@@ -195,11 +221,7 @@ TEST(KfErrorModel, SystemMatrixHasTheTextbookStaticEntries) {
 }
 
 TEST(KfErrorModel, DiscretizationMatchesFineStepIntegration) {
-  LinearizationPoint point;
-  point.C_n_b = DcmFromEuler({0.02, -0.01, 1.0});
-  point.v_n_mps = {10.0, -5.0, 0.2};
-  point.lat_rad = 0.7;
-  point.f_n_mps2 = {0.5, 1.0, 9.8};
+  const LinearizationPoint point = ManoeuvringPoint();
   const StateMatrix F = SystemMatrix(point);
   const NoiseMatrix G = NoiseInputMatrix(point.C_n_b);
   const Eigen::Vector3d gyro_psd = Eigen::Vector3d::Constant(1e-12);
@@ -218,26 +240,13 @@ TEST(KfErrorModel, DiscretizationMatchesFineStepIntegration) {
     Q_ref = Phi_k * Q_ref * Phi_k.transpose() + Q_k;
   }
   EXPECT_LT((Phi - Phi_ref).cwiseAbs().maxCoeff(), 1e-5);
-  for (int i = 0; i < kNumStates; ++i) {
-    for (int j = 0; j < kNumStates; ++j) {
-      const double scale = std::sqrt(Q_ref(i, i) * Q_ref(j, j));
-      if (scale == 0.0) {
-        EXPECT_EQ(Q(i, j), 0.0);
-      } else {
-        EXPECT_NEAR(Q(i, j) / scale, Q_ref(i, j) / scale, 1e-3) << i << "," << j;
-      }
-    }
-  }
+  ExpectCovarianceNear(Q, Q_ref, 1e-3, "fine steps");
 }
 
 // Discretize evaluates the series in blocks (the constants' rows of F and the undriven states'
 // noise are zero); the dense series of the alignment (DiscretizeLinearModel) is the reference.
 TEST(KfErrorModel, StructuredDiscretizationEqualsTheDenseSeries) {
-  LinearizationPoint point;
-  point.C_n_b = DcmFromEuler({0.02, -0.01, 1.0});
-  point.v_n_mps = {10.0, -5.0, 0.2};
-  point.lat_rad = 0.7;
-  point.f_n_mps2 = {0.5, 1.0, 9.8};
+  const LinearizationPoint point = ManoeuvringPoint();
   const StateMatrix F = SystemMatrix(point);
   const NoiseMatrix G = NoiseInputMatrix(point.C_n_b);
   const Eigen::Vector3d gyro_psd(1e-12, 2e-12, 3e-12), accel_psd(4e-8, 5e-8, 6e-8);
@@ -250,25 +259,12 @@ TEST(KfErrorModel, StructuredDiscretizationEqualsTheDenseSeries) {
     Discretize(F, G, gyro_psd, accel_psd, dt, &Phi, &Q);
     DiscretizeLinearModel<kNumStates>(F, Qc, dt, &Phi_dense, &Q_dense);
     EXPECT_LT((Phi - Phi_dense).cwiseAbs().maxCoeff(), 1e-14 * Phi_dense.cwiseAbs().maxCoeff()) << dt;
-    for (int i = 0; i < kNumStates; ++i) {
-      for (int j = 0; j < kNumStates; ++j) {
-        const double scale = std::sqrt(Q_dense(i, i) * Q_dense(j, j));
-        if (scale == 0.0) {
-          EXPECT_EQ(Q(i, j), 0.0) << i << "," << j;
-        } else {
-          EXPECT_NEAR(Q(i, j) / scale, Q_dense(i, j) / scale, 1e-13) << i << "," << j << " dt " << dt;
-        }
-      }
-    }
+    ExpectCovarianceNear(Q, Q_dense, 1e-13, "dt " + std::to_string(dt));
   }
 }
 
 TEST(KfErrorModel, StructuredCovariancePropagationEqualsTheDenseProduct) {
-  LinearizationPoint point;
-  point.C_n_b = DcmFromEuler({0.02, -0.01, 1.0});
-  point.v_n_mps = {10.0, -5.0, 0.2};
-  point.lat_rad = 0.7;
-  point.f_n_mps2 = {0.5, 1.0, 9.8};
+  const LinearizationPoint point = ManoeuvringPoint();
   StateMatrix Phi, Q;
   Discretize(SystemMatrix(point), NoiseInputMatrix(point.C_n_b), Eigen::Vector3d::Constant(1e-12),
              Eigen::Vector3d::Constant(4e-8), 0.1, &Phi, &Q);
