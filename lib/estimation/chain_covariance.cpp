@@ -406,6 +406,44 @@ bool EliminateInTimeOrder(const std::vector<int>& d, int ds, const Eigen::Matrix
   return true;
 }
 
+/// Describes one parameter block (its node, tangent offset within the node's tangent vector,
+/// manifold Jacobian at its value) into *info, the offset advanced by its tangent size (0 for a
+/// constant block). False where the block is described already.
+bool DescribeBlock(const ceres::Problem& problem, const double* block, int node, int* offset,
+                   std::unordered_map<const double*, BlockInfo>* info) {
+  BlockInfo b;
+  b.node = node;
+  b.ambient_size = problem.ParameterBlockSize(block);
+  if (!problem.IsParameterBlockConstant(block)) {
+    b.tangent_size = problem.ParameterBlockTangentSize(block);
+    b.tangent_offset = *offset;
+    *offset += b.tangent_size;
+    b.plus_jacobian = RowMajorMatrix::Identity(b.ambient_size, b.tangent_size);
+    if (const ceres::Manifold* manifold = problem.GetManifold(block)) {
+      manifold->PlusJacobian(block, b.plus_jacobian.data());
+    }
+  }
+  return info->emplace(block, std::move(b)).second;
+}
+
+/// Every block of the layout described (DescribeBlock): each node's tangent size into (*d)[k],
+/// the static blocks' tangent size into *ds and their ambient size into *static_ambient. False
+/// where a block is listed twice.
+bool DescribeLayout(const ceres::Problem& problem, const ChainLayout& layout,
+                    std::unordered_map<const double*, BlockInfo>* info, std::vector<int>* d, int* ds,
+                    int* static_ambient) {
+  for (size_t k = 0; k < layout.nodes.size(); ++k) {
+    for (const double* block : layout.nodes[k]) {
+      if (!DescribeBlock(problem, block, static_cast<int>(k), &(*d)[k], info)) return false;
+    }
+  }
+  for (const double* block : layout.statics) {
+    if (!DescribeBlock(problem, block, kStatic, ds, info)) return false;
+    *static_ambient += info->at(block).ambient_size;
+  }
+  return true;
+}
+
 }  // namespace
 
 ChainCovarianceResult ComputeChainMarginalCovariance(const ceres::Problem& problem, const ChainLayout& layout,
@@ -418,39 +456,11 @@ ChainCovarianceResult ComputeChainMarginalCovariance(const ceres::Problem& probl
 
   // ---- Parameter blocks: node, tangent offset, manifold Jacobian. ----
   std::unordered_map<const double*, BlockInfo> info;
-  auto describe = [&](const double* block, int node, int* offset) {
-    BlockInfo b;
-    b.node = node;
-    b.ambient_size = problem.ParameterBlockSize(block);
-    if (!problem.IsParameterBlockConstant(block)) {
-      b.tangent_size = problem.ParameterBlockTangentSize(block);
-      b.tangent_offset = *offset;
-      *offset += b.tangent_size;
-      b.plus_jacobian = RowMajorMatrix::Identity(b.ambient_size, b.tangent_size);
-      if (const ceres::Manifold* manifold = problem.GetManifold(block)) {
-        manifold->PlusJacobian(block, b.plus_jacobian.data());
-      }
-    }
-    return info.emplace(block, std::move(b)).second;
-  };
-  std::vector<int> d(static_cast<size_t>(n) + 1,
-                     0);  // tangent size of each node; d[n] = 0
-  for (int k = 0; k < n; ++k) {
-    for (const double* block : layout.nodes[static_cast<size_t>(k)]) {
-      if (!describe(block, k, &d[static_cast<size_t>(k)])) {
-        out.message = "not a chain: a parameter block is listed twice";
-        return out;
-      }
-    }
-  }
-  int ds = 0;
-  int static_ambient = 0;
-  for (const double* block : layout.statics) {
-    if (!describe(block, kStatic, &ds)) {
-      out.message = "not a chain: a parameter block is listed twice";
-      return out;
-    }
-    static_ambient += info.at(block).ambient_size;
+  std::vector<int> d(static_cast<size_t>(n) + 1, 0);  // tangent size of each node; d[n] = 0
+  int ds = 0, static_ambient = 0;
+  if (!DescribeLayout(problem, layout, &info, &d, &ds, &static_ambient)) {
+    out.message = "not a chain: a parameter block is listed twice";
+    return out;
   }
 
   // ---- Residual blocks, each to the lower node it touches. ----
@@ -492,7 +502,7 @@ ChainCovarianceResult ComputeChainMarginalCovariance(const ceres::Problem& probl
           return out;
         }
         int unused = 0;
-        describe(block, kStatic, &unused);
+        DescribeBlock(problem, block, kStatic, &unused, &info);
         it = info.find(block);
       }
       free_coordinates += it->second.tangent_size;
