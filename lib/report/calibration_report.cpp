@@ -486,6 +486,69 @@ double WhiteBand(const ResidualWhiteness& w) { return w.count > 0 ? 2.0 / std::s
 
 bool IsGnssSeries(const std::string& series) { return series.rfind("gnss", 0) == 0; }
 
+/// The assumptions every sigma and verdict of §4 rests on (the DGPS error model, the IMU bias
+/// model, the scale factors, whiteness), as report.md's list under "Assumptions".
+std::string AssumptionsOfTheSigmas(const CalibrationResult& r, const Dataset& d, const std::string& configuration_text,
+                                   const std::string& qualification) {
+  std::string md;
+  const bool smoother_run = r.method == "smoother";
+  md += "Assumptions of these σ and verdicts:\n\n";
+  if (GnssMarkov(r)) {
+    auto value = [&](const std::string& name) {
+      const NoiseModelValue* v = FindNoise(r, name);
+      return v != nullptr ? v->value : kNaN;
+    };
+    const NoiseModelValue* tau = FindNoise(r, "gnss_markov_tau_s");
+    md += "- DGPS error: white + first-order Gauss–Markov per ENU axis, σ E / N / U = " +
+          EnuTriple({value("gnss_markov_sigma_e_m"), value("gnss_markov_sigma_n_m"), value("gnss_markov_sigma_u_m")},
+                    "%.3g") +
+          " m, τ = " + Num(value("gnss_markov_tau_s"), "%.3g") + " s (" + (tau ? tau->source : std::string("?")) +
+          "; §8).\n";
+  } else {
+    md += "- DGPS error: white, independent from fix to fix, with the σ of gnss.csv (median E / N / U " +
+          EnuTriple(MedianGnssSigma(d), "%.3g") + " m)" +
+          (smoother_run ? "; no correlated part (§8)" : "; the " + r.method + " method models no correlated part") +
+          ".\n";
+  }
+  if (smoother_run) {
+    md += "- IMU biases: " + BiasModelAssumption(ConfigValue(configuration_text, "smoother.bias_model"),
+                                                   d.config.imu, r) + ".\n";
+  } else {
+    md += "- IMU biases: constant over the drive (random constants of the " + r.method + " method).\n";
+  }
+  const ImuConfig& imu = d.config.imu;
+  std::string given;
+  if (imu.gyro_scale_factor) given += ", gyro " + Num(*imu.gyro_scale_factor * 1e6, "%.3g") + " ppm";
+  if (imu.accel_scale_factor) given += ", accelerometer " + Num(*imu.accel_scale_factor * 1e6, "%.3g") + " ppm";
+  // The smoother estimates the IMU scale factors dataset.yaml declares with their prior, and
+  // those it leaves unknown with the loose one (its noise_model says which, per sensor).
+  std::string priors;
+  const auto add_prior = [&r, &priors](const char* name, const char* sensor) {
+    const NoiseModelValue* v = FindNoise(r, name);
+    if (v == nullptr || v->source.find("estimated") == std::string::npos) return;
+    const bool loose = v->source.rfind("unknown", 0) == 0;
+    priors += std::string(priors.empty() ? "" : ", ") + sensor + " " + Num(v->value, "%.4g") + " ppm" +
+              (loose ? " (not declared: smoother.unknown_scale_factor_prior_ppm)" : " (dataset.yaml)");
+  };
+  add_prior("gyro_scale_factor_ppm", "gyro");
+  add_prior("accel_scale_factor_ppm", "accelerometer");
+  if (smoother_run && !priors.empty()) {
+    md += "- IMU scale factors: estimated as static parameters with zero-mean priors of 1σ " + priors +
+          " (their σ are in the σ above); the LDV's scale beyond the tilt error: not modelled (taken as exact).\n";
+  } else {
+    md += "- Scale factors of the gyros, accelerometers and LDV: not modelled (taken as exact)" +
+          (given.empty() ? std::string("") : "; dataset.yaml gives 1σ" + given + ", which the σ above do not include") +
+          ".\n";
+  }
+  md += "- Every other sensor error white (IMU, LDV, and DGPS beyond the process above): " +
+        std::string(r.whiteness.empty() ? "this method does not test its residuals (§9)."
+                    : qualification.empty()
+                        ? "every tested residual series passes (§9)."
+                        : "the residual series of §9 that fail the whiteness test say it is not so for them.") +
+        "\n\n";
+  return md;
+}
+
 }  // namespace
 
 ReportOutcome WriteCalibrationReport(const std::string& directory, const CalibrationReportInputs& in,
@@ -985,63 +1048,7 @@ ReportOutcome WriteCalibrationReport(const std::string& directory, const Calibra
   md += "Excitation: " + Num(facts.turning_deg, "%.0f") +
         " deg of turning after the alignment (the heading misalignment is separated from the INS heading error "
         "by turns, the paper's §3.1).\n\n";
-  {  // The assumptions every σ and verdict above rests on.
-    const bool smoother_run = r.method == "smoother";
-    md += "Assumptions of these σ and verdicts:\n\n";
-    if (GnssMarkov(r)) {
-      auto value = [&](const std::string& name) {
-        const NoiseModelValue* v = FindNoise(r, name);
-        return v != nullptr ? v->value : kNaN;
-      };
-      const NoiseModelValue* tau = FindNoise(r, "gnss_markov_tau_s");
-      md += "- DGPS error: white + first-order Gauss–Markov per ENU axis, σ E / N / U = " +
-            EnuTriple({value("gnss_markov_sigma_e_m"), value("gnss_markov_sigma_n_m"), value("gnss_markov_sigma_u_m")},
-                      "%.3g") +
-            " m, τ = " + Num(value("gnss_markov_tau_s"), "%.3g") + " s (" + (tau ? tau->source : std::string("?")) +
-            "; §8).\n";
-    } else {
-      md += "- DGPS error: white, independent from fix to fix, with the σ of gnss.csv (median E / N / U " +
-            EnuTriple(MedianGnssSigma(d), "%.3g") + " m)" +
-            (smoother_run ? "; no correlated part (§8)" : "; the " + r.method + " method models no correlated part") +
-            ".\n";
-    }
-    if (smoother_run) {
-      md += "- IMU biases: " + BiasModelAssumption(ConfigValue(in.configuration_text, "smoother.bias_model"),
-                                                     d.config.imu, r) + ".\n";
-    } else {
-      md += "- IMU biases: constant over the drive (random constants of the " + r.method + " method).\n";
-    }
-    const ImuConfig& imu = d.config.imu;
-    std::string given;
-    if (imu.gyro_scale_factor) given += ", gyro " + Num(*imu.gyro_scale_factor * 1e6, "%.3g") + " ppm";
-    if (imu.accel_scale_factor) given += ", accelerometer " + Num(*imu.accel_scale_factor * 1e6, "%.3g") + " ppm";
-    // The smoother estimates the IMU scale factors dataset.yaml declares with their prior, and
-    // those it leaves unknown with the loose one (its noise_model says which, per sensor).
-    std::string priors;
-    const auto add_prior = [&r, &priors](const char* name, const char* sensor) {
-      const NoiseModelValue* v = FindNoise(r, name);
-      if (v == nullptr || v->source.find("estimated") == std::string::npos) return;
-      const bool loose = v->source.rfind("unknown", 0) == 0;
-      priors += std::string(priors.empty() ? "" : ", ") + sensor + " " + Num(v->value, "%.4g") + " ppm" +
-                (loose ? " (not declared: smoother.unknown_scale_factor_prior_ppm)" : " (dataset.yaml)");
-    };
-    add_prior("gyro_scale_factor_ppm", "gyro");
-    add_prior("accel_scale_factor_ppm", "accelerometer");
-    if (smoother_run && !priors.empty()) {
-      md += "- IMU scale factors: estimated as static parameters with zero-mean priors of 1σ " + priors +
-            " (their σ are in the σ above); the LDV's scale beyond the tilt error: not modelled (taken as exact).\n";
-    } else {
-      md += "- Scale factors of the gyros, accelerometers and LDV: not modelled (taken as exact)" +
-            (given.empty() ? std::string("") : "; dataset.yaml gives 1σ" + given + ", which the σ above do not include") +
-            ".\n";
-    }
-    md += "- Every other sensor error white (IMU, LDV, and DGPS beyond the process above): " +
-          std::string(r.whiteness.empty() ? "this method does not test its residuals (§9)."
-                      : qualification.empty()
-                          ? "every tested residual series passes (§9)."
-                          : "the residual series of §9 that fail the whiteness test say it is not so for them.") +
-          "\n\n";
-  }
+  md += AssumptionsOfTheSigmas(r, d, in.configuration_text, qualification);
 
   md += "## 5. Correlation matrix\n\n";
   const Eigen::MatrixXd rho = CorrelationMatrix(r);
