@@ -36,4 +36,4 @@ long_drives='OverAnHour$|ForAnHour$|^EndToEnd\.MechanizationReproducesPerfectPap
 same_path='^FaultyData\.(SmootherRejectsTwoPercentGnssOutliersAndStaysWithinOneSigma|LdvDropoutsAreSkippedNotReadAsZeroSpeed|SmootherBridgesAFiveMinuteGnssOutage)$'
 exclude=()
 if [ "${LDVCAL_SANITIZE_ALL:-${LDVCAL_SANITIZE_SEED_SWEEPS:-0}}" != 1 ]; then exclude=(-E "$repetitions|$long_drives|$same_path"); fi
-ctest --test-dir "$build_dir" --output-on-failure --parallel "$(nproc)" --timeout 1500 "${exclude[@]}"
+ctest --test-dir "$build_dir" --output-on-failure --parallel "$(nproc)" --timeout 1500 --no-tests=error "${exclude[@]}"

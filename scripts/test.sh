@@ -14,9 +14,12 @@ stage() { echo "== test.sh: $1 ($(date -u +%H:%M:%S))"; }
 stage "dependencies"
 bash scripts/install-deps.sh
 stage "Release build"
-bash scripts/build.sh
+# Tests and benchmarks on explicitly: the README's demo command configures the same build/ without
+# them, and CMake keeps a cached option, so after it a bare build.sh would build no test.
+bash scripts/build.sh -DLDVCAL_BUILD_TESTS=ON -DLDVCAL_BUILD_BENCHMARKS=ON
 stage "tests"
-ctest --test-dir build --output-on-failure --parallel "$(nproc)" --timeout 900
+# --no-tests=error: an empty suite is a failure, not a pass.
+ctest --test-dir build --output-on-failure --parallel "$(nproc)" --timeout 900 --no-tests=error
 stage "install and examples/ against the installed package"
 LDVCAL_BUILD_DIR=build bash scripts/test-install.sh
 if [ "${LDVCAL_SKIP_SANITIZE:-0}" != 1 ]; then

@@ -353,6 +353,26 @@ std::string ConfigValue(const std::string& echo, const std::string& key) {
   return echo.substr(start, end == std::string::npos ? std::string::npos : end - start);
 }
 
+// Where a configuration echo line says its value came from: the last "(...)" of the line that
+// sets `key` ("config", "default" or "dataset.yaml", DescribeCalibrateConfig); empty when the echo
+// does not have the key.
+std::string ConfigOrigin(const std::string& echo, const std::string& key) {
+  const size_t at = echo.find("  " + key + " = ");
+  if (at == std::string::npos) return "";
+  const size_t end = echo.find('\n', at);
+  const std::string line = echo.substr(at, end == std::string::npos ? std::string::npos : end - at);
+  const size_t open = line.rfind('(');
+  const size_t close = line.rfind(')');
+  if (open == std::string::npos || close == std::string::npos || close < open) return "";
+  return line.substr(open + 1, close - open - 1);
+}
+
+// Who declared a sensor value the library reads from SensorConfig: `calibrate --config`'s
+// noise.* key overrides dataset.yaml's before the smoother sees it, so only the echo can tell.
+std::string DeclaredBy(const std::string& echo, const std::string& noise_key) {
+  return ConfigOrigin(echo, noise_key) == "config" ? "calibrate --config " + noise_key : std::string("dataset.yaml");
+}
+
 const NoiseModelValue* FindNoise(const CalibrationResult& r, const std::string& name) {
   for (const NoiseModelValue& v : r.noise_model) {
     if (v.name == name) return &v;
@@ -430,8 +450,10 @@ std::string GnssModelSentence(const CalibrationResult& r, const std::string& con
 }
 
 // What the smoother assumed of the IMU biases, from the configuration echo's smoother.bias_model
-// (SmootherBiasModel) and, for "auto", what dataset.yaml declares.
-std::string BiasModelAssumption(const std::string& bias_model, const ImuConfig& imu, const CalibrationResult& r) {
+// (SmootherBiasModel) and, for "auto", what dataset.yaml (or calibrate --config) declares.
+std::string BiasModelAssumption(const std::string& configuration_text, const ImuConfig& imu,
+                                const CalibrationResult& r) {
+  const std::string bias_model = ConfigValue(configuration_text, "smoother.bias_model");
   // A wander the smoother estimated where dataset.yaml leaves the instability unknown
   // (docs/smoother.md §3.3): its noise_model source says so.
   const auto estimated = [&r](const char* name) {
@@ -449,8 +471,10 @@ std::string BiasModelAssumption(const std::string& bias_model, const ImuConfig& 
       gyro_estimated || accel_estimated
           ? "the turn-on bias plus a first-order Gauss–Markov wander, its σ estimated from this drive where dataset.yaml "
             "does not declare the bias instability (noise_model; docs/smoother.md §3.3)"
-          : "the turn-on bias plus a first-order Gauss–Markov wander with dataset.yaml's bias instability and "
-            "imu.bias_correlation_s";
+          : "the turn-on bias plus a first-order Gauss–Markov wander with the bias instability and correlation time "
+            "declared in " +
+                DeclaredBy(configuration_text, gyro ? "noise.gyro_bias_instability_dph"
+                                                    : "noise.accel_bias_instability_ug");
   if (bias_model == "constant") return constant + " (turn-on biases; smoother.bias_model = constant)";
   if (bias_model == "random_walk") {
     return "a random walk between the nodes with the configuration's densities (smoother.bias_model = random_walk)";
@@ -511,8 +535,7 @@ std::string AssumptionsOfTheSigmas(const CalibrationResult& r, const Dataset& d,
           ".\n";
   }
   if (smoother_run) {
-    md += "- IMU biases: " + BiasModelAssumption(ConfigValue(configuration_text, "smoother.bias_model"),
-                                                   d.config.imu, r) + ".\n";
+    md += "- IMU biases: " + BiasModelAssumption(configuration_text, d.config.imu, r) + ".\n";
   } else {
     md += "- IMU biases: constant over the drive (random constants of the " + r.method + " method).\n";
   }
@@ -523,12 +546,13 @@ std::string AssumptionsOfTheSigmas(const CalibrationResult& r, const Dataset& d,
   // The smoother estimates the IMU scale factors dataset.yaml declares with their prior, and
   // those it leaves unknown with the loose one (its noise_model says which, per sensor).
   std::string priors;
-  const auto add_prior = [&r, &priors](const char* name, const char* sensor) {
+  const auto add_prior = [&r, &priors, &configuration_text](const char* name, const char* sensor) {
     const NoiseModelValue* v = FindNoise(r, name);
     if (v == nullptr || v->source.find("estimated") == std::string::npos) return;
     const bool loose = v->source.rfind("unknown", 0) == 0;
     priors += std::string(priors.empty() ? "" : ", ") + sensor + " " + Num(v->value, "%.4g") + " ppm" +
-              (loose ? " (not declared: smoother.unknown_scale_factor_prior_ppm)" : " (dataset.yaml)");
+              (loose ? " (not declared: smoother.unknown_scale_factor_prior_ppm)"
+                     : " (declared in " + DeclaredBy(configuration_text, std::string("noise.") + name) + ")");
   };
   add_prior("gyro_scale_factor_ppm", "gyro");
   add_prior("accel_scale_factor_ppm", "accelerometer");
@@ -549,398 +573,382 @@ std::string AssumptionsOfTheSigmas(const CalibrationResult& r, const Dataset& d,
   return md;
 }
 
-}  // namespace
+/// The dead reckonings of §7 and Figs. 1 and 4: before calibration (Janus, design tilt), after
+/// it, and with the fore beam alone after it.
+struct DeadReckonings {
+  DeadReckoningOptions janus;  ///< the "before" run's options (its velocity model is §7's)
+  DeadReckoningResult before, after, single;
+};
 
-ReportOutcome WriteCalibrationReport(const std::string& directory, const CalibrationReportInputs& in,
-                                     const ReportOptions& options, ProgressCallback progress) {
-  const auto report = [&](double f) {
-    if (progress) progress(f);
-  };
-  if (in.dataset == nullptr) throw InputError("report: no dataset given");
-  std::string why;
-  if (!options.IsValid(&why)) throw InputError("report options: " + why);
-  const Dataset& d = *in.dataset;
-  if (d.gnss.empty()) throw InputError("report: the dataset has no DGPS data");
-  std::error_code error;
-  std::filesystem::create_directories(directory, error);
-  if (error) throw InputError::In(directory, "cannot create directory: " + error.message());
-  ReportWriter out(directory);
-  ReportOutcome outcome;
-  outcome.report_path = out.Path("report.md");
-  report(0.0);
+/// What the report's figures and sections read, computed once.
+struct ReportContext {
+  const CalibrationReportInputs& in;
+  const ReportOptions& options;
+  const Dataset& d;
+  DeadReckonings dr;
+  std::vector<KalmanHistoryRow> history;  ///< the filter's, for Figs. 4/9
+  std::string filter_method;
+  DriveFacts facts;
+  geodesy::LocalEnu enu;  ///< ENU frame of the first DGPS fix
+};
 
-  // ---- Dead reckoning: before (no calibration), after, and the fore beam alone (Figs. 8, 10, 11).
-  DeadReckoningOptions janus = options.dead_reckoning;
-  janus.velocity_model = LdvVelocityModel::kJanusSpeed;
-  janus.lever_arm_source = LeverArmSource::kDataset;
-  DeadReckoningOptions calibrated = janus;
-  // The lever arm is the calibration's only if it estimated one (as `ldvcal deadreckon` does).
-  if (in.result.Find("ldv_lever_arm_x_m") != nullptr) calibrated.lever_arm_source = LeverArmSource::kCalibration;
-  // The smoother's gyro bias, where the calibration has one, frees the alignment from its
-  // turn-on-bias heading limit (docs/alignment.md §5), as `ldvcal deadreckon` does by default.
-  UseCalibratedGyroBias(in.result, &calibrated);
-  DeadReckoningOptions single = calibrated;
-  single.velocity_model = LdvVelocityModel::kSingleBeam;
-  const DeadReckoningResult dr_before = DeadReckon(d, LdvCalibration{}, janus);
-  report(0.15);
-  const DeadReckoningResult dr_after = DeadReckon(d, in.result.calibration, calibrated);
-  report(0.3);
-  const DeadReckoningResult dr_single = DeadReckon(d, in.result.calibration, single);
-  report(0.45);
-  outcome.dead_reckoning_before = dr_before.summary;
-  outcome.dead_reckoning_after = dr_after.summary;
-  outcome.dead_reckoning_single_beam = dr_single.summary;
+/// The verdict's two parts, shared by §1, §4 and §9: the poorly observable parameters, and the
+/// qualification when a residual series is correlated (a verdict holds under the noise model
+/// stated in §8; docs/report.md "The verdict's qualification").
+struct Verdict {
+  std::vector<std::string> poorly;
+  std::string qualification;
+};
 
-  // ---- The filter history for Figs. 4/9.
-  std::vector<KalmanHistoryRow> history = in.filter_history;
-  std::string filter_method = in.filter_method.empty() ? "kf" : in.filter_method;
-  if (history.empty()) {
-    KalmanOptions filter = options.filter;
-    filter.variant = KalmanVariant::kPaperA;
-    filter_method = KalmanMethodName(filter.variant);
-    history = RunKalmanCalibration(d, filter, [&](double f) { report(0.45 + 0.4 * f); }).history;
+/// The figures in report order (1 track, 2 convergence, 3 LDV speed, 4 dead reckoning, 5 the
+/// residuals' autocorrelation where the method tested them) and the first drawing error.
+struct Figures {
+  std::vector<ReportFigure> list;
+  std::string error;
+  std::string Block(int number) const { return FigureBlock(number, list[number - 1], error); }
+};
+
+/// Fig. 1 (the paper's Fig. 6): the track, DGPS against the dead reckonings before and after.
+ReportFigure TrackFigure(const ReportContext& c, ReportWriter& out) {
+  const CalibrationReportInputs& in = c.in;
+  const ReportOptions& options = c.options;
+  const Dataset& d = c.d;
+  const DeadReckoningResult& dr_after = c.dr.after;
+  const geodesy::LocalEnu& enu = c.enu;
+  std::vector<std::pair<double, Eigen::Vector3d>> dgps, estimate;
+  for (const GnssSample& g : d.gnss) dgps.emplace_back(g.time_s, enu.Forward({g.lat_rad, g.lon_rad, g.height_m}));
+  for (const NavState& s : in.estimated_track) estimate.emplace_back(s.time_s, enu.Forward(s.position));
+  out.Write("track_dgps.csv", EnCsv("DGPS antenna positions, ENU metres from the first fix", dgps,
+                                    Stride(dgps.size(), options.max_plot_points)));
+  ReportFigure f{"track.png", "track.gp", {"track_dgps.csv", "dr_before.csv", "dr_after.csv"}, "", false};
+  std::string plot = "plot 'track_dgps.csv' every ::1 using ($2/1000):($3/1000) with lines lw 4 lc rgb '#1f77b4' "
+                     "title 'DGPS (reference)'";
+  if (!estimate.empty()) {
+    out.Write("track_estimate.csv", EnCsv(in.result.method + ": estimated IMU positions at the nodes, ENU metres",
+                                          estimate, Stride(estimate.size(), options.max_plot_points)));
+    f.data_files.push_back("track_estimate.csv");
+    plot += ", \\\n     'track_estimate.csv' every ::1 using ($2/1000):($3/1000) with lines lw 1.5 lc rgb "
+            "'#ff7f0e' title '" + in.result.method + " estimate'";
   }
-  report(0.85);
+  plot += ", \\\n     'dr_before.csv' every ::1 using ($6/1000):($7/1000) with lines lw 2 dt 2 lc rgb '#d62728' "
+          "title 'dead reckoning, before calibration'"
+          ", \\\n     'dr_after.csv' every ::1 using ($6/1000):($7/1000) with lines lw 2 lc rgb '#2ca02c' "
+          "title 'dead reckoning, after calibration'"
+          ", \\\n     'track_dgps.csv' every ::1::1 using ($2/1000):($3/1000) with points pt 7 ps 2.5 lc rgb "
+          "'black' title 'start'"
+          ", \\\n     'dr_after.csv' every ::" + std::to_string(std::max<size_t>(dr_after.errors.size(), 1)) +
+          "::" + std::to_string(std::max<size_t>(dr_after.errors.size(), 1)) +
+          " using ($6/1000):($7/1000) with points pt 9 ps 2.5 lc rgb '#2ca02c' "
+          "title 'end, after calibration'\n";
+  // The right panel: a square about the DGPS end point, wide enough for the calibrated end.
+  const Eigen::Vector3d end = dgps.back().second;
+  const double half_km = std::max(3.0 * dr_after.summary.final_horizontal_error_m, 50.0) / 1000.0;
+  auto range = [](double centre, double half) { return "[" + Num(centre - half) + ":" + Num(centre + half) + "]"; };
+  std::string script = ScriptHeader("track.png", "") +
+                       "unset title\nset multiplot layout 1,2 title \"Track: DGPS, and LDV + gyro dead reckoning "
+                       "before and after calibration (" + in.result.method + ")\"\n"
+                       "set xlabel 'East (km)'\nset ylabel 'North (km)'\nset size ratio -1\n"
+                       "set key outside bottom center vertical maxrows 3\n"
+                       "set title 'the whole drive'\n" + plot +
+                       "set title sprintf('close-up of the end, %.0f m across', " + Num(2000.0 * half_km) + ")\n"
+                       "unset key\n"
+                       "set xrange " + range(end.x() / 1000.0, half_km) + "\nset yrange " +
+                       range(end.y() / 1000.0, half_km) + "\n" + plot + "unset multiplot\n";
+  out.Write("track.gp", script);
+  f.caption = "Track of the drive in the East-North frame of the first DGPS fix: DGPS (the reference), "
+              "the LDV + gyro dead reckoning from the end of the static alignment without calibration "
+              "(red, dashed) and with the calibration (green)" +
+              std::string(estimate.empty() ? "" : ", and the " + in.result.method + "'s estimated track") +
+              "; on the right a close-up about the DGPS end point (the calibrated dead reckoning's end "
+              "marked), as wide as three times its final error. The analogue of the paper's Fig. 6.";
+  return f;
+}
 
-  const DriveFacts facts = FactsOf(d);
-  const GnssSample& g0 = d.gnss.front();
-  const geodesy::LocalEnu enu({g0.lat_rad, g0.lon_rad, g0.height_m});
-
-  // ---- Figure data and scripts.
-  std::vector<ReportFigure> figures;
-
-  {  // Figure 1: track.
-    std::vector<std::pair<double, Eigen::Vector3d>> dgps, estimate;
-    for (const GnssSample& g : d.gnss) dgps.emplace_back(g.time_s, enu.Forward({g.lat_rad, g.lon_rad, g.height_m}));
-    for (const NavState& s : in.estimated_track) estimate.emplace_back(s.time_s, enu.Forward(s.position));
-    out.Write("track_dgps.csv", EnCsv("DGPS antenna positions, ENU metres from the first fix", dgps,
-                                      Stride(dgps.size(), options.max_plot_points)));
-    ReportFigure f{"track.png", "track.gp", {"track_dgps.csv", "dr_before.csv", "dr_after.csv"}, "", false};
-    std::string plot = "plot 'track_dgps.csv' every ::1 using ($2/1000):($3/1000) with lines lw 4 lc rgb '#1f77b4' "
-                       "title 'DGPS (reference)'";
-    if (!estimate.empty()) {
-      out.Write("track_estimate.csv", EnCsv(in.result.method + ": estimated IMU positions at the nodes, ENU metres",
-                                            estimate, Stride(estimate.size(), options.max_plot_points)));
-      f.data_files.push_back("track_estimate.csv");
-      plot += ", \\\n     'track_estimate.csv' every ::1 using ($2/1000):($3/1000) with lines lw 1.5 lc rgb "
-              "'#ff7f0e' title '" + in.result.method + " estimate'";
-    }
-    plot += ", \\\n     'dr_before.csv' every ::1 using ($6/1000):($7/1000) with lines lw 2 dt 2 lc rgb '#d62728' "
-            "title 'dead reckoning, before calibration'"
-            ", \\\n     'dr_after.csv' every ::1 using ($6/1000):($7/1000) with lines lw 2 lc rgb '#2ca02c' "
-            "title 'dead reckoning, after calibration'"
-            ", \\\n     'track_dgps.csv' every ::1::1 using ($2/1000):($3/1000) with points pt 7 ps 2.5 lc rgb "
-            "'black' title 'start'"
-            ", \\\n     'dr_after.csv' every ::" + std::to_string(std::max<size_t>(dr_after.errors.size(), 1)) +
-            "::" + std::to_string(std::max<size_t>(dr_after.errors.size(), 1)) +
-            " using ($6/1000):($7/1000) with points pt 9 ps 2.5 lc rgb '#2ca02c' "
-            "title 'end, after calibration'\n";
-    // The right panel: a square about the DGPS end point, wide enough for the calibrated end.
-    const Eigen::Vector3d end = dgps.back().second;
-    const double half_km = std::max(3.0 * dr_after.summary.final_horizontal_error_m, 50.0) / 1000.0;
-    auto range = [](double centre, double half) { return "[" + Num(centre - half) + ":" + Num(centre + half) + "]"; };
-    std::string script = ScriptHeader("track.png", "") +
-                         "unset title\nset multiplot layout 1,2 title \"Track: DGPS, and LDV + gyro dead reckoning "
-                         "before and after calibration (" + in.result.method + ")\"\n"
-                         "set xlabel 'East (km)'\nset ylabel 'North (km)'\nset size ratio -1\n"
-                         "set key outside bottom center vertical maxrows 3\n"
-                         "set title 'the whole drive'\n" + plot +
-                         "set title sprintf('close-up of the end, %.0f m across', " + Num(2000.0 * half_km) + ")\n"
-                         "unset key\n"
-                         "set xrange " + range(end.x() / 1000.0, half_km) + "\nset yrange " +
-                         range(end.y() / 1000.0, half_km) + "\n" + plot + "unset multiplot\n";
-    out.Write("track.gp", script);
-    f.caption = "Track of the drive in the East-North frame of the first DGPS fix: DGPS (the reference), "
-                "the LDV + gyro dead reckoning from the end of the static alignment without calibration "
-                "(red, dashed) and with the calibration (green)" +
-                std::string(estimate.empty() ? "" : ", and the " + in.result.method + "'s estimated track") +
-                "; on the right a close-up about the DGPS end point (the calibrated dead reckoning's end "
-                "marked), as wide as three times its final error. The analogue of the paper's Fig. 6.";
-    figures.push_back(f);
-  }
-
+/// Fig. 2 (paper Figs. 4, 9): the filter's convergence of the heading misalignment and tilt error,
+/// beside the smoother's estimate.
+ReportFigure ConvergenceFigure(const ReportContext& c, ReportWriter& out) {
+  const CalibrationReportInputs& in = c.in;
+  const Dataset& d = c.d;
+  const std::vector<KalmanHistoryRow>& history = c.history;
+  const std::string& filter_method = c.filter_method;
+  const DriveFacts& facts = c.facts;
   const CalibrationResult* smoother = SmootherResult(in);
   auto smoother_value = [&](const std::string& name, bool sigma) {
     const CalibrationParameter* p = smoother ? smoother->Find(name) : nullptr;
     return p ? (sigma ? p->sigma : p->value) : kNaN;
   };
-  {  // Figure 2: convergence of the heading misalignment and tilt error (Figs. 4, 9).
-    std::string csv = "# " + filter_method +
-                      " filter history: LDV heading misalignment and mean tilt error with 1-sigma from P, "
-                      "degrees (SPEC signs: heading > 0 = LDV forward axis counter-clockwise of the IMU's; "
-                      "tilt error = true - design)\n"
-                      "time_s,heading_misalignment_deg,heading_sigma_deg,tilt_error_deg,tilt_sigma_deg\n";
-    std::vector<double> headings, tilts;
-    for (size_t i = 0; i < history.size(); ++i) {
-      const KalmanHistoryRow& h = history[i];
-      csv += Num(h.time_s) + "," + Num(h.heading_misalignment_rad * kRadToDeg) + "," + Num(h.heading_sigma_rad * kRadToDeg) +
-             "," + Num(h.tilt_error_rad * kRadToDeg) + "," + Num(h.tilt_sigma_rad * kRadToDeg) + "\n";
-      if (i > 0) headings.push_back(h.heading_misalignment_rad * kRadToDeg), tilts.push_back(h.tilt_error_rad * kRadToDeg);
-    }
-    out.Write("convergence.csv", csv);
-    const double sh = smoother_value("heading_misalignment_deg", false), ssh = smoother_value("heading_misalignment_deg", true);
-    const double st = smoother_value("tilt_error_deg", false), sst = smoother_value("tilt_error_deg", true);
-    const double th = Truth(d, "heading_misalignment_deg").value_or(kNaN), tt = Truth(d, "tilt_error_deg").value_or(kNaN);
-    const KalmanHistoryRow last = history.empty() ? KalmanHistoryRow{} : history.back();
-    const Range full_h = FullRange(headings, {sh, th}), full_t = FullRange(tilts, {st, tt});
-    const Range zoom_h = ZoomRange(last.heading_misalignment_rad * kRadToDeg, last.heading_sigma_rad * kRadToDeg, {sh, th}, {ssh});
-    const Range zoom_t = ZoomRange(last.tilt_error_rad * kRadToDeg, last.tilt_sigma_rad * kRadToDeg, {st, tt}, {sst});
-    const double t0 = history.empty() ? facts.start_s : history.front().time_s;
-    const double t1 = history.empty() ? facts.end_s : history.back().time_s;
-    const bool have_smoother = std::isfinite(sh) && std::isfinite(st);
-    auto window_end = [&](bool heading) {
-      const double converged = ConvergedTime(history, heading);
-      return std::min(t1, t0 + std::max(kConvergenceWindows * (converged - t0), kMinConvergenceWindowS));
-    };
-    const double start_end_h = window_end(true), start_end_t = window_end(false);
-    const bool have_truth = std::isfinite(th) && std::isfinite(tt);
-
-    std::string gp = ScriptHeader("convergence.png", "") +
-                     "unset title\n"
-                     "# the smoother's estimate and 1-sigma (NaN: no smoother result), the truth (NaN: unknown)\n"
-                     "smoother_heading = " + GpNum(sh) + "\nsmoother_heading_sigma = " + GpNum(ssh) +
-                     "\nsmoother_tilt = " + GpNum(st) + "\nsmoother_tilt_sigma = " + GpNum(sst) +
-                     "\ntruth_heading = " + GpNum(th) + "\ntruth_tilt = " + GpNum(tt) + "\n" +
-                     "set multiplot layout 3,2 title \"" + filter_method +
-                     " filter convergence of (a) the heading misalignment and (b) the tilt error, ±1σ (paper Figs. 4, 9)" +
-                     (have_smoother ? ", beside the batch smoother's estimate ±1σ" : "") + "\"\n" +
-                     "set samples 2\nset format y '%g'\n"
-                     "set style fill transparent solid 0.25 noborder\n"
-                     "set xlabel 'time (s)'\n";
-    auto panel = [&](const std::string& title, const std::string& ylabel, int value_col, int sigma_col,
-                     const Range& range, double x_end, const std::string& sv, const std::string& ss,
-                     const std::string& tv) {
-      // The legend only where the curves leave room: bottom right of the start-of-drive panels.
-      std::string p = "set title '" + title + "'\nset ylabel '" + ylabel + "'\nset yrange [" + Num(range.low) + ":" +
-                      Num(range.high) + "]\nset xrange [" + Num(t0) + ":" + Num(x_end) + "]\n" +
-                      (x_end < t1 ? "set key bottom right opaque box\n" : "unset key\n");
-      const std::string v = "$" + std::to_string(value_col), s = "$" + std::to_string(sigma_col);
-      p += "plot 'convergence.csv' every ::1 using 1:(" + v + "-" + s + "):(" + v + "+" + s +
-           ") with filledcurves lc rgb '#1f77b4' title 'filter ±1σ', \\\n"
-           "     '' every ::1 using 1:" + std::to_string(value_col) + " with lines lw 2 lc rgb '#1f77b4' title 'filter estimate'";
-      if (have_smoother) {
-        p += ", \\\n     '+' using 1:(" + sv + "-" + ss + "):(" + sv + "+" + ss +
-             ") with filledcurves lc rgb '#ff7f0e' title 'smoother ±1σ', \\\n"
-             "     " + sv + " with lines lw 2 lc rgb '#ff7f0e' title 'smoother estimate'";
-      }
-      if (have_truth) p += ", \\\n     " + tv + " with lines lw 1.5 dt 2 lc rgb 'black' title 'truth'";
-      return p + "\n";
-    };
-    gp += panel("(a) heading misalignment φmψ, the first " + Num(start_end_h - t0, "%.0f") + " s", "φmψ (deg)", 2, 3,
-                full_h, start_end_h, "smoother_heading", "smoother_heading_sigma", "truth_heading");
-    gp += panel("(b) tilt error δθ, the first " + Num(start_end_t - t0, "%.0f") + " s", "δθ (deg)", 4, 5, full_t,
-                start_end_t, "smoother_tilt", "smoother_tilt_sigma", "truth_tilt");
-    gp += panel("(a) φmψ, whole drive, zoom on the final value", "φmψ (deg)", 2, 3, zoom_h, t1, "smoother_heading",
-                "smoother_heading_sigma", "truth_heading");
-    gp += panel("(b) δθ, whole drive, zoom on the final value", "δθ (deg)", 4, 5, zoom_t, t1, "smoother_tilt",
-                "smoother_tilt_sigma", "truth_tilt");
-    auto sigma_panel = [&](const std::string& title, int sigma_col, const std::string& ss) {
-      std::string p = "set title '" + title + "'\nset ylabel '1σ (deg)'\nset logscale y\nset yrange [*:*]\n"
-                      "set xrange [" + Num(t0) + ":" + Num(t1) + "]\nset key top right\n"
-                      "plot 'convergence.csv' every ::1 using 1:" + std::to_string(sigma_col) +
-                      " with lines lw 2 lc rgb '#1f77b4' title 'filter 1σ'";
-      if (have_smoother) p += ", \\\n     " + ss + " with lines lw 2 lc rgb '#ff7f0e' title 'smoother 1σ'";
-      return p + "\nunset logscale y\n";
-    };
-    gp += sigma_panel("(a) 1σ of φmψ", 3, "smoother_heading_sigma");
-    gp += sigma_panel("(b) 1σ of δθ", 5, "smoother_tilt_sigma");
-    gp += "unset multiplot\n";
-    out.Write("convergence.gp", gp);
-    figures.push_back({"convergence.png", "convergence.gp", {"convergence.csv"},
-                       "The paper's filter (" + filter_method +
-                           ") estimating the LDV heading misalignment φmψ (left) and the mean beam tilt error δθ "
-                           "(right) over the drive, with its ±1σ band from the covariance P: the start of the drive "
-                           "where it converges (top), the whole drive zoomed on the final value (middle) and the "
-                           "1σ on a log scale (bottom)" +
-                           (have_smoother ? "; the batch smoother's estimate and ±1σ in orange" : "") +
-                           (have_truth ? "; the simulation's truth dashed" : "") +
-                           ". The paper's Figs. 4 (simulation) and 9 (experiment). Turns are where the heading "
-                           "misalignment's σ drops.",
-                       false});
+  std::string csv = "# " + filter_method +
+                    " filter history: LDV heading misalignment and mean tilt error with 1-sigma from P, "
+                    "degrees (SPEC signs: heading > 0 = LDV forward axis counter-clockwise of the IMU's; "
+                    "tilt error = true - design)\n"
+                    "time_s,heading_misalignment_deg,heading_sigma_deg,tilt_error_deg,tilt_sigma_deg\n";
+  std::vector<double> headings, tilts;
+  for (size_t i = 0; i < history.size(); ++i) {
+    const KalmanHistoryRow& h = history[i];
+    csv += Num(h.time_s) + "," + Num(h.heading_misalignment_rad * kRadToDeg) + "," + Num(h.heading_sigma_rad * kRadToDeg) +
+           "," + Num(h.tilt_error_rad * kRadToDeg) + "," + Num(h.tilt_sigma_rad * kRadToDeg) + "\n";
+    if (i > 0) headings.push_back(h.heading_misalignment_rad * kRadToDeg), tilts.push_back(h.tilt_error_rad * kRadToDeg);
   }
+  out.Write("convergence.csv", csv);
+  const double sh = smoother_value("heading_misalignment_deg", false), ssh = smoother_value("heading_misalignment_deg", true);
+  const double st = smoother_value("tilt_error_deg", false), sst = smoother_value("tilt_error_deg", true);
+  const double th = Truth(d, "heading_misalignment_deg").value_or(kNaN), tt = Truth(d, "tilt_error_deg").value_or(kNaN);
+  const KalmanHistoryRow last = history.empty() ? KalmanHistoryRow{} : history.back();
+  const Range full_h = FullRange(headings, {sh, th}), full_t = FullRange(tilts, {st, tt});
+  const Range zoom_h = ZoomRange(last.heading_misalignment_rad * kRadToDeg, last.heading_sigma_rad * kRadToDeg, {sh, th}, {ssh});
+  const Range zoom_t = ZoomRange(last.tilt_error_rad * kRadToDeg, last.tilt_sigma_rad * kRadToDeg, {st, tt}, {sst});
+  const double t0 = history.empty() ? facts.start_s : history.front().time_s;
+  const double t1 = history.empty() ? facts.end_s : history.back().time_s;
+  const bool have_smoother = std::isfinite(sh) && std::isfinite(st);
+  auto window_end = [&](bool heading) {
+    const double converged = ConvergedTime(history, heading);
+    return std::min(t1, t0 + std::max(kConvergenceWindows * (converged - t0), kMinConvergenceWindowS));
+  };
+  const double start_end_h = window_end(true), start_end_t = window_end(false);
+  const bool have_truth = std::isfinite(th) && std::isfinite(tt);
 
-  {  // Figure 3: LDV speed, Janus against the fore beam alone (Fig. 7).
-    const std::vector<LdvSpeeds> speeds = LdvSpeedSeries(d, in.result.calibration);
-    const size_t stride = Stride(speeds.size(), options.max_plot_points);
-    const std::string header =
-        "time_s,janus_mps,single_beam_mps,janus_calibrated_mps,truth_speed_mps\n";
-    std::string whole = "# LDV speed along Y_m: Janus pair (eq. 11) and fore beam alone (eq. 3) at the design tilt "
-                        "(the raw output), and the Janus speed with the calibrated tilt; truth: |v| of the IMU "
-                        "(simulation only, else nan)\n" + header;
-    for (size_t i = 0; i < speeds.size(); i += stride) {
-      const LdvSpeeds& s = speeds[i];
-      whole += Num(s.time_s) + "," + Num(s.janus_mps, "%.5f") + "," + Num(s.single_mps, "%.5f") + "," +
+  std::string gp = ScriptHeader("convergence.png", "") +
+                   "unset title\n"
+                   "# the smoother's estimate and 1-sigma (NaN: no smoother result), the truth (NaN: unknown)\n"
+                   "smoother_heading = " + GpNum(sh) + "\nsmoother_heading_sigma = " + GpNum(ssh) +
+                   "\nsmoother_tilt = " + GpNum(st) + "\nsmoother_tilt_sigma = " + GpNum(sst) +
+                   "\ntruth_heading = " + GpNum(th) + "\ntruth_tilt = " + GpNum(tt) + "\n" +
+                   "set multiplot layout 3,2 title \"" + filter_method +
+                   " filter convergence of (a) the heading misalignment and (b) the tilt error, ±1σ (paper Figs. 4, 9)" +
+                   (have_smoother ? ", beside the batch smoother's estimate ±1σ" : "") + "\"\n" +
+                   "set samples 2\nset format y '%g'\n"
+                   "set style fill transparent solid 0.25 noborder\n"
+                   "set xlabel 'time (s)'\n";
+  auto panel = [&](const std::string& title, const std::string& ylabel, int value_col, int sigma_col,
+                   const Range& range, double x_end, const std::string& sv, const std::string& ss,
+                   const std::string& tv) {
+    // The legend only where the curves leave room: bottom right of the start-of-drive panels.
+    std::string p = "set title '" + title + "'\nset ylabel '" + ylabel + "'\nset yrange [" + Num(range.low) + ":" +
+                    Num(range.high) + "]\nset xrange [" + Num(t0) + ":" + Num(x_end) + "]\n" +
+                    (x_end < t1 ? "set key bottom right opaque box\n" : "unset key\n");
+    const std::string v = "$" + std::to_string(value_col), s = "$" + std::to_string(sigma_col);
+    p += "plot 'convergence.csv' every ::1 using 1:(" + v + "-" + s + "):(" + v + "+" + s +
+         ") with filledcurves lc rgb '#1f77b4' title 'filter ±1σ', \\\n"
+         "     '' every ::1 using 1:" + std::to_string(value_col) + " with lines lw 2 lc rgb '#1f77b4' title 'filter estimate'";
+    if (have_smoother) {
+      p += ", \\\n     '+' using 1:(" + sv + "-" + ss + "):(" + sv + "+" + ss +
+           ") with filledcurves lc rgb '#ff7f0e' title 'smoother ±1σ', \\\n"
+           "     " + sv + " with lines lw 2 lc rgb '#ff7f0e' title 'smoother estimate'";
+    }
+    if (have_truth) p += ", \\\n     " + tv + " with lines lw 1.5 dt 2 lc rgb 'black' title 'truth'";
+    return p + "\n";
+  };
+  gp += panel("(a) heading misalignment φmψ, the first " + Num(start_end_h - t0, "%.0f") + " s", "φmψ (deg)", 2, 3,
+              full_h, start_end_h, "smoother_heading", "smoother_heading_sigma", "truth_heading");
+  gp += panel("(b) tilt error δθ, the first " + Num(start_end_t - t0, "%.0f") + " s", "δθ (deg)", 4, 5, full_t,
+              start_end_t, "smoother_tilt", "smoother_tilt_sigma", "truth_tilt");
+  gp += panel("(a) φmψ, whole drive, zoom on the final value", "φmψ (deg)", 2, 3, zoom_h, t1, "smoother_heading",
+              "smoother_heading_sigma", "truth_heading");
+  gp += panel("(b) δθ, whole drive, zoom on the final value", "δθ (deg)", 4, 5, zoom_t, t1, "smoother_tilt",
+              "smoother_tilt_sigma", "truth_tilt");
+  auto sigma_panel = [&](const std::string& title, int sigma_col, const std::string& ss) {
+    std::string p = "set title '" + title + "'\nset ylabel '1σ (deg)'\nset logscale y\nset yrange [*:*]\n"
+                    "set xrange [" + Num(t0) + ":" + Num(t1) + "]\nset key top right\n"
+                    "plot 'convergence.csv' every ::1 using 1:" + std::to_string(sigma_col) +
+                    " with lines lw 2 lc rgb '#1f77b4' title 'filter 1σ'";
+    if (have_smoother) p += ", \\\n     " + ss + " with lines lw 2 lc rgb '#ff7f0e' title 'smoother 1σ'";
+    return p + "\nunset logscale y\n";
+  };
+  gp += sigma_panel("(a) 1σ of φmψ", 3, "smoother_heading_sigma");
+  gp += sigma_panel("(b) 1σ of δθ", 5, "smoother_tilt_sigma");
+  gp += "unset multiplot\n";
+  out.Write("convergence.gp", gp);
+  return {"convergence.png", "convergence.gp", {"convergence.csv"},
+          "The paper's filter (" + filter_method +
+              ") estimating the LDV heading misalignment φmψ (left) and the mean beam tilt error δθ "
+              "(right) over the drive, with its ±1σ band from the covariance P: the start of the drive "
+              "where it converges (top), the whole drive zoomed on the final value (middle) and the "
+              "1σ on a log scale (bottom)" +
+              (have_smoother ? "; the batch smoother's estimate and ±1σ in orange" : "") +
+              (have_truth ? "; the simulation's truth dashed" : "") +
+              ". The paper's Figs. 4 (simulation) and 9 (experiment). Turns are where the heading "
+              "misalignment's σ drops.",
+          false};
+}
+
+/// Fig. 3 (paper Fig. 7): the LDV speed, the Janus pair against the fore beam alone.
+ReportFigure LdvSpeedFigure(const ReportContext& c, ReportWriter& out) {
+  const CalibrationReportInputs& in = c.in;
+  const ReportOptions& options = c.options;
+  const Dataset& d = c.d;
+  const DriveFacts& facts = c.facts;
+  const std::vector<LdvSpeeds> speeds = LdvSpeedSeries(d, in.result.calibration);
+  const size_t stride = Stride(speeds.size(), options.max_plot_points);
+  const std::string header =
+      "time_s,janus_mps,single_beam_mps,janus_calibrated_mps,truth_speed_mps\n";
+  std::string whole = "# LDV speed along Y_m: Janus pair (eq. 11) and fore beam alone (eq. 3) at the design tilt "
+                      "(the raw output), and the Janus speed with the calibrated tilt; truth: |v| of the IMU "
+                      "(simulation only, else nan)\n" + header;
+  for (size_t i = 0; i < speeds.size(); i += stride) {
+    const LdvSpeeds& s = speeds[i];
+    whole += Num(s.time_s) + "," + Num(s.janus_mps, "%.5f") + "," + Num(s.single_mps, "%.5f") + "," +
+             Num(s.calibrated_mps, "%.5f") + "," + Num(TruthSpeedAt(d, s.time_s), "%.5f") + "\n";
+  }
+  out.Write("ldv_speed.csv", whole);
+  const double moving_end = speeds.empty() ? facts.end_s : speeds.back().time_s;
+  const double c0 = std::max(facts.static_end_s, 0.5 * (facts.static_end_s + moving_end));
+  const double c1 = std::min(moving_end, c0 + options.ldv_closeup_s);
+  std::string closeup = "# the same at every sample, " + Num(c0, "%.1f") + "-" + Num(c1, "%.1f") + " s\n" + header;
+  for (const LdvSpeeds& s : speeds) {
+    if (s.time_s < c0 || s.time_s > c1) continue;
+    closeup += Num(s.time_s) + "," + Num(s.janus_mps, "%.5f") + "," + Num(s.single_mps, "%.5f") + "," +
                Num(s.calibrated_mps, "%.5f") + "," + Num(TruthSpeedAt(d, s.time_s), "%.5f") + "\n";
-    }
-    out.Write("ldv_speed.csv", whole);
-    const double moving_end = speeds.empty() ? facts.end_s : speeds.back().time_s;
-    const double c0 = std::max(facts.static_end_s, 0.5 * (facts.static_end_s + moving_end));
-    const double c1 = std::min(moving_end, c0 + options.ldv_closeup_s);
-    std::string closeup = "# the same at every sample, " + Num(c0, "%.1f") + "-" + Num(c1, "%.1f") + " s\n" + header;
-    for (const LdvSpeeds& s : speeds) {
-      if (s.time_s < c0 || s.time_s > c1) continue;
-      closeup += Num(s.time_s) + "," + Num(s.janus_mps, "%.5f") + "," + Num(s.single_mps, "%.5f") + "," +
-                 Num(s.calibrated_mps, "%.5f") + "," + Num(TruthSpeedAt(d, s.time_s), "%.5f") + "\n";
-    }
-    out.Write("ldv_speed_closeup.csv", closeup);
-    const bool frequencies = d.ldv.mode == LdvMode::kFrequencies;
-    const std::string curves =
-        " every ::1 using 1:3 with lines lw 1 lc rgb '#d62728' title 'single beam (fore, eq. 3), design tilt', \\\n"
-        "     '' every ::1 using 1:2 with lines lw 2 lc rgb '#1f77b4' title 'Janus (eq. 11), design tilt', \\\n"
-        "     '' every ::1 using 1:4 with lines lw 1.5 lc rgb '#2ca02c' title 'Janus, calibrated tilt'" +
-        std::string(d.truth.empty() ? "" : ", \\\n     '' every ::1 using 1:5 with lines lw 1 dt 2 lc rgb 'black' "
-                                           "title 'true speed (truth.csv)'") + "\n";
-    out.Write("ldv_speed.gp", ScriptHeader("ldv_speed.png", "") +
-                                  "set multiplot layout 2,1 title \"LDV speed: Janus pair against the fore beam "
-                                  "alone (paper Fig. 7)\"\n"
-                                  "set xlabel 'time (s)'\nset ylabel 'speed (m/s)'\nset key bottom right opaque box\n"
-                                  "set autoscale xfix\n"
-                                  "set title 'the whole drive'\n"
-                                  "plot 'ldv_speed.csv'" + curves +
-                                  "set title sprintf('close-up, %g-%g s, every sample', " + Num(c0, "%.1f") + ", " +
-                                  Num(c1, "%.1f") + ")\n"
-                                  "plot 'ldv_speed_closeup.csv'" + curves + "unset multiplot\n");
-    figures.push_back({"ldv_speed.png", "ldv_speed.gp", {"ldv_speed.csv", "ldv_speed_closeup.csv"},
-                       std::string("LDV speed over the whole drive (top) and a close-up at every sample (bottom): the "
-                                   "fore beam alone at the design tilt (eq. 3, red), the Janus pair at the design "
-                                   "tilt (eq. 11, blue), which jolts move far less, and the Janus speed with the "
-                                   "calibrated tilt error (green)") +
-                           (d.truth.empty() ? "" : ", beside the true speed (dashed)") +
-                           (frequencies ? "" : ". This dataset gives a combined speed (v_mps), so the single-beam "
-                                               "curve equals the Janus one") +
-                           ". The paper's Fig. 7.",
-                       false});
   }
+  out.Write("ldv_speed_closeup.csv", closeup);
+  const bool frequencies = d.ldv.mode == LdvMode::kFrequencies;
+  const std::string curves =
+      " every ::1 using 1:3 with lines lw 1 lc rgb '#d62728' title 'single beam (fore, eq. 3), design tilt', \\\n"
+      "     '' every ::1 using 1:2 with lines lw 2 lc rgb '#1f77b4' title 'Janus (eq. 11), design tilt', \\\n"
+      "     '' every ::1 using 1:4 with lines lw 1.5 lc rgb '#2ca02c' title 'Janus, calibrated tilt'" +
+      std::string(d.truth.empty() ? "" : ", \\\n     '' every ::1 using 1:5 with lines lw 1 dt 2 lc rgb 'black' "
+                                         "title 'true speed (truth.csv)'") + "\n";
+  out.Write("ldv_speed.gp", ScriptHeader("ldv_speed.png", "") +
+                                "set multiplot layout 2,1 title \"LDV speed: Janus pair against the fore beam "
+                                "alone (paper Fig. 7)\"\n"
+                                "set xlabel 'time (s)'\nset ylabel 'speed (m/s)'\nset key bottom right opaque box\n"
+                                "set autoscale xfix\n"
+                                "set title 'the whole drive'\n"
+                                "plot 'ldv_speed.csv'" + curves +
+                                "set title sprintf('close-up, %g-%g s, every sample', " + Num(c0, "%.1f") + ", " +
+                                Num(c1, "%.1f") + ")\n"
+                                "plot 'ldv_speed_closeup.csv'" + curves + "unset multiplot\n");
+  return {"ldv_speed.png", "ldv_speed.gp", {"ldv_speed.csv", "ldv_speed_closeup.csv"},
+          std::string("LDV speed over the whole drive (top) and a close-up at every sample (bottom): the "
+                      "fore beam alone at the design tilt (eq. 3, red), the Janus pair at the design "
+                      "tilt (eq. 11, blue), which jolts move far less, and the Janus speed with the "
+                      "calibrated tilt error (green)") +
+              (d.truth.empty() ? "" : ", beside the true speed (dashed)") +
+              (frequencies ? "" : ". This dataset gives a combined speed (v_mps), so the single-beam "
+                                  "curve equals the Janus one") +
+              ". The paper's Fig. 7.",
+          false};
+}
 
-  {  // Figure 4: dead-reckoning error (Figs. 8, 10, 11).
-    out.Write("dr_before.csv", DrCsv("before calibration (Janus, design tilt, no misalignment)", dr_before, enu));
-    out.Write("dr_after.csv", DrCsv("after calibration (Janus, " + in.result.method + ")", dr_after, enu));
-    out.Write("dr_single_beam.csv", DrCsv("single (fore) beam with the calibration (" + in.result.method + ")",
-                                          dr_single, enu));
-    auto panel = [](const std::string& title, const std::string& file, double max_m) {
-      return "set title '" + title + " (max " + Num(max_m, "%.2f") + " m)'\n"
-             "plot '" + file + "' every ::1 using 1:5 with lines lw 2 lc rgb 'black' title 'horizontal', \\\n"
-             "     '' every ::1 using 1:3 with lines lw 1 lc rgb '#1f77b4' title 'East', \\\n"
-             "     '' every ::1 using 1:4 with lines lw 1 lc rgb '#d62728' title 'North'\n";
-    };
-    out.Write("dead_reckoning_error.gp",
-              ScriptHeader("dead_reckoning_error.png", "") +
-                  "set multiplot layout 2,2 title \"LDV + gyro dead reckoning minus DGPS (paper Figs. 8, 10, 11)\"\n"
-                  "set xlabel 'time (s)'\nset ylabel 'position error (m)'\nset key top left opaque box\n"
-                  "set autoscale xfix\n" +
-                  panel("before calibration (Fig. 8)", "dr_before.csv", dr_before.summary.max_horizontal_error_m) +
-                  panel("after calibration, Janus (Fig. 10)", "dr_after.csv", dr_after.summary.max_horizontal_error_m) +
-                  panel("after calibration, fore beam alone (Fig. 11)", "dr_single_beam.csv",
-                        dr_single.summary.max_horizontal_error_m) +
-                  "set title 'horizontal error of all three, log scale'\nset logscale y\nset ylabel 'horizontal error (m)'\n"
-                  "plot 'dr_before.csv' every ::1 using 1:($5 > 0 ? $5 : NaN) with lines lw 2 dt 2 lc rgb '#d62728' "
-                  "title 'before', \\\n"
-                  "     'dr_after.csv' every ::1 using 1:($5 > 0 ? $5 : NaN) with lines lw 2 lc rgb '#2ca02c' "
-                  "title 'after (Janus)', \\\n"
-                  "     'dr_single_beam.csv' every ::1 using 1:($5 > 0 ? $5 : NaN) with lines lw 2 lc rgb "
-                  "'#9467bd' title 'after (single beam)'\n"
-                  "unset multiplot\n");
-    figures.push_back({"dead_reckoning_error.png", "dead_reckoning_error.gp",
-                       {"dr_before.csv", "dr_after.csv", "dr_single_beam.csv"},
-                       "Dead-reckoned position (LDV speed and gyros from the end of the static alignment) minus "
-                       "DGPS, East, North and horizontal, over time: before calibration (the paper's Fig. 8), "
-                       "after calibration with the Janus pair (Fig. 10), after calibration with the fore beam "
-                       "alone (Fig. 11), and the three horizontal errors on a log scale.",
-                       false});
+/// Fig. 4 (paper Figs. 8, 10, 11): the dead-reckoning errors against DGPS.
+ReportFigure DeadReckoningFigure(const ReportContext& c, ReportWriter& out) {
+  const CalibrationReportInputs& in = c.in;
+  const DeadReckoningResult& dr_before = c.dr.before;
+  const DeadReckoningResult& dr_after = c.dr.after;
+  const DeadReckoningResult& dr_single = c.dr.single;
+  const geodesy::LocalEnu& enu = c.enu;
+  out.Write("dr_before.csv", DrCsv("before calibration (Janus, design tilt, no misalignment)", dr_before, enu));
+  out.Write("dr_after.csv", DrCsv("after calibration (Janus, " + in.result.method + ")", dr_after, enu));
+  out.Write("dr_single_beam.csv", DrCsv("single (fore) beam with the calibration (" + in.result.method + ")",
+                                        dr_single, enu));
+  auto panel = [](const std::string& title, const std::string& file, double max_m) {
+    return "set title '" + title + " (max " + Num(max_m, "%.2f") + " m)'\n"
+           "plot '" + file + "' every ::1 using 1:5 with lines lw 2 lc rgb 'black' title 'horizontal', \\\n"
+           "     '' every ::1 using 1:3 with lines lw 1 lc rgb '#1f77b4' title 'East', \\\n"
+           "     '' every ::1 using 1:4 with lines lw 1 lc rgb '#d62728' title 'North'\n";
+  };
+  out.Write("dead_reckoning_error.gp",
+            ScriptHeader("dead_reckoning_error.png", "") +
+                "set multiplot layout 2,2 title \"LDV + gyro dead reckoning minus DGPS (paper Figs. 8, 10, 11)\"\n"
+                "set xlabel 'time (s)'\nset ylabel 'position error (m)'\nset key top left opaque box\n"
+                "set autoscale xfix\n" +
+                panel("before calibration (Fig. 8)", "dr_before.csv", dr_before.summary.max_horizontal_error_m) +
+                panel("after calibration, Janus (Fig. 10)", "dr_after.csv", dr_after.summary.max_horizontal_error_m) +
+                panel("after calibration, fore beam alone (Fig. 11)", "dr_single_beam.csv",
+                      dr_single.summary.max_horizontal_error_m) +
+                "set title 'horizontal error of all three, log scale'\nset logscale y\nset ylabel 'horizontal error (m)'\n"
+                "plot 'dr_before.csv' every ::1 using 1:($5 > 0 ? $5 : NaN) with lines lw 2 dt 2 lc rgb '#d62728' "
+                "title 'before', \\\n"
+                "     'dr_after.csv' every ::1 using 1:($5 > 0 ? $5 : NaN) with lines lw 2 lc rgb '#2ca02c' "
+                "title 'after (Janus)', \\\n"
+                "     'dr_single_beam.csv' every ::1 using 1:($5 > 0 ? $5 : NaN) with lines lw 2 lc rgb "
+                "'#9467bd' title 'after (single beam)'\n"
+                "unset multiplot\n");
+  return {"dead_reckoning_error.png", "dead_reckoning_error.gp",
+          {"dr_before.csv", "dr_after.csv", "dr_single_beam.csv"},
+          "Dead-reckoned position (LDV speed and gyros from the end of the static alignment) minus "
+          "DGPS, East, North and horizontal, over time: before calibration (the paper's Fig. 8), "
+          "after calibration with the Janus pair (Fig. 10), after calibration with the fore beam "
+          "alone (Fig. 11), and the three horizontal errors on a log scale.",
+          false};
+}
+
+/// Fig. 5: the autocorrelation of the normalised residuals at the lags of the whiteness test
+/// (for a method that tested them).
+ReportFigure WhitenessFigure(const ReportContext& c, ReportWriter& out) {
+  const CalibrationReportInputs& in = c.in;
+  const std::vector<ResidualWhiteness>& whiteness = in.result.whiteness;
+  std::string csv = "# " + in.result.method +
+                    ": autocorrelation of each normalised residual series at the solution, at the lags of the "
+                    "whiteness test (ldvcal/estimation/residual_whiteness.h); band_2_over_sqrt_n = 2/sqrt(count), "
+                    "the 95 % band of a white series\n"
+                    "series,lag_s,autocorrelation,band_2_over_sqrt_n,count\n";
+  double min_lag = HUGE_VAL, max_lag = 0.0;
+  for (const ResidualWhiteness& w : whiteness) {
+    for (size_t k = 0; k < w.lags_s.size(); ++k) {
+      const double rho = k < w.autocorrelation.size() ? w.autocorrelation[k] : kNaN;
+      csv += w.series + "," + Num(w.lags_s[k], "%.6g") + "," + Num(rho, "%.6f") + "," + Num(WhiteBand(w), "%.6f") +
+             "," + std::to_string(w.count) + "\n";
+      if (w.lags_s[k] > 0.0) min_lag = std::min(min_lag, w.lags_s[k]), max_lag = std::max(max_lag, w.lags_s[k]);
+    }
   }
-  if (!in.result.whiteness.empty()) {  // Figure 5: autocorrelation of the residuals (the whiteness test).
-    const std::vector<ResidualWhiteness>& whiteness = in.result.whiteness;
-    std::string csv = "# " + in.result.method +
-                      ": autocorrelation of each normalised residual series at the solution, at the lags of the "
-                      "whiteness test (ldvcal/estimation/residual_whiteness.h); band_2_over_sqrt_n = 2/sqrt(count), "
-                      "the 95 % band of a white series\n"
-                      "series,lag_s,autocorrelation,band_2_over_sqrt_n,count\n";
-    double min_lag = HUGE_VAL, max_lag = 0.0;
+  out.Write("residual-autocorrelation.csv", csv);
+  if (!(max_lag > 0.0)) min_lag = 1.0, max_lag = 100.0;
+  const char* colours[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2"};
+  auto panel = [&](bool gnss, const std::string& title) {
+    std::string p = "set title '" + title + "'\nplot ";
+    bool first = true;
+    int colour = 0;
     for (const ResidualWhiteness& w : whiteness) {
-      for (size_t k = 0; k < w.lags_s.size(); ++k) {
-        const double rho = k < w.autocorrelation.size() ? w.autocorrelation[k] : kNaN;
-        csv += w.series + "," + Num(w.lags_s[k], "%.6g") + "," + Num(rho, "%.6f") + "," + Num(WhiteBand(w), "%.6f") +
-               "," + std::to_string(w.count) + "\n";
-        if (w.lags_s[k] > 0.0) min_lag = std::min(min_lag, w.lags_s[k]), max_lag = std::max(max_lag, w.lags_s[k]);
-      }
+      if (IsGnssSeries(w.series) != gnss) continue;
+      const std::string c = colours[colour++ % 7];
+      const std::string pick = "(strcol(1) eq '" + w.series + "' ? ";
+      p += std::string(first ? "" : ", \\\n     ") + "'residual-autocorrelation.csv' every ::1 using 2:" + pick +
+           "$3 : NaN) with linespoints lw 2 pt 7 ps 1.2 lc rgb '" + c + "' title '" + w.series + ": ×" +
+           Num(w.sigma_optimism_factor, "%.2f") + (w.white ? ", white" : ", NOT white") + "' noenhanced";
+      p += ", \\\n     '' every ::1 using 2:" + pick + "$4 : NaN) with lines lw 1 dt 2 lc rgb '" + c + "' notitle";
+      p += ", \\\n     '' every ::1 using 2:" + pick + "-$4 : NaN) with lines lw 1 dt 2 lc rgb '" + c + "' notitle";
+      first = false;
     }
-    out.Write("residual-autocorrelation.csv", csv);
-    if (!(max_lag > 0.0)) min_lag = 1.0, max_lag = 100.0;
-    const char* colours[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2"};
-    auto panel = [&](bool gnss, const std::string& title) {
-      std::string p = "set title '" + title + "'\nplot ";
-      bool first = true;
-      int colour = 0;
-      for (const ResidualWhiteness& w : whiteness) {
-        if (IsGnssSeries(w.series) != gnss) continue;
-        const std::string c = colours[colour++ % 7];
-        const std::string pick = "(strcol(1) eq '" + w.series + "' ? ";
-        p += std::string(first ? "" : ", \\\n     ") + "'residual-autocorrelation.csv' every ::1 using 2:" + pick +
-             "$3 : NaN) with linespoints lw 2 pt 7 ps 1.2 lc rgb '" + c + "' title '" + w.series + ": ×" +
-             Num(w.sigma_optimism_factor, "%.2f") + (w.white ? ", white" : ", NOT white") + "' noenhanced";
-        p += ", \\\n     '' every ::1 using 2:" + pick + "$4 : NaN) with lines lw 1 dt 2 lc rgb '" + c + "' notitle";
-        p += ", \\\n     '' every ::1 using 2:" + pick + "-$4 : NaN) with lines lw 1 dt 2 lc rgb '" + c + "' notitle";
-        first = false;
-      }
-      return p + ", \\\n     NaN with lines lw 1 dt 2 lc rgb 'gray40' title '±2/√n (dashed)', \\\n     0 with lines lw 1 lc rgb 'black' notitle\n";
-    };
-    const bool have_gnss = std::any_of(whiteness.begin(), whiteness.end(),
-                                       [](const ResidualWhiteness& w) { return IsGnssSeries(w.series); });
-    const bool have_other = std::any_of(whiteness.begin(), whiteness.end(),
-                                        [](const ResidualWhiteness& w) { return !IsGnssSeries(w.series); });
-    std::string gp = ScriptHeader("residual-autocorrelation.png", "") + "unset title\n" +
-                     "set multiplot layout " + std::to_string(int(have_gnss) + int(have_other)) +
-                     ",1 title \"Autocorrelation of the normalised residuals at the solution (" + in.result.method +
-                     "), with the ±2/√n band of a white series\"\n"
-                     "set xlabel 'lag (s)'\nset ylabel 'autocorrelation'\nset logscale x\n"
-                     "set xrange [" + Num(min_lag / 1.5) + ":" + Num(max_lag * 1.5) + "]\n"
-                     "set yrange [*<-0.1:0.1<*]\nset key outside right top vertical Left reverse\n";
-    if (have_gnss) gp += panel(true, "DGPS residuals per ENU axis");
-    if (have_other) gp += panel(false, "LDV residuals");
-    gp += "unset multiplot\n";
-    out.Write("residual-autocorrelation.gp", gp);
-    figures.push_back({"residual-autocorrelation.png", "residual-autocorrelation.gp", {"residual-autocorrelation.csv"},
-                       "Autocorrelation of each normalised residual series of the " + in.result.method +
-                           " at the solution, at the lags its whiteness test reports (" +
-                           std::string(have_gnss ? "DGPS East, North and Up" : "") +
-                           (have_gnss && have_other ? " on top, " : "") + (have_other ? "the LDV below" : "") +
-                           "), with the ±2/√n band (dashed, n the series' count) inside which the autocorrelation "
-                           "of white noise lies 95 % of the time. A series well outside its band at the short lags "
-                           "is correlated: the σ it feeds are optimistic by about its σ optimism factor (legend; "
-                           "§9).",
-                       false});
-  }
-  report(0.9);
+    return p + ", \\\n     NaN with lines lw 1 dt 2 lc rgb 'gray40' title '±2/√n (dashed)', \\\n     0 with lines lw 1 lc rgb 'black' notitle\n";
+  };
+  const bool have_gnss = std::any_of(whiteness.begin(), whiteness.end(),
+                                     [](const ResidualWhiteness& w) { return IsGnssSeries(w.series); });
+  const bool have_other = std::any_of(whiteness.begin(), whiteness.end(),
+                                      [](const ResidualWhiteness& w) { return !IsGnssSeries(w.series); });
+  std::string gp = ScriptHeader("residual-autocorrelation.png", "") + "unset title\n" +
+                   "set multiplot layout " + std::to_string(int(have_gnss) + int(have_other)) +
+                   ",1 title \"Autocorrelation of the normalised residuals at the solution (" + in.result.method +
+                   "), with the ±2/√n band of a white series\"\n"
+                   "set xlabel 'lag (s)'\nset ylabel 'autocorrelation'\nset logscale x\n"
+                   "set xrange [" + Num(min_lag / 1.5) + ":" + Num(max_lag * 1.5) + "]\n"
+                   "set yrange [*<-0.1:0.1<*]\nset key outside right top vertical Left reverse\n";
+  if (have_gnss) gp += panel(true, "DGPS residuals per ENU axis");
+  if (have_other) gp += panel(false, "LDV residuals");
+  gp += "unset multiplot\n";
+  out.Write("residual-autocorrelation.gp", gp);
+  return {"residual-autocorrelation.png", "residual-autocorrelation.gp", {"residual-autocorrelation.csv"},
+          "Autocorrelation of each normalised residual series of the " + in.result.method +
+              " at the solution, at the lags its whiteness test reports (" +
+              std::string(have_gnss ? "DGPS East, North and Up" : "") +
+              (have_gnss && have_other ? " on top, " : "") + (have_other ? "the LDV below" : "") +
+              "), with the ±2/√n band (dashed, n the series' count) inside which the autocorrelation "
+              "of white noise lies 95 % of the time. A series well outside its band at the short lags "
+              "is correlated: the σ it feeds are optimistic by about its σ optimism factor (legend; "
+              "§9).",
+          false};
+}
 
-  // ---- Draw.
-  if (options.draw_figures) {
-    for (ReportFigure& f : figures) {
-      // A PNG left from an earlier report must not pass for this one's.
-      std::error_code stale;
-      std::filesystem::remove(out.Path(f.png), stale);
-      const GnuplotStatus status = RunGnuplot(options.gnuplot_command, directory, f.script);
-      std::error_code size_error;
-      const auto bytes = std::filesystem::file_size(out.Path(f.png), size_error);
-      f.drawn = status.ok && !size_error && bytes > 0;
-      if (!f.drawn && outcome.figure_error.empty()) {
-        outcome.figure_error = status.ok ? f.script + " ran but wrote no " + f.png : status.message;
-      }
-      if (!status.ok && status.message.rfind("gnuplot not found", 0) == 0) break;  // no point trying the rest
-    }
-  }
-  report(0.97);
-
-  // ---- report.md.
-  const CalibrationResult& r = in.result;
-  const std::vector<std::string> poorly = PoorlyObservableWarnings(r);
-  // A verdict holds under the noise model stated in §8; residuals that stay correlated say the
-  // σ it rests on are optimistic (docs/report.md "The verdict's qualification").
-  const std::string qualification = WhitenessQualification(r);
-  std::string md = "# ldvcal calibration report\n\n";
-  if (!in.command_line.empty()) md += "Produced by `" + in.command_line + "`.\n\n";
-  md += "Dataset: `" + in.dataset_label + "`. Method: **" + r.method + "** (" + Num(r.runtime_s, "%.2f") + " s).\n\n";
-
-  md += "## 1. Summary\n\n";
+/// §1. Summary: the verdict, the two main estimates, the dead reckonings and the drive.
+std::string SummarySection(const ReportContext& c, const Verdict& v, const Figures& figures) {
+  const CalibrationResult& r = c.in.result;
+  const Dataset& d = c.d;
+  const DeadReckoningResult& dr_before = c.dr.before;
+  const DeadReckoningResult& dr_after = c.dr.after;
+  const DeadReckoningResult& dr_single = c.dr.single;
+  const DriveFacts& facts = c.facts;
+  const std::vector<std::string>& poorly = v.poorly;
+  const std::string& qualification = v.qualification;
+  std::string md = "## 1. Summary\n\n";
   if (poorly.empty() && qualification.empty()) {
     md += "**Verdict: every estimated LDV parameter is observable on this drive.**\n\n";
   } else if (poorly.empty()) {
@@ -972,16 +980,27 @@ ReportOutcome WriteCalibrationReport(const std::string& directory, const Calibra
         std::to_string(d.imu.size()) + " IMU / " + std::to_string(d.ldv.samples.size()) + " LDV (" +
         (d.ldv.mode == LdvMode::kFrequencies ? "f1, f2" : "v_mps") + ") / " + std::to_string(d.gnss.size()) +
         " DGPS samples\n\n";
-  md += FigureBlock(1, figures[0], outcome.figure_error);
+  md += figures.Block(1);
+  return md;
+}
 
-  md += "## 2. Configuration\n\n";
+/// §2. Configuration: the echo of calibrate's settings, as given.
+std::string ConfigurationSection(const ReportContext& c) {
+  const CalibrationReportInputs& in = c.in;
+  std::string md = "## 2. Configuration\n\n";
   if (in.configuration_text.empty()) {
     md += "Defaults (docs/configuration.md).\n\n";
   } else {
     md += "```\n" + in.configuration_text + (in.configuration_text.back() == '\n' ? "" : "\n") + "```\n\n";
   }
+  return md;
+}
 
-  md += "## 3. Calibration estimates\n\n";
+/// §3. Calibration estimates with their σ, the truth where simulated, and the frames.
+std::string EstimatesSection(const ReportContext& c, const Figures& figures) {
+  const CalibrationResult& r = c.in.result;
+  const Dataset& d = c.d;
+  std::string md = "## 3. Calibration estimates\n\n";
   md += "Every estimate with its 1σ from the method's own covariance, in the unit of its name (SPEC §5).";
   const bool have_truth = !d.truth_values.empty();
   if (have_truth) md += " The truth is the simulation's (truth.yaml); error = estimate − truth.";
@@ -1018,9 +1037,19 @@ ReportOutcome WriteCalibrationReport(const std::string& directory, const Calibra
         "the direction of travel, beams in its Y-Z plane at the design angle θd = " +
         Num(d.config.ldv.design_tilt_rad * kRadToDeg, "%.3g") + " deg from Y_m (fore beam forward-down, aft beam "
         "aft-down). C_a_b takes b-vectors to a.\n\n";
-  md += FigureBlock(2, figures[1], outcome.figure_error);
+  md += figures.Block(2);
+  return md;
+}
 
-  md += "## 4. Observability\n\n";
+/// §4. Observability: each LDV parameter's verdict and the assumptions it rests on.
+std::string ObservabilitySection(const ReportContext& c, const Verdict& v) {
+  const CalibrationReportInputs& in = c.in;
+  const CalibrationResult& r = c.in.result;
+  const Dataset& d = c.d;
+  const DriveFacts& facts = c.facts;
+  const std::vector<std::string>& poorly = v.poorly;
+  const std::string& qualification = v.qualification;
+  std::string md = "## 4. Observability\n\n";
   md += "A parameter is reported observable when the method's covariance gives it a finite σ below the method's "
         "threshold and it is not correlated to ±1 with another LDV parameter (docs/report.md).\n\n";
   md += Row({"LDV parameter", "σ", "unit", "verdict"}) + Row({"---", "---", "---", "---"});
@@ -1049,8 +1078,12 @@ ReportOutcome WriteCalibrationReport(const std::string& directory, const Calibra
         " deg of turning after the alignment (the heading misalignment is separated from the INS heading error "
         "by turns, the paper's §3.1).\n\n";
   md += AssumptionsOfTheSigmas(r, d, in.configuration_text, qualification);
+  return md;
+}
 
-  md += "## 5. Correlation matrix\n\n";
+/// §5. Correlation matrix of the estimated parameters.
+std::string CorrelationSection(const CalibrationResult& r) {
+  std::string md = "## 5. Correlation matrix\n\n";
   const Eigen::MatrixXd rho = CorrelationMatrix(r);
   if (rho.rows() == 0 || rho.rows() != static_cast<Eigen::Index>(r.covariance_names.size())) {
     md += "The method reports no covariance.\n\n";
@@ -1066,8 +1099,14 @@ ReportOutcome WriteCalibrationReport(const std::string& directory, const Calibra
     }
     md += "\n";
   }
+  return md;
+}
 
-  md += "## 6. Residuals per sensor\n\n";
+/// §6. Residuals per sensor at the solution.
+std::string ResidualsSection(const ReportContext& c, const Figures& figures) {
+  const CalibrationReportInputs& in = c.in;
+  const CalibrationResult& r = c.in.result;
+  std::string md = "## 6. Residuals per sensor\n\n";
   if (in.residuals.empty()) {
     md += "The " + r.method + " method reports no residual statistics (the batch smoother does: run "
           "`--method smoother`). The dead-reckoning errors of §7 are an independent check of the LDV calibration "
@@ -1083,11 +1122,19 @@ ReportOutcome WriteCalibrationReport(const std::string& directory, const Calibra
     }
     md += "\n";
   }
-  md += FigureBlock(3, figures[2], outcome.figure_error);
+  md += figures.Block(3);
+  return md;
+}
 
-  md += "## 7. Dead reckoning\n\n";
+/// §7. Dead reckoning before and after calibration.
+std::string DeadReckoningSection(const ReportContext& c, const Figures& figures) {
+  const CalibrationResult& r = c.in.result;
+  const DeadReckoningResult& dr_before = c.dr.before;
+  const DeadReckoningResult& dr_after = c.dr.after;
+  const DeadReckoningResult& dr_single = c.dr.single;
+  std::string md = "## 7. Dead reckoning\n\n";
   md += "LDV + gyro dead reckoning from the end of the static alignment (" +
-        std::string(LdvVelocityModelName(janus.velocity_model)) +
+        std::string(LdvVelocityModelName(c.dr.janus.velocity_model)) +
         " velocity model), compared with DGPS at every epoch; percentages of the distance travelled.\n\n";
   md += Row({"case", "max error (m)", "max (% of distance)", "at (s)", "final error (m)", "final (% of distance)",
              "distance (km)"}) +
@@ -1096,9 +1143,16 @@ ReportOutcome WriteCalibrationReport(const std::string& directory, const Calibra
   md += DrRow("after calibration (Janus, " + r.method + ")", dr_after.summary);
   md += DrRow("after calibration, fore beam alone", dr_single.summary);
   md += "\n";
-  md += FigureBlock(4, figures[3], outcome.figure_error);
+  md += figures.Block(4);
+  return md;
+}
 
-  md += "## 8. Noise model\n\n";
+/// §8. Noise model: the values used and where they came from.
+std::string NoiseModelSection(const ReportContext& c) {
+  const CalibrationReportInputs& in = c.in;
+  const CalibrationResult& r = c.in.result;
+  const Dataset& d = c.d;
+  std::string md = "## 8. Noise model\n\n";
   if (!r.noise_model.empty()) {
     md += "The noise-model values the " + r.method + " used, in the unit of their name; ± 1σ where estimated.\n\n";
     md += Row({"value", "estimate", "± 1σ", "unit", "source"}) + Row({"---", "---", "---", "---", "---"});
@@ -1111,8 +1165,14 @@ ReportOutcome WriteCalibrationReport(const std::string& directory, const Calibra
   }
   md += GnssModelSentence(r, in.configuration_text) + " The DGPS σ per fix as read (the total, white and correlated "
         "together): median E / N / U " + EnuTriple(MedianGnssSigma(d), "%.3g") + " m.\n\n";
+  return md;
+}
 
-  md += "## 9. Residual whiteness\n\n";
+/// §9. Residual whiteness: the autocorrelation test of each residual series.
+std::string WhitenessSection(const ReportContext& c, const Verdict& v, const Figures& figures) {
+  const CalibrationResult& r = c.in.result;
+  const std::string& qualification = v.qualification;
+  std::string md = "## 9. Residual whiteness\n\n";
   if (r.whiteness.empty()) {
     md += "The " + r.method + " method tests no residual whiteness (the batch smoother does: run `--method "
           "smoother`).\n\n";
@@ -1152,10 +1212,18 @@ ReportOutcome WriteCalibrationReport(const std::string& directory, const Calibra
                 "of §8.\n\n"
               : "Not white: " + qualification + ". The σ of §3 that these residuals feed, and the observability "
                 "verdict, hold only under the noise model of §8.\n\n";
-    if (figures.size() > 4) md += FigureBlock(5, figures[4], outcome.figure_error);
+    if (figures.list.size() > 4) md += figures.Block(5);
   }
+  return md;
+}
 
-  md += "## 10. Comparison of methods\n\n";
+/// §10. Comparison of methods.
+std::string ComparisonSection(const ReportContext& c) {
+  const CalibrationReportInputs& in = c.in;
+  const CalibrationResult& r = c.in.result;
+  const Dataset& d = c.d;
+  const bool have_truth = !d.truth_values.empty();
+  std::string md = "## 10. Comparison of methods\n\n";
   if (in.other_results.empty()) {
     md += "Only " + r.method + " was run (`ldvcal demo` compares every method).\n\n";
   } else {
@@ -1178,14 +1246,113 @@ ReportOutcome WriteCalibrationReport(const std::string& directory, const Calibra
     }
     md += "\n";
   }
+  return md;
+}
 
-  md += "## 11. Files\n\n";
+/// §11. Files written beside report.md.
+std::string FilesSection(const ReportWriter& out) {
+  std::string md = "## 11. Files\n\n";
   md += "Every figure is drawn by gnuplot from the CSV files beside this report; re-plot one with "
         "`gnuplot NAME.gp` in this directory.\n\n";
   for (const std::string& f : out.files()) md += "- `" + f + "`\n";
   md += "\n";
+  return md;
+}
+}  // namespace
+
+ReportOutcome WriteCalibrationReport(const std::string& directory, const CalibrationReportInputs& in,
+                                     const ReportOptions& options, ProgressCallback progress) {
+  const auto report = [&](double f) {
+    if (progress) progress(f);
+  };
+  if (in.dataset == nullptr) throw InputError("report: no dataset given");
+  std::string why;
+  if (!options.IsValid(&why)) throw InputError("report options: " + why);
+  const Dataset& d = *in.dataset;
+  if (d.gnss.empty()) throw InputError("report: the dataset has no DGPS data");
+  std::error_code error;
+  std::filesystem::create_directories(directory, error);
+  if (error) throw InputError::In(directory, "cannot create directory: " + error.message());
+  ReportWriter out(directory);
+  ReportOutcome outcome;
+  outcome.report_path = out.Path("report.md");
+  report(0.0);
+
+  // ---- Dead reckoning: before (no calibration), after, and the fore beam alone (Figs. 8, 10, 11).
+  DeadReckonings dr;
+  dr.janus = options.dead_reckoning;
+  dr.janus.velocity_model = LdvVelocityModel::kJanusSpeed;
+  dr.janus.lever_arm_source = LeverArmSource::kDataset;
+  DeadReckoningOptions calibrated = dr.janus;
+  // The lever arm is the calibration's only if it estimated one (as `ldvcal deadreckon` does).
+  if (in.result.Find("ldv_lever_arm_x_m") != nullptr) calibrated.lever_arm_source = LeverArmSource::kCalibration;
+  // The smoother's gyro bias, where the calibration has one, frees the alignment from its
+  // turn-on-bias heading limit (docs/alignment.md §5), as `ldvcal deadreckon` does by default.
+  UseCalibratedGyroBias(in.result, &calibrated);
+  DeadReckoningOptions single = calibrated;
+  single.velocity_model = LdvVelocityModel::kSingleBeam;
+  dr.before = DeadReckon(d, LdvCalibration{}, dr.janus);
+  report(0.15);
+  dr.after = DeadReckon(d, in.result.calibration, calibrated);
+  report(0.3);
+  dr.single = DeadReckon(d, in.result.calibration, single);
+  report(0.45);
+  outcome.dead_reckoning_before = dr.before.summary;
+  outcome.dead_reckoning_after = dr.after.summary;
+  outcome.dead_reckoning_single_beam = dr.single.summary;
+
+
+  // ---- The filter history for Figs. 4/9.
+  std::vector<KalmanHistoryRow> history = in.filter_history;
+  std::string filter_method = in.filter_method.empty() ? "kf" : in.filter_method;
+  if (history.empty()) {
+    KalmanOptions filter = options.filter;
+    filter.variant = KalmanVariant::kPaperA;
+    filter_method = KalmanMethodName(filter.variant);
+    history = RunKalmanCalibration(d, filter, [&](double f) { report(0.45 + 0.4 * f); }).history;
+  }
+  report(0.85);
+
+  const GnssSample& g0 = d.gnss.front();
+  const ReportContext c{in, options, d, std::move(dr), std::move(history), filter_method, FactsOf(d),
+                        geodesy::LocalEnu({g0.lat_rad, g0.lon_rad, g0.height_m})};
+
+  // ---- Figure data and scripts, then drawn.
+  Figures figures;
+  figures.list = {TrackFigure(c, out), ConvergenceFigure(c, out), LdvSpeedFigure(c, out), DeadReckoningFigure(c, out)};
+  if (!in.result.whiteness.empty()) figures.list.push_back(WhitenessFigure(c, out));
+  report(0.9);
+
+  if (options.draw_figures) {
+    for (ReportFigure& f : figures.list) {
+      // A PNG left from an earlier report must not pass for this one's.
+      std::error_code stale;
+      std::filesystem::remove(out.Path(f.png), stale);
+      const GnuplotStatus status = RunGnuplot(options.gnuplot_command, directory, f.script);
+      std::error_code size_error;
+      const auto bytes = std::filesystem::file_size(out.Path(f.png), size_error);
+      f.drawn = status.ok && !size_error && bytes > 0;
+      if (!f.drawn && figures.error.empty()) {
+        figures.error = status.ok ? f.script + " ran but wrote no " + f.png : status.message;
+      }
+      if (!status.ok && status.message.rfind("gnuplot not found", 0) == 0) break;  // no point trying the rest
+    }
+  }
+  outcome.figure_error = figures.error;
+  report(0.97);
+
+  // ---- report.md, section by section.
+  const CalibrationResult& r = in.result;
+  const Verdict verdict{PoorlyObservableWarnings(r), WhitenessQualification(r)};
+  std::string md = "# ldvcal calibration report\n\n";
+  if (!in.command_line.empty()) md += "Produced by `" + in.command_line + "`.\n\n";
+  md += "Dataset: `" + in.dataset_label + "`. Method: **" + r.method + "** (" + Num(r.runtime_s, "%.2f") + " s).\n\n";
+  md += SummarySection(c, verdict, figures) + ConfigurationSection(c) + EstimatesSection(c, figures) +
+        ObservabilitySection(c, verdict) + CorrelationSection(r) + ResidualsSection(c, figures) +
+        DeadReckoningSection(c, figures) + NoiseModelSection(c) + WhitenessSection(c, verdict, figures) +
+        ComparisonSection(c) + FilesSection(out);
   out.Write("report.md", md);
-  outcome.figures = figures;
+  outcome.figures = figures.list;
   report(1.0);
   return outcome;
 }

@@ -446,6 +446,22 @@ TEST_F(ReportOnShortDrive, TheNoiseModelSectionSaysWhatWasAssumedAndWhy) {
   EXPECT_THAT(md, HasSubstr("- DGPS error: white, independent from fix to fix"));
 }
 
+TEST_F(ReportOnShortDrive, TheAssumptionsSayWhoDeclaredAScaleFactor) {
+  // calibrate --config's noise.* keys override dataset.yaml before the smoother sees them, so the
+  // noise model's source cannot tell them apart: the configuration echo's origin column does.
+  CalibrationReportInputs inputs = shared_->inputs;
+  const double given = std::numeric_limits<double>::quiet_NaN();
+  inputs.result.noise_model = {{"gyro_scale_factor_ppm", 7.0, given, "dataset.yaml (estimated with this prior)"},
+                               {"accel_scale_factor_ppm", 45.0, given, "dataset.yaml (estimated with this prior)"}};
+  inputs.configuration_text =
+      "configuration (test)\n"
+      "  noise.gyro_scale_factor_ppm = 7                 ppm   (config)\n"
+      "  noise.accel_scale_factor_ppm = 45               ppm   (dataset.yaml)\n";
+  const std::string md = ReportText(shared_->root / "scale_declared", inputs);
+  EXPECT_THAT(md, HasSubstr("zero-mean priors of 1σ gyro 7 ppm (declared in calibrate --config "
+                            "noise.gyro_scale_factor_ppm), accelerometer 45 ppm (declared in dataset.yaml)"));
+}
+
 TEST_F(ReportOnShortDrive, AMethodWithoutWhitenessTestsSaysSo) {
   CalibrationReportInputs inputs = shared_->inputs;
   inputs.result.method = "kf";
