@@ -22,6 +22,7 @@
 #include "ldvcal/ins/dead_reckoning.h"
 #include "ldvcal/io/calibration_json.h"
 #include "ldvcal/io/dataset.h"
+#include "ldvcal/math/rotation.h"
 #include "ldvcal/report/calibration_report.h"
 #include "ldvcal/sim/scenario.h"
 #include "ldvcal/sim/simulate.h"
@@ -162,6 +163,36 @@ int RunDemo(const DemoOptions& options) {
   single.velocity_model = LdvVelocityModel::kSingleBeam;
   PrintDrRow("after: smoother, single (fore) beam",
              DeadReckon(dataset, results[3].calibration, single).summary);
+  // The rows above start from the 13-min static alignment, whose heading (angle random walk,
+  // ~0.005 deg) limits them, as on any new drive. Started from the smoother's own attitude and
+  // gyro bias instead (deadreckon --initial-attitude trajectory), what is left is the
+  // calibration's share and the gyros' drift during the drive; that attitude has seen this
+  // drive's DGPS, so the row measures the calibration, not a navigation system
+  // (docs/alignment.md §6).
+  std::vector<TruthSample> smoothed;
+  for (const NavState& state : smoother_run.trajectory) {
+    const EulerAngles e = EulerFromQuaternion(state.q_n_b);
+    TruthSample sample;
+    sample.time_s = state.time_s;
+    sample.lat_rad = state.position.lat_rad;
+    sample.lon_rad = state.position.lon_rad;
+    sample.height_m = state.position.height_m;
+    sample.roll_rad = e.roll_rad;
+    sample.pitch_rad = e.pitch_rad;
+    sample.yaw_rad = e.yaw_rad;
+    smoothed.push_back(sample);
+  }
+  DeadReckoningOptions own_attitude = smoother_bias;
+  own_attitude.initial_attitude = [&smoothed](const NavState& aligned) {
+    return AttitudeFromTrajectory(smoothed, aligned, "the smoother's trajectory");
+  };
+  own_attitude.gyro_bias_b_radps = smoother_bias.alignment.known_gyro_bias_b_radps;
+  if (own_attitude.gyro_bias_b_radps) {
+    PrintDrRow("after: smoother, from its own attitude",
+               DeadReckon(dataset, results[3].calibration, own_attitude).summary);
+    std::printf("  (the last row starts from the smoother's attitude, which has seen this drive's DGPS: what the\n"
+                "   calibration leaves; the rows above start from the 13-min static alignment, docs/alignment.md §6)\n");
+  }
 
   const std::string report_dir = ReportDirectory(options);
   if (!report_dir.empty()) {

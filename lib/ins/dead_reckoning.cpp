@@ -1,6 +1,8 @@
 #include "ldvcal/ins/dead_reckoning.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "ldvcal/core/error.h"
 #include "ldvcal/core/units.h"
@@ -62,6 +64,10 @@ bool DeadReckoningOptions::IsValid(std::string* why) const {
     if (why) *why = "standstill_speed_mps must be >= 0";
     return false;
   }
+  if (gyro_bias_b_radps && !gyro_bias_b_radps->allFinite()) {
+    if (why) *why = "gyro_bias_b_radps must be finite";
+    return false;
+  }
   return alignment.IsValid(why);
 }
 
@@ -80,6 +86,45 @@ bool UseCalibratedGyroBias(const CalibrationResult& calibration, DeadReckoningOp
   options->alignment.known_gyro_bias_b_radps = bias_radps;
   options->alignment.known_gyro_bias_sigma_radps = sigma_radps;
   return true;
+}
+
+Eigen::Quaterniond AttitudeFromTrajectory(const std::vector<TruthSample>& trajectory, const NavState& start,
+                                          const std::string& source) {
+  const double time_s = start.time_s;
+  char at[64];
+  std::snprintf(at, sizeof at, "t = %.3f s", time_s);
+  if (trajectory.empty()) throw InputError::In(source, "no trajectory sample for the attitude at " + std::string(at));
+  if (time_s < trajectory.front().time_s || time_s > trajectory.back().time_s) {
+    char span[96];
+    std::snprintf(span, sizeof span, "%.3f .. %.3f s", trajectory.front().time_s, trajectory.back().time_s);
+    throw InputError::In(source, "the trajectory (" + std::string(span) +
+                                     ") does not reach the start of the dead reckoning, " + at);
+  }
+  // First sample at or after time_s (the reader keeps time_s increasing).
+  const auto after = std::lower_bound(trajectory.begin(), trajectory.end(), time_s,
+                                      [](const TruthSample& s, double t) { return s.time_s < t; });
+  const auto before = after == trajectory.begin() ? after : after - 1;
+  const double span_s = after->time_s - before->time_s;
+  if (span_s > kMaxAttitudeInterpolationSpan_s) {
+    char gap[96];
+    std::snprintf(gap, sizeof gap, "no sample between %.3f and %.3f s", before->time_s, after->time_s);
+    throw InputError::In(source, std::string(gap) + ", around the start of the dead reckoning, " + at);
+  }
+  const double alpha = span_s > 0.0 ? (time_s - before->time_s) / span_s : 1.0;
+  const geodesy::Geodetic position{(1 - alpha) * before->lat_rad + alpha * after->lat_rad,
+                                   (1 - alpha) * before->lon_rad + alpha * after->lon_rad, start.position.height_m};
+  const double offset_m = HorizontalDifference_m(position, start.position).norm();
+  if (!(offset_m <= kMaxTrajectoryStartOffset_m)) {
+    char why[160];
+    std::snprintf(why, sizeof why,
+                  "the trajectory is %.1f m from the static DGPS position at %s (more than %.0f m): not this "
+                  "drive's?", offset_m, at, kMaxTrajectoryStartOffset_m);
+    throw InputError::In(source, why);
+  }
+  const auto quaternion = [](const TruthSample& s) {
+    return QuaternionFromEuler({s.roll_rad, s.pitch_rad, s.yaw_rad});
+  };
+  return Nlerp(quaternion(*before), quaternion(*after), alpha);
 }
 
 const char* LdvVelocityModelName(LdvVelocityModel model) {
@@ -143,7 +188,12 @@ DeadReckoningResult DeadReckon(const Dataset& dataset, const LdvCalibration& cal
   const bool beam_plane = options.velocity_model == LdvVelocityModel::kJanusBeamPlane &&
                           dataset.ldv.mode == LdvMode::kFrequencies;
   const Eigen::Vector3d gyro_bias =
-      options.use_alignment_gyro_bias ? alignment.gyro_bias_b_radps : Eigen::Vector3d::Zero();
+      options.gyro_bias_b_radps ? *options.gyro_bias_b_radps
+                                : (options.use_alignment_gyro_bias ? alignment.gyro_bias_b_radps : Eigen::Vector3d::Zero());
+  const Eigen::Quaterniond q_start = options.initial_attitude ? options.initial_attitude(alignment.state).normalized()
+                                                          : alignment.state.q_n_b;
+  result.initial_q_n_b = q_start;
+  result.gyro_bias_b_radps = gyro_bias;
 
   DeadReckoningSummary& summary = result.summary;
   summary.velocity_model = options.velocity_model;
@@ -152,7 +202,7 @@ DeadReckoningResult DeadReckon(const Dataset& dataset, const LdvCalibration& cal
   // Dead-reckoned state at the last LDV sample (or the start).
   DrNode node;
   node.time_s = alignment.state.time_s;
-  node.q_n_b = alignment.state.q_n_b;
+  node.q_n_b = q_start;
   node.position = alignment.state.position;
   double last_valid_speed = 0.0;
   std::size_t height_hint = 0;
@@ -172,7 +222,7 @@ DeadReckoningResult DeadReckon(const Dataset& dataset, const LdvCalibration& cal
 
   // Attitude at the IMU epochs around the samples being processed.
   double t_prev = alignment.state.time_s;
-  Eigen::Quaterniond q_prev = alignment.state.q_n_b, q = alignment.state.q_n_b;
+  Eigen::Quaterniond q_prev = q_start, q = q_start;
   Eigen::Vector3d previous_dtheta = Eigen::Vector3d::Zero();
   bool has_previous = false;
   DrNode previous_node = node;  // for the DGPS comparison between LDV samples

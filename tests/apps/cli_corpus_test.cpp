@@ -23,6 +23,8 @@
 
 #include "apps/cli_run.h"
 #include "io/io_test_util.h"
+#include "ldvcal/core/units.h"
+#include "ldvcal/io/dataset.h"
 
 namespace ldvcal {
 namespace {
@@ -268,6 +270,63 @@ TEST_F(Cli, BadCalibrationFilesFailDeadreckonWithOneLine) {
                                        " --quiet");
     ExpectContract(r, dr, file, {expected}, {});
   }
+}
+
+// deadreckon --initial-attitude trajectory: the trajectory file (by default <stem>_trajectory.csv
+// beside the calibration) missing, corrupt, or another place's gives one line naming it (and the
+// line); one parked in another heading, a warning; a good one (the simulation's truth.csv) is
+// used and the summary says so.
+TEST_F(Cli, DeadreckonFromATrajectoryNamesABadTrajectoryFile) {
+  const fs::path calibration = scratch_.path() / "cal.json";
+  fs::copy_file(IoData("calibration_minimal.json"), calibration, fs::copy_options::overwrite_existing);
+  const std::string truth_csv = (fs::path(Base()) / "truth.csv").string();
+  const auto run = [&](const std::string& extra, const fs::path& dr) {
+    return RunCli(scratch_, "deadreckon " + Base() + " --calibration " + calibration.string() + " --out " +
+                                dr.string() + " --quiet --initial-attitude trajectory" + extra);
+  };
+  const fs::path dr = OutDir("dr_trajectory");
+  fs::remove_all(dr);
+  ExpectContract(run("", dr), dr, "no cal_trajectory.csv", {"cal_trajectory.csv: no trajectory file"}, {});
+
+  // Line 5 of a copy of truth.csv (header, then rows from line 2) made unreadable.
+  std::string text = Slurp(truth_csv);
+  std::size_t line_start = 0;
+  for (int line = 1; line < 5; ++line) line_start = text.find('\n', line_start) + 1;
+  text.replace(line_start, text.find('\n', line_start) - line_start, "0.05,28.2,oops,50,0,0,0,0,0,0");
+  const fs::path bad = scratch_.path() / "bad_trajectory.csv";
+  Spit(bad.string(), text);
+  ExpectContract(run(" --trajectory " + bad.string(), dr), dr, "corrupt trajectory", {"bad_trajectory.csv:5: "}, {});
+
+  // Another drive's: the truth moved 0.01 deg North (1.1 km).
+  const fs::path moved = scratch_.path() / "cal_trajectory.csv";
+  std::vector<TruthSample> truth = ReadTruthCsv(truth_csv);
+  for (TruthSample& s : truth) s.lat_rad += 0.01 * kDegToRad;
+  WriteTruthCsv(moved.string(), truth);
+  ExpectContract(run("", dr), dr, "another drive's", {"cal_trajectory.csv: the trajectory is ", "not this drive's?"}, {});
+
+  const Result good = run(" --trajectory " + truth_csv, dr);
+  ExpectContract(good, dr, "truth.csv", {}, {"deadreckon_summary.json", "deadreckon_errors.csv"});
+  ASSERT_EQ(good.status, 0) << good.err;
+  const nlohmann::json summary = nlohmann::json::parse(Slurp((dr / "deadreckon_summary.json").string()));
+  EXPECT_EQ(summary["initial_attitude"]["source"], "trajectory");
+  EXPECT_EQ(summary["initial_attitude"]["trajectory_file"], truth_csv);
+  EXPECT_TRUE(summary["initial_attitude"]["heading_sigma_deg"].is_null());
+
+  // Another drive from the same parking place, its vehicle parked 5 deg further left: accepted
+  // with a warning naming the file (the alignment's heading sigma on this 30-s stop is 0.67 deg).
+  truth = ReadTruthCsv(truth_csv);
+  for (TruthSample& s : truth) s.yaw_rad += 5.0 * kDegToRad;
+  WriteTruthCsv(moved.string(), truth);
+  fs::remove_all(dr);
+  const Result turned = run("", dr);
+  ExpectContract(turned, dr, "parked elsewhere", {}, {"deadreckon_summary.json", "deadreckon_errors.csv"});
+  EXPECT_THAT(turned.err, HasSubstr("warning: " + moved.string() + ": its heading at the start is "));
+  EXPECT_THAT(turned.err, HasSubstr("not this drive's trajectory?"));
+
+  fs::remove_all(dr);
+  const Result stray = RunCli(scratch_, "deadreckon " + Base() + " --calibration " + calibration.string() + " --out " +
+                                            dr.string() + " --quiet --trajectory " + truth_csv);
+  ExpectContract(stray, dr, "--trajectory alone", {"--trajectory is used only with --initial-attitude trajectory"}, {});
 }
 
 // CRLF line ends and a UTF-8 byte-order mark on every file (a Windows logger): accepted, and

@@ -5,12 +5,15 @@
 
 #include "ldvcal/ins/dead_reckoning.h"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "estimation/kf_test_scenarios.h"
 #include "ldvcal/core/error.h"
+#include "ldvcal/math/rotation.h"
 #include "ldvcal/sensors/janus_ldv.h"
 
 namespace ldvcal {
@@ -199,6 +202,128 @@ TEST(DeadReckoning, CalibratedGyroBiasGoesIntoTheAlignmentOnlyWhenComplete) {
     EXPECT_FALSE(UseCalibratedGyroBias(partial, &untouched));
     EXPECT_FALSE(untouched.alignment.known_gyro_bias_b_radps.has_value());
   }
+}
+
+// The simulation's truth as a trajectory file would hold it, with the attitude at every sample
+// turned by yaw_offset_rad (C_n_b' = Rz(offset) C_n_b: the yaw's sign, docs/frames.md).
+std::vector<TruthSample> TruthTurnedBy(const Dataset& data, double yaw_offset_rad) {
+  std::vector<TruthSample> turned = data.truth;
+  for (TruthSample& s : turned) s.yaw_rad += yaw_offset_rad;
+  return turned;
+}
+
+TEST(DeadReckoning, InitialAttitudeFromATrajectoryIsTheOneUsed) {
+  // Error-free data: from the true attitude the dead reckoning follows the truth to millimetres;
+  // from one turned by delta in yaw, the track is turned by delta about the start, so on the
+  // first straight northwards the error is -delta times the distance East (as a heading
+  // misalignment of delta, HeadingMisalignmentErrorGivesCrossTrackErrorDeltaTimesDistance).
+  const Dataset data = testing::PerfectShortDrive(1.0, 1.0);
+  const LdvCalibration truth = TrueCalibration(data);
+  const double delta = 0.05 * kDegToRad;
+  for (const double offset : {0.0, delta}) {
+    const std::vector<TruthSample> trajectory = TruthTurnedBy(data, offset);
+    DeadReckoningOptions options;
+    options.initial_attitude = [&trajectory](const NavState& aligned) {
+      return AttitudeFromTrajectory(trajectory, aligned, "truth");
+    };
+    const DeadReckoningResult r = DeadReckon(data, truth, options);
+    const double yaw_used = EulerFromQuaternion(r.initial_q_n_b).yaw_rad;
+    const double yaw_aligned = EulerFromQuaternion(r.alignment.state.q_n_b).yaw_rad;
+    EXPECT_NEAR(WrapToPi(yaw_used - yaw_aligned), offset, 1e-8);  // the perfect alignment is the truth
+    const DeadReckoningErrorRow& row = At(r, kEndOfFirstStraight_s);
+    ASSERT_GT(row.distance_m, 2000.0);
+    if (offset == 0.0) {
+      EXPECT_LT(r.summary.max_horizontal_error_m, 0.005);
+    } else {
+      EXPECT_NEAR(row.error_en_m.x(), -delta * row.distance_m, 0.01 * delta * row.distance_m);
+      EXPECT_NEAR(row.error_en_m.y(), 0.0, 0.01 * delta * row.distance_m);
+    }
+  }
+}
+
+TEST(DeadReckoning, GyroBiasOverrideIsRemovedInsteadOfTheAlignments) {
+  // A constant gyro bias in error-free data, known exactly and given with the true initial
+  // attitude (what --initial-attitude trajectory does with the smoother's): the dead reckoning
+  // follows the truth. Without removing it, 0.02 deg/h on the vertical axis turns the track by
+  // ~0.003 deg in 10 min: ~0.1 m over the 7.5 km, 20 times the bound.
+  Dataset data = testing::PerfectShortDrive(1.0, 1.0);
+  const Eigen::Vector3d bias_radps = Eigen::Vector3d(0.01, -0.01, 0.02) * kDphToRadps;
+  for (std::size_t k = 1; k < data.imu.size(); ++k) {
+    data.imu[k].dtheta_b_rad += bias_radps * (data.imu[k].time_s - data.imu[k - 1].time_s);
+  }
+  const LdvCalibration truth = TrueCalibration(data);
+  DeadReckoningOptions options;
+  options.initial_attitude = [&data](const NavState& aligned) {
+    return AttitudeFromTrajectory(data.truth, aligned, "truth");
+  };
+  options.use_alignment_gyro_bias = false;
+  const DeadReckoningResult uncorrected = DeadReckon(data, truth, options);
+  options.gyro_bias_b_radps = bias_radps;
+  const DeadReckoningResult corrected = DeadReckon(data, truth, options);
+  EXPECT_EQ(corrected.gyro_bias_b_radps, bias_radps);
+  // Measured from the first epoch: the start position is the alignment's, whose mechanization
+  // drifts by ~17 mm over the 200 s at rest with this bias in the data (the zero-velocity updates
+  // correct the velocity, not the position), the same in both runs.
+  const auto largest_change = [](const DeadReckoningResult& r) {
+    double largest = 0.0;
+    for (const DeadReckoningErrorRow& row : r.errors) {
+      largest = std::max(largest, (row.error_en_m - r.errors.front().error_en_m).norm());
+    }
+    return largest;
+  };
+  EXPECT_LT(largest_change(corrected), 0.005);
+  EXPECT_GT(largest_change(uncorrected), 0.05);
+  DeadReckoningOptions bad;
+  bad.gyro_bias_b_radps = Eigen::Vector3d(std::nan(""), 0.0, 0.0);
+  EXPECT_FALSE(bad.IsValid(nullptr));
+}
+
+TEST(DeadReckoning, AttitudeFromTrajectoryInterpolatesAndRefusesWhatItCannotUse) {
+  // Two samples 2 s apart (the smoother's node interval), yaw 10 and 11 deg: nlerp in between.
+  std::vector<TruthSample> trajectory(2);
+  trajectory[0].time_s = 100.0;
+  trajectory[1].time_s = 102.0;
+  for (TruthSample& s : trajectory) {
+    s.lat_rad = 28.2 * kDegToRad;
+    s.lon_rad = 113.0 * kDegToRad;
+    s.roll_rad = 0.2 * kDegToRad;
+    s.pitch_rad = -0.1 * kDegToRad;
+  }
+  trajectory[0].yaw_rad = 10.0 * kDegToRad;
+  trajectory[1].yaw_rad = 11.0 * kDegToRad;
+  NavState start;
+  start.position = {trajectory[0].lat_rad, trajectory[0].lon_rad, 50.0};
+  start.time_s = 101.0;
+  const EulerAngles middle = EulerFromQuaternion(AttitudeFromTrajectory(trajectory, start, "t.csv"));
+  // nlerp of a 1 deg turn at its middle is the slerp's, 10.5 deg, to (1 deg)^3-order terms.
+  EXPECT_NEAR(middle.yaw_rad, 10.5 * kDegToRad, 1e-9);
+  EXPECT_NEAR(middle.roll_rad, 0.2 * kDegToRad, 1e-6);
+  EXPECT_NEAR(middle.pitch_rad, -0.1 * kDegToRad, 1e-6);
+  start.time_s = 102.0;  // at a sample: that sample
+  EXPECT_NEAR(EulerFromQuaternion(AttitudeFromTrajectory(trajectory, start, "t.csv")).yaw_rad, 11.0 * kDegToRad, 1e-12);
+
+  const auto message = [&](const std::vector<TruthSample>& t, const NavState& s) {
+    try {
+      AttitudeFromTrajectory(t, s, "t.csv");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  NavState late = start;
+  late.time_s = 102.5;
+  EXPECT_EQ(message(trajectory, late).rfind("t.csv: the trajectory (100.000 .. 102.000 s) does not reach", 0), 0u)
+      << message(trajectory, late);
+  EXPECT_EQ(message({}, start).rfind("t.csv: no trajectory sample", 0), 0u);
+  std::vector<TruthSample> gap = trajectory;
+  gap[1].time_s = 100.0 + kMaxAttitudeInterpolationSpan_s + 1.0;
+  NavState in_gap = start;
+  in_gap.time_s = 105.0;
+  EXPECT_EQ(message(gap, in_gap).rfind("t.csv: no sample between 100.000 and 111.000 s", 0), 0u) << message(gap, in_gap);
+  // Another drive's trajectory: 0.001 deg of latitude is 111 m.
+  NavState elsewhere = start;
+  elsewhere.position.lat_rad += 0.001 * kDegToRad;
+  EXPECT_THAT(message(trajectory, elsewhere), ::testing::HasSubstr("m from the static DGPS position"));
 }
 
 TEST(DeadReckoning, RejectsBadOptions) {

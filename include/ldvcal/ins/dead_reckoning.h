@@ -2,7 +2,8 @@
 /// \file
 /// LDV + gyro dead reckoning (paper §3.2, Figs. 8, 10, 11) and its error against DGPS.
 ///
-/// From the end of the static alignment (ldvcal/ins/alignment.h) the attitude is carried by the
+/// From the end of the static alignment (ldvcal/ins/alignment.h), with its attitude or one given
+/// (DeadReckoningOptions::initial_attitude, e.g. the batch smoother's), the attitude is carried by the
 /// gyros alone (ldvcal::UpdateAttitude with the Earth and transport rates, two-sample coning;
 /// the alignment's gyro bias estimate removed) and the position by the LDV velocity in n:
 ///   v_n = C_n_b C_b_m (v_m - P (C_m_b (omega_eb_b x l_LDV))),
@@ -15,7 +16,10 @@
 /// lever arm.
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <functional>
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -74,6 +78,18 @@ struct DeadReckoningOptions {
   /// Two-sample coning correction in the attitude update.
   bool coning = true;
   AlignmentOptions alignment;
+  /// Attitude at the start (C_n_b as q_n_b) known from elsewhere instead of the static
+  /// alignment's: the batch smoother's own (AttitudeFromTrajectory on calibrate's
+  /// <stem>_trajectory.csv), or the truth of a simulation. Called once with the alignment's state
+  /// at the end of the static period, which still gives the start time and position. Empty
+  /// (default): the static alignment's attitude, as SPEC §4 and the paper (§3.2) dead-reckon
+  /// (docs/alignment.md §6).
+  std::function<Eigen::Quaterniond(const NavState& aligned)> initial_attitude;
+  /// Gyro bias removed from the increments during the dead reckoning (rad/s, body) instead of the
+  /// alignment's estimate: with initial_attitude from the smoother, the smoother's own bias, so that
+  /// its attitude is carried on with the bias it was solved with. Empty: the alignment's (or
+  /// none, use_alignment_gyro_bias = false).
+  std::optional<Eigen::Vector3d> gyro_bias_b_radps;
 
   bool IsValid(std::string* why) const;
 };
@@ -106,7 +122,32 @@ struct DeadReckoningResult {
   /// Dead-reckoned IMU state at the same epochs (velocity from the LDV).
   std::vector<NavState> trajectory;
   AlignmentResult alignment;
+  /// Attitude the dead reckoning started from (options.initial_attitude's or the alignment's), and
+  /// the gyro bias it removed from the increments (rad/s, body).
+  Eigen::Quaterniond initial_q_n_b = Eigen::Quaterniond::Identity();
+  Eigen::Vector3d gyro_bias_b_radps = Eigen::Vector3d::Zero();
 };
+
+/// Largest spacing (s) of the trajectory samples around the time AttitudeFromTrajectory
+/// interpolates at. The smoother's nodes are 2 s apart (SmootherOptions::node_interval_s) and the
+/// vehicle stands still at the end of the static period, where the dead reckoning starts, so
+/// nlerp there is exact; 10 s admits coarser nodes, and refuses a trajectory with a gap there
+/// (an outage, a file cut short) rather than interpolating an attitude across a drive.
+inline constexpr double kMaxAttitudeInterpolationSpan_s = 10.0;
+/// Largest horizontal distance (m) between the trajectory's position at the start and the
+/// alignment's (the static DGPS mean): the smoother's differs by centimetres (paper-sim seed 1:
+/// its node at 780 s is 3 mm from the truth, the alignment's position 9 cm); farther than this,
+/// the file is not this drive's (a drive from the same parking place gets through: `deadreckon`
+/// warns of its heading instead).
+inline constexpr double kMaxTrajectoryStartOffset_m = 10.0;
+
+/// Attitude C_n_b (as q_n_b) at start.time_s from a trajectory with truth.csv's columns (the truth
+/// of a simulation, or `ldvcal calibrate --method smoother`'s <stem>_trajectory.csv): nlerp
+/// between the samples around it. Throws InputError naming `source` when the trajectory does not
+/// reach start.time_s, its samples around it are more than kMaxAttitudeInterpolationSpan_s apart,
+/// or its position there is more than kMaxTrajectoryStartOffset_m from start.position.
+Eigen::Quaterniond AttitudeFromTrajectory(const std::vector<TruthSample>& trajectory, const NavState& start,
+                                          const std::string& source);
 
 /// Calibrated velocity of the LDV origin in m from one sample (m/s), with the calibrated tilts
 /// th_i = th_d + dth_i. Frequencies: (v_y, v_z) solve f1 = 2 (v_y cos th1 - v_z sin th1) / lambda,
@@ -127,7 +168,8 @@ bool CalibratedLdvVelocity_m(const LdvSample& sample, LdvMode mode, const LdvCon
 bool UseCalibratedGyroBias(const CalibrationResult& calibration, DeadReckoningOptions* options);
 
 /// Dead reckoning over the dataset from the end of the static period (dataset.yaml alignment),
-/// compared with DGPS. The LDV lever arm comes from options.lever_arm_source; the calibration's
+/// from the alignment's attitude or options.initial_attitude's, compared with DGPS. The LDV lever
+/// arm comes from options.lever_arm_source; the calibration's
 /// time_offset_s shifts the LDV samples (a sample stamped t measured at t - time_offset_s), as
 /// the simulator's ldv.time_offset_s defines it. Throws InputError
 /// for invalid options, or when there is no IMU, LDV or DGPS data after the static period.
