@@ -38,9 +38,10 @@ GnssResidual GnssResidual::Displacement(double tau_s, const Eigen::Matrix3d& del
   GnssResidual r;
   r.tau_s = tau_s;
   // Delta R (l + dphi x l) = Delta R l - Delta R [l]x d_R_d_bg db_g.
-  r.B_g = d_p_d_bg - delta_R * Skew(lever_arm_b_m) * d_R_d_bg;
-  r.B_a = d_p_d_ba;
-  r.x_b0 = delta_p_m + delta_R * lever_arm_b_m - r.B_g * bg_lin - r.B_a * ba_lin;
+  r.B_g = (d_p_d_bg - delta_R * Skew(lever_arm_b_m) * d_R_d_bg).cast<float>();
+  r.B_a = d_p_d_ba.cast<float>();
+  // With the stored (rounded) B: x_b at the linearisation biases is Delta p + Delta R l.
+  r.x_b0 = delta_p_m + delta_R * lever_arm_b_m - r.B_g.cast<double>() * bg_lin - r.B_a.cast<double>() * ba_lin;
   // The same for the scale factors, linearised at s = 0 (nothing to subtract from x_b0).
   r.B_sg = d_p_d_sg - delta_R * Skew(lever_arm_b_m) * d_R_d_sg;
   r.B_sa = d_p_d_sa;
@@ -68,6 +69,13 @@ void GnssFixTerms::Set(double tau, const Eigen::Vector3d& origin_e_m, const Eige
       (C_e_i - Eigen::Matrix3d::Identity()) * origin_e_m + C_e_i * (w.cross(origin_e_m) * tau + gg);
   SC = whitening * C_e_i;
   offset = whitening * (constant_e_m - (fix_e_m - origin_e_m));
+}
+
+double GnssScaleDisplacementBound_m(double tau_s, double specific_force_max_mps2, double rate_max_radps,
+                                    double lever_arm_m, double gyro_scale_max, double accel_scale_max) {
+  const double t2 = tau_s * tau_s;
+  return 0.5 * t2 * specific_force_max_mps2 * accel_scale_max +
+         (t2 * tau_s / 6.0 * specific_force_max_mps2 + lever_arm_m * tau_s) * rate_max_radps * gyro_scale_max;
 }
 
 ceres::CostFunction* GnssResidual::Create(const GnssResidual& r) { return new GnssFactor(r); }
@@ -113,7 +121,8 @@ struct NodeValues {
 void EvaluateFix(const GnssDisplacement& d, const GnssScaleDisplacement* sd, const GnssFixTerms& r_,
                  const NodeValues& n, double const* const* x, int num_error_blocks, double* residual, double* J,
                  int cols) {
-  Eigen::Vector3d x_b = d.x_b0 + d.B_g * n.bg + d.B_a * n.ba;
+  const Eigen::Matrix3d B_g = d.B_g.cast<double>(), B_a = d.B_a.cast<double>();
+  Eigen::Vector3d x_b = d.x_b0 + B_g * n.bg + B_a * n.ba;
   if (n.with_scale_factors) x_b += sd->B_sg * n.sg + sd->B_sa * n.sa;
   const double tau = d.tau_s;
   const Eigen::Vector3d inner = n.p + n.v_inertial * tau + n.C * x_b;
@@ -131,8 +140,8 @@ void EvaluateFix(const GnssDisplacement& d, const GnssScaleDisplacement* sd, con
   Jm.block<3, 3>(0, 0) = -SCC * Skew(x_b);
   Jm.block<3, 3>(0, 3) = tau * r_.SC;
   Jm.block<3, 3>(0, 6) = r_.SC * (Eigen::Matrix3d::Identity() + tau * Skew(EarthRate_e()));
-  Jm.block<3, 3>(0, 9) = SCC * d.B_g;
-  Jm.block<3, 3>(0, 12) = SCC * d.B_a;
+  Jm.block<3, 3>(0, 9) = SCC * B_g;
+  Jm.block<3, 3>(0, 12) = SCC * B_a;
   int c = kTangentPerBlock * kNodeBlocks;
   if (num_error_blocks >= 1) {
     Jm.block<3, 3>(0, c) = w_k.asDiagonal();

@@ -104,9 +104,22 @@ SolveOutcome Solve(ceres::Problem* problem, const SmootherOptions& o, ceres::Ite
                    double function_tolerance) {
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  // CXSparse first where this Ceres has it (2.1; gone in 2.2): it factors the triangle of J^T J
+  // that Ceres assembles as it is, where CHOLMOD's simplicial factorisation (the one it picks for
+  // a chain) first takes a transposed copy of it (cholmod_factorize.c; 122 MB at the 10-h drive's
+  // peak, docs/smoother.md §9). Ceres orders the program for either with an AMD of its block
+  // structure; the factors are as large, the solution differs by rounding (every parameter within
+  // 3.2e-7 of its sigma, the sigmas within 5e-7 relative, on the 80-min and 10-h drives;
+  // docs/results.md "Memory on long drives (session 10)"). Eigen's simplicial LDL^T took 130 MiB
+  // more than CHOLMOD at that peak.
   so.sparse_linear_algebra_library_type = ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE)
                                               ? ceres::SUITE_SPARSE
                                               : ceres::EIGEN_SPARSE;
+#if CERES_VERSION_MAJOR == 2 && CERES_VERSION_MINOR < 2
+  if (ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::CX_SPARSE)) {
+    so.sparse_linear_algebra_library_type = ceres::CX_SPARSE;
+  }
+#endif
   so.num_threads = o.num_threads;
   so.max_num_iterations = o.max_iterations;
   so.minimizer_progress_to_stdout = false;
@@ -693,9 +706,9 @@ Eigen::VectorXd GnssLogValues(const GnssNoiseModel& m) {
 /// geometric convergence leads:
 ///   r = theta_1 - theta_0,  v = theta_2 - 2 theta_1 + theta_0,  alpha = -|r| / |v|,
 ///   theta' = theta_0 - 2 alpha r + alpha^2 v,
-/// in the logarithms, each group of values apart (the DGPS model's, each wander sigma: one step
-/// length for values that converge at different rates would carry one past its limit with the
-/// other's); alpha = -1 is theta_2 itself. alpha is kept in
+/// each group of values apart (the DGPS model's in the logarithms, each wander sigma in sigma,
+/// WanderSquaremStep: one step length for values that converge at different rates would carry
+/// one past its limit with the other's); alpha = -1 is theta_2 itself. alpha is kept in
 /// [-kMaxSquaremStep, -1], so a step never goes back nor far past what the sequence shows (the
 /// caller keeps tau in the options' range).
 Eigen::VectorXd SquaremStep(const std::vector<Eigen::VectorXd>& z) {
@@ -703,6 +716,23 @@ Eigen::VectorXd SquaremStep(const std::vector<Eigen::VectorXd>& z) {
   const Eigen::VectorXd r = z[1] - z[0], v = z[2] - 2.0 * z[1] + z[0];
   const double alpha = v.norm() > 0.0 ? std::clamp(-r.norm() / v.norm(), -kMaxSquaremStep, -1.0) : -1.0;
   return z[0] - 2.0 * alpha * r + alpha * alpha * v;
+}
+
+/// SquaremStep for a bias wander's sigma, from three successive values `sigma` (not their
+/// logarithms): the evidence update's map is nearly affine in sigma, where SQUAREM lands on the
+/// limit, and far from a power law, where the step in the logarithms would. Measured on realistic
+/// seeds 1-3 (accelerometer, nothing declared; from the turn-on 50 micro-g, rounds 0-1: 50, 31.8,
+/// 22.8 on seed 1): the step in sigma lands at 14.0 / 10.8 / 10.5 micro-g for limits of 12.8 /
+/// 9.1 / 10.2, the step in the logarithms at 8.9 / 5.3 / 5.2, which the rounds after then climb
+/// back from (one round more; docs/smoother.md §3.3); on stress-bias-instability (upward, 50,
+/// 67.7, 72.5) the two agree (74.3, 73.9). A step below the floor (the map far from affine
+/// there) is taken in the logarithms instead, which stays positive.
+double WanderSquaremStep(const std::vector<Eigen::VectorXd>& sigma, double floor) {
+  const double linear = SquaremStep(sigma)(0);
+  if (linear >= floor) return linear;
+  std::vector<Eigen::VectorXd> log_sigma;
+  for (const Eigen::VectorXd& s : sigma) log_sigma.push_back(s.array().log());
+  return std::max(std::exp(SquaremStep(log_sigma)(0)), floor);
 }
 
 /// The largest sigma-optimism factor of the DGPS residual series (residual_whiteness.h).
@@ -943,11 +973,11 @@ bool EstimationRounds(const SensorTimes& times, bool from_white, bool test_wande
     for (int i = 0; i < 2; ++i) {
       if (!wander[i] || !wander_updated) continue;
       std::vector<Eigen::VectorXd>& w = wander_iterates[i];
-      if (w.empty()) w.push_back(Eigen::VectorXd::Constant(1, std::log(used_sigma[i])));
-      w.push_back(Eigen::VectorXd::Constant(1, std::log(next_sigma[i])));
+      if (w.empty()) w.push_back(Eigen::VectorXd::Constant(1, used_sigma[i]));
+      w.push_back(Eigen::VectorXd::Constant(1, next_sigma[i]));
       if (!settled && w.size() == 3) {
-        next_sigma[i] = std::max(std::exp(SquaremStep(w)(0)), floor[i]);
-        w = {Eigen::VectorXd::Constant(1, std::log(next_sigma[i]))};
+        next_sigma[i] = WanderSquaremStep(w, floor[i]);
+        w = {Eigen::VectorXd::Constant(1, next_sigma[i])};
       }
     }
     m.markov_sigma_enu_m = next.markov_sigma_enu_m;
@@ -1212,6 +1242,13 @@ void FinishDrive(DriveSolve* ds, const StaticCovariance* given) {
   const UnknownScaleFactors unknown_scale = given == nullptr ? ReleaseUnknownScaleFactors(&s.built, &x) : UnknownScaleFactors{};
   if (given == nullptr && s.covariance_at_solution && !unknown_scale.any()) {
     given = &*s.covariance_at_solution;  // the last estimation round's, at this solution
+  } else if (given == nullptr && s.covariance_at_solution && !unknown_scale.held) {
+    // The unknown scale factors were solved for (the Gauss-Markov rounds): the last round's
+    // covariance has them in, with the loose prior, at this solution (StaticBlocks), and their
+    // gradient is 0, so the same elimination again would give the same matrix. The step below
+    // then only writes the values back and fits the drive's sigma.
+    computed = std::move(*s.covariance_at_solution);
+    s.covariance_at_solution.reset();
   } else if (given == nullptr) {
     const Clock::time_point t0 = Clock::now();
     computed = ComputeStaticCovariance(&s.built, &x, o, &s.manifolds, &run.result.warnings);

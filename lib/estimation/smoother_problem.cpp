@@ -2,10 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <thread>
 #include <utility>
 
+#include "ldvcal/core/units.h"
 #include "ldvcal/estimation/bias_factor.h"
 #include "ldvcal/estimation/ecef_earth.h"
 #include "ldvcal/estimation/gauss_markov.h"
@@ -74,7 +76,7 @@ size_t PreintegrateInterval(const Dataset& d, const NodeLayout& layout, const Se
   auto add_fix = [&](const GnssResidual& r) {
     if (filled < fixes.count) {
       fixes.at[filled] = r;
-      if (scale_factors) fixes.scale[filled] = r;
+      if (fixes.scale != nullptr) fixes.scale[filled] = r;
     }
     ++filled;
   };
@@ -100,6 +102,9 @@ size_t PreintegrateInterval(const Dataset& d, const NodeLayout& layout, const Se
   const bool static_interval = InStatic(d.config.alignment, t_k) && InStatic(d.config.alignment, t_k1);
 
   ImuPreintegrator integ(bg, ba, noise, coning_sculling, true);
+  // The fixes' B_sg, B_sa only where they are kept (GnssScaleTermsModelled).
+  const bool fix_scale_terms = fixes.scale != nullptr;
+  const Eigen::Matrix3d Z = Eigen::Matrix3d::Zero();
   auto add_ldv = [&](size_t j, double tau, const Eigen::Matrix3d& dR, const Eigen::Vector3d& dv,
                      const Eigen::Vector3d& dp, const Eigen::Vector3d& omega) {
     if (static_interval) return;
@@ -150,8 +155,9 @@ size_t PreintegrateInterval(const Dataset& d, const NodeLayout& layout, const Se
       }
       add_fix(GnssResidual::Displacement(tau, dR, dp, integ.d_R_d_bg(), integ.d_p_d_bg(), integ.d_p_d_ba(),
                                          integ.gyro_bias_lin_radps(), integ.accel_bias_lin_mps2(),
-                                         d.config.gnss.lever_arm_b_m, integ.d_R_d_sg(), integ.d_p_d_sg(),
-                                         integ.d_p_d_sa()));
+                                         d.config.gnss.lever_arm_b_m, fix_scale_terms ? integ.d_R_d_sg() : Z,
+                                         fix_scale_terms ? integ.d_p_d_sg() : Z,
+                                         fix_scale_terms ? integ.d_p_d_sa() : Z));
     }
     for (; jl < jl_end && ldv_time_s(jl) < t1 - kSameTime_s; ++jl) {
       const double alpha = std::max(0.0, (ldv_time_s(jl) - t0) / inc.dt_s);
@@ -238,6 +244,30 @@ bool ScaleFactorsModelled(const SmootherOptions& o, const ImuConfig& imu) {
          (imu.gyro_scale_factor.value_or(0.0) > 0.0 || imu.accel_scale_factor.value_or(0.0) > 0.0 || unknown_modelled);
 }
 
+bool GnssScaleTermsModelled(const Dataset& d, const NodeLayout& layout, const SmootherOptions& o) {
+  if (!ScaleFactorsModelled(o, d.config.imu) || d.gnss.empty()) return false;
+  // The prior 1-sigma: declared, or the loose one of an unknown sensor (as InitialParameters).
+  const double loose = o.unknown_scale_factor_prior_ppm * kPpm;
+  const double gyro_scale = d.config.imu.gyro_scale_factor.value_or(loose);
+  const double accel_scale = d.config.imu.accel_scale_factor.value_or(loose);
+  double f_max_mps2 = 0.0, omega_max_radps = 0.0;
+  for (size_t i = 0; i < d.imu.size(); ++i) {
+    const double dt = i > 0 ? d.imu[i].time_s - d.imu[i - 1].time_s : layout.nominal_dt_s;
+    if (!(dt > 0.0)) continue;
+    f_max_mps2 = std::max(f_max_mps2, d.imu[i].dvel_b_mps.norm() / dt);
+    omega_max_radps = std::max(omega_max_radps, d.imu[i].dtheta_b_rad.norm() / dt);
+  }
+  double interval_max_s = 0.0;
+  for (size_t k = 0; k + 1 < layout.time_s.size(); ++k) {
+    interval_max_s = std::max(interval_max_s, layout.time_s[k + 1] - layout.time_s[k]);
+  }
+  double sigma_min_m = std::numeric_limits<double>::infinity();
+  for (const GnssSample& g : d.gnss) sigma_min_m = std::min(sigma_min_m, g.sigma_enu_m.minCoeff());
+  const double bound_m = GnssScaleDisplacementBound_m(interval_max_s, f_max_mps2, omega_max_radps,
+                                                      d.config.gnss.lever_arm_b_m.norm(), gyro_scale, accel_scale);
+  return bound_m >= kGnssScaleTermFraction * sigma_min_m;
+}
+
 bool InStatic(const AlignmentConfig& a, double t) {
   return a.static_end_s > a.static_start_s && t >= a.static_start_s - kSameTime_s && t <= a.static_end_s + kSameTime_s;
 }
@@ -263,9 +293,10 @@ std::vector<IntervalData> PreintegrateAll(const Dataset& d, const NodeLayout& la
                                           const SmootherOptions& options) {
   const ImuNoiseDensities noise{d.config.imu.gyro_arw_radpsqrts, d.config.imu.accel_vrw_mpspsqrts};
   const bool scale_factors = ScaleFactorsModelled(options, d.config.imu);
+  const bool gnss_scale_terms = GnssScaleTermsModelled(d, layout, options);
   const size_t n = layout.time_s.size();
   // One block for the drive's preintegrations, LDV sums and fix displacements (at 10 h: 49 MB,
-  // 2.7 kB an interval, and 63 MB, 176 bytes a fix), allocated here, on the calling thread, and
+  // 2.7 kB an interval, and 37 MB, 104 bytes a fix), allocated here, on the calling thread, and
   // filled in place by the workers: nothing of it in the workers' malloc arenas, where what is
   // freed stays resident (docs/results.md "Memory on long drives (session 7)"), and large
   // enough to be its own mapping, returned whole when a re-preintegration replaces it. The
@@ -288,10 +319,10 @@ std::vector<IntervalData> PreintegrateAll(const Dataset& d, const NodeLayout& la
     offset[k + 1] = offset[k] + (end - first);
   }
   block->at.resize(offset[n]);
-  if (scale_factors) block->scale.resize(offset[n]);
+  if (gnss_scale_terms) block->scale.resize(offset[n]);
   block->node.resize(n);
   for (size_t k = 0; k < n; ++k) {
-    block->node[k] = {block->at.data() + offset[k], scale_factors ? block->scale.data() + offset[k] : nullptr,
+    block->node[k] = {block->at.data() + offset[k], gnss_scale_terms ? block->scale.data() + offset[k] : nullptr,
                       offset[k + 1] - offset[k]};
   }
   // Intervals are independent (the two-sample terms read the raw sample before): split them
@@ -300,7 +331,7 @@ std::vector<IntervalData> PreintegrateAll(const Dataset& d, const NodeLayout& la
   std::vector<char> fixes_match(n, 0);  // FixRange and the preintegration agree on interval k's fixes
   auto work = [&](size_t begin, size_t end) {
     for (size_t k = begin; k < end; ++k) {
-      const FixSlots slots{block->at.data() + offset[k], scale_factors ? block->scale.data() + offset[k] : nullptr,
+      const FixSlots slots{block->at.data() + offset[k], gnss_scale_terms ? block->scale.data() + offset[k] : nullptr,
                            offset[k + 1] - offset[k]};
       fixes_match[k] = PreintegrateInterval(d, layout, times, k, bg, ba, noise, options.coning_sculling,
                                             scale_factors, &block->sums[k], slots) == slots.count;
@@ -573,12 +604,15 @@ void AddGnssNodeFactor(const Context& c, const IntervalData& iv, size_t k,
   }
   if (terms.empty()) return;
   const int error_blocks = static_cast<int>(node.blocks.size()) - 5;
-  if (x->scale_factors) {
+  // The scale-factor blocks only where PreintegrateAll kept the fixes' terms for them
+  // (GnssScaleTermsModelled).
+  const bool scale_terms = x->scale_factors && iv.gnss.displacements->scale != nullptr;
+  if (scale_terms) {
     node.blocks.push_back(x->sg.data());
     node.blocks.push_back(x->sa.data());
   }
   auto* factor = new GnssNodeFactor(iv.gnss.displacements, std::move(index), std::move(terms), gnss_loss, error_blocks,
-                                    x->scale_factors, GnssNodeRows::kCompressed);
+                                    scale_terms, GnssNodeRows::kCompressed);
   node.factor = factor;
   node.id = b->problem->AddResidualBlock(factor, nullptr, node.blocks);
   b->gnss_fixes += static_cast<int>(node.fixes.size());

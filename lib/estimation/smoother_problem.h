@@ -51,8 +51,8 @@ struct IntervalData {
   std::shared_ptr<const LdvBeamSums> beam[2];   // frequency mode: beams 1, 2; speed mode: beam[0]
   // The interval's fixes, consecutive in Dataset::gnss from first_fix, and
   // GnssResidual::Displacement at each (what the preintegration to it gives, B_sg, B_sa only
-  // with the scale factors), shared with the node's GnssNodeFactor: one copy, not one here and
-  // one in the factor, and one block for the drive.
+  // where GnssScaleTermsModelled: displacements->scale), shared with the node's GnssNodeFactor:
+  // one copy, not one here and one in the factor, and one block for the drive.
   struct Gnss {
     size_t first_fix = 0;
     std::shared_ptr<const GnssNodeDisplacements> displacements = std::make_shared<const GnssNodeDisplacements>();
@@ -81,7 +81,24 @@ inline bool AtRest(const AlignmentConfig& a, const std::vector<StopInterval>& st
 /// scale-factor sigma (> 0) of either sensor.
 bool ScaleFactorsModelled(const SmootherOptions& o, const ImuConfig& imu);
 
-/// Preintegrates every node interval at the biases (bg, ba) and collects its LDV sums and fixes.
+/// The DGPS fixes' scale-factor terms B_sg s_g + B_sa s_a stay out of their model where the
+/// terms' bound at the scale factors' prior 1-sigma is below this fraction of the smallest DGPS
+/// sigma: what the fixes then leave unmodelled is an order below their noise even at the prior
+/// (paper-sim, realistic: 2.5 cm at 1000 ppm, a twentieth of 0.42-0.5 m), while an RTK drive
+/// (2.2 cm) keeps them (docs/smoother.md §5.4).
+constexpr double kGnssScaleTermFraction = 0.1;
+
+/// Whether the DGPS fixes carry the IMU scale factors' displacement terms (docs/smoother.md §5.4):
+/// where the scale factors are modelled and GnssScaleDisplacementBound_m over the longest node
+/// interval, at the prior 1-sigma of the scale factors (declared, or the loose one of unknown
+/// ones) and the drive's largest measured specific force and rotation rate, reaches
+/// kGnssScaleTermFraction of the smallest DGPS sigma. Below it the fixes' model leaves them out
+/// (the IMU and LDV factors keep them): no per-fix B_sg, B_sa and no scale-factor columns in the
+/// DGPS blocks.
+bool GnssScaleTermsModelled(const Dataset& d, const NodeLayout& layout, const SmootherOptions& o);
+
+/// Preintegrates every node interval at the biases (bg, ba) and collects its LDV sums and fixes
+/// (their scale-factor terms where GnssScaleTermsModelled).
 std::vector<IntervalData> PreintegrateAll(const Dataset& d, const NodeLayout& layout, const SensorTimes& times,
                                           const Eigen::Vector3d& bg, const Eigen::Vector3d& ba,
                                           const SmootherOptions& o);

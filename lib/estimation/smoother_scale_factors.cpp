@@ -32,6 +32,7 @@ UnknownScaleFactors ReleaseUnknownScaleFactors(BuiltProblem* built, Parameters* 
   ceres::Problem::EvaluateOptions eo;
   std::vector<int> segment;
   const bool held[2] = {u.gyro && x->sg_held, u.accel && x->sa_held};
+  u.held = held[0] || held[1];
   double* const block[2] = {x->sg.data(), x->sa.data()};
   int next = 0;
   for (int i = 0; i < 2; ++i) {

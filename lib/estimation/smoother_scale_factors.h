@@ -14,7 +14,9 @@
 /// Under the Gauss-Markov DGPS model they are solved for (an error they leave in the trajectory
 /// would feed the DGPS error model's fit), the step then 0; so too where the beam tilts are
 /// estimated (the covariance then holds the pitch and the tilts' half difference, and the step
-/// conditioned on them would not move their observable difference). The drive's own estimate of their
+/// conditioned on them would not move their observable difference). Solved for in the
+/// estimation rounds, their covariance is the last round's (FinishDrive: the same elimination at
+/// the same solution, not done again; UnknownScaleFactors::held false). The drive's own estimate of their
 /// sigma (type-II maximum likelihood, math/prior_variance.h) is reported, not used as the
 /// prior: from three axes per sensor it is too uncertain, and shrinking to it made the tilt's
 /// sigma 1.28x optimistic on realistic drives (docs/smoother.md §3.4).
@@ -31,6 +33,7 @@ namespace ldvcal::smoother {
 /// The unknown sensors' scale-factor blocks, released, and the cost's gradient there.
 struct UnknownScaleFactors {
   bool gyro = false, accel = false;
+  bool held = false;          ///< a block was held at 0 in the solve (its gradient below is not 0)
   double loose_sigma = 0.0;   ///< the loose prior's 1-sigma (dimensionless)
   Eigen::VectorXd gradient;   ///< d cost / d s of the unknown blocks, gyro first (3 or 6)
   bool any() const { return gyro || accel; }

@@ -90,5 +90,50 @@ TEST(SmootherBiasWander, AWhiteDriveKeepsTheConstantBias) {
   EXPECT_EQ(SigmaOf(run, "tilt_error_deg"), SigmaOf(plain, "tilt_error_deg"));
 }
 
+// A 19-min drive with a correlated DGPS error (white 0.3/0.3/0.5 m plus Gauss-Markov 0.3/0.3/0.5
+// m, tau 60 s) and an accelerometer bias instability of 150 micro-g, nothing declared: the white
+// model fails, and the DGPS model and the wanders' sigmas (from the turn-on sigmas) are estimated
+// in the same rounds, the wanders' extrapolated in sigma (WanderSquaremStep). Where the rounds
+// stop (gnss_model_tolerance 3 %) against rounds to a 30 times tighter tolerance: the
+// accelerometer wander's sigma within one of its own 1-sigma (measured 160.0 against 160.7 +- 9.1
+// micro-g), the calibration within 0.05 sigma (measured 0.005 / 0.004 / 0.022) and its sigma
+// within 8 %: measured 0.2 / 5.6 / 0.7 % (heading / pitch / tilt), the pitch's because the
+// rounds stop by their tolerance per round, short of the limit, where the drive says little:
+// the DGPS model's up sigma (EM converges linearly: 0.495 against 0.525 m) and the gyro wander's
+// sigma, barely seen (0.0128 +- 0.0064 against 0.0052 deg/h). The rounds count is printed, not
+// asserted (a speed, not a behaviour: 4 here, 7 to the tighter tolerance).
+TEST(SmootherBiasWander, TheRoundsStopWhereTighterRoundsConverge) {
+  sim::Scenario s = ShortPaperSim(120.0, 300.0);
+  s.gnss.sigma_enu_m = Eigen::Vector3d(0.3, 0.3, 0.5);
+  s.gnss.markov_sigma_enu_m = Eigen::Vector3d(0.3, 0.3, 0.5);
+  s.gnss.markov_tau_s = 60.0;
+  s.imu.accel_bias_instability_mps2 = 150.0 * kMicroGToMps2;
+  s.imu.bias_correlation_s = 3600.0;
+  const Dataset d = sim::Simulate(s, 3);
+  const SmootherRun run = RunSmoother(d);
+  SmootherOptions tight;
+  tight.gnss_model_tolerance = 0.001;
+  tight.gnss_model_max_rounds = 30;
+  const SmootherRun limit = RunSmoother(d, tight);
+  ASSERT_TRUE(run.summary.gnss_markov);
+  for (const std::string& w : limit.result.warnings) EXPECT_EQ(w.find("had not settled"), std::string::npos) << w;
+  for (const std::string& w : run.result.warnings) EXPECT_EQ(w.find("had not settled"), std::string::npos) << w;
+  const NoiseModelValue* accel = FindNoise(run, "accel_bias_instability_ug");
+  const NoiseModelValue* accel_limit = FindNoise(limit, "accel_bias_instability_ug");
+  ASSERT_NE(accel, nullptr);
+  ASSERT_NE(accel_limit, nullptr);
+  EXPECT_EQ(accel->source.rfind("estimated", 0), 0u) << accel->source;
+  std::printf("rounds %d (tolerance 3 %%), %d (0.1 %%); accel wander %.2f +- %.2f ug (limit %.2f)\n",
+              run.summary.gnss_model_rounds, limit.summary.gnss_model_rounds, accel->value, accel->sigma,
+              accel_limit->value);
+  EXPECT_NEAR(accel->value, accel_limit->value, accel_limit->sigma);
+  for (const char* name : {"heading_misalignment_deg", "pitch_misalignment_deg", "tilt_error_deg"}) {
+    std::printf("%s: %.3g sigma from the limit, sigma ratio %.5f\n", name,
+                (ValueOf(run, name) - ValueOf(limit, name)) / SigmaOf(limit, name), SigmaOf(run, name) / SigmaOf(limit, name));
+    EXPECT_NEAR(ValueOf(run, name), ValueOf(limit, name), 0.05 * SigmaOf(limit, name)) << name;
+    EXPECT_NEAR(SigmaOf(run, name), SigmaOf(limit, name), 0.08 * SigmaOf(limit, name)) << name;
+  }
+}
+
 }  // namespace
 }  // namespace ldvcal

@@ -1238,6 +1238,87 @@ TEST(GnssResidual, ScaleFactorTermsMatchReintegrationWithScaledIncrements) {
   EXPECT_EQ(d.B_sa, Eigen::Matrix3d::Zero());
 }
 
+// The bound by which the smoother decides to leave the fixes' scale-factor terms out
+// (GnssScaleDisplacementBound_m, docs/smoother.md §5.4) against B_sg s_g + B_sa s_a of real
+// preintegrations over a 2-s node interval, turning (up to 0.6 rad/s) under gravity: never
+// exceeded, at every epoch, and tight for the accelerometers' term (the one that dominates it).
+TEST(GnssResidual, ScaleFactorTermsStayWithinTheirBound) {
+  const RestoreRngOnExit restore;
+  rng.seed(20261221);
+  constexpr int kSamples = 200;  // 2 s at 100 Hz: the default node interval
+  constexpr double kScale = 1e-3;  // the loose prior's 1-sigma (kLooseScaleFactorPriorPpm)
+  const Eigen::Vector3d lever(0.1, 0.5, 1.2), zero = Eigen::Vector3d::Zero();
+  double tightest_accel = 0.0;
+  for (int trial = 0; trial < 4; ++trial) {
+    SCOPED_TRACE(trial);
+    const std::vector<ImuIncrement> incs = TurningIncrements(kSamples);
+    double f_max = 0.0, omega_max = 0.0;
+    for (const ImuIncrement& inc : incs) {
+      f_max = std::max(f_max, inc.dvel_mps.norm() / inc.dt_s);
+      omega_max = std::max(omega_max, inc.dtheta_rad.norm() / inc.dt_s);
+    }
+    // Every sign pattern at |s|_inf = kScale, the accelerometers' and the gyros' apart and together.
+    std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> scales;
+    for (int signs = 0; signs < 8; ++signs) {
+      const Eigen::Vector3d s(signs & 1 ? -kScale : kScale, signs & 2 ? -kScale : kScale, signs & 4 ? -kScale : kScale);
+      scales.push_back({zero, s});
+      scales.push_back({s, zero});
+      scales.push_back({s, s});
+    }
+    for (int samples = 1; samples <= kSamples; samples += 7) {
+      const PreintegratedImu at = ScaledPreintegrator(incs, samples, zero, zero).Result();
+      const GnssResidual d = GnssResidual::Displacement(at.dt_s, at.delta_R, at.delta_p_m, at.d_R_d_bg, at.d_p_d_bg,
+                                                        at.d_p_d_ba, zero, zero, lever, at.d_R_d_sg, at.d_p_d_sg,
+                                                        at.d_p_d_sa);
+      for (const auto& [sg, sa] : scales) {
+        const double term_m = (d.B_sg * sg + d.B_sa * sa).norm();
+        const double bound_m = GnssScaleDisplacementBound_m(at.dt_s, f_max, omega_max, lever.norm(),
+                                                            sg.cwiseAbs().maxCoeff(), sa.cwiseAbs().maxCoeff());
+        ASSERT_LE(term_m, bound_m) << samples << " samples";
+        if (sg.isZero() && samples > 100) tightest_accel = std::max(tightest_accel, term_m / bound_m);
+      }
+    }
+  }
+  std::printf("largest accelerometer term / bound: %.3f\n", tightest_accel);
+  EXPECT_GT(tightest_accel, 0.8);
+  // At the drives' own dynamics (paper-sim and realistic: f <= 11.6 m/s^2, omega <= 0.097 rad/s,
+  // docs/smoother.md §5.4) and the loose prior over one 2-s interval the bound is 2.5 cm: a
+  // twentieth of their 0.42-0.5 m DGPS sigma, but above a tenth of an RTK drive's 2.2 cm.
+  const double drive_bound_m = GnssScaleDisplacementBound_m(2.0, 11.6, 0.097, lever.norm(), kScale, kScale);
+  EXPECT_NEAR(drive_bound_m, 0.0249, 0.0005);
+}
+
+// GnssDisplacement keeps B_g, B_a in single precision (gnss_factor.h): x_b = x_b0 + B_g b_g + B_a b_a
+// from them against the double-precision form, at biases far above the IMUs' here (10 deg/h,
+// 1 mg) and linearisation points at zero and in between: float's relative rounding 6e-8 on
+// |B_a| ~ 2 m/(m/s^2) times 1e-2 m/s^2 is ~1e-9 m, a hundred-millionth of any DGPS sigma.
+TEST(GnssResidual, SinglePrecisionBiasTermsAreBelowTenNanometres) {
+  const RestoreRngOnExit restore;
+  rng.seed(20261222);
+  const Eigen::Vector3d lever(0.1, 0.5, 1.2), zero = Eigen::Vector3d::Zero();
+  const Eigen::Vector3d b_g = Eigen::Vector3d(1.0, -1.0, 1.0) * 10.0 * kDphToRadps;
+  const Eigen::Vector3d b_a = Eigen::Vector3d(-1.0, 1.0, 1.0) * 1000.0 * kMicroGToMps2;
+  double largest_m = 0.0;
+  for (int trial = 0; trial < 4; ++trial) {
+    const std::vector<ImuIncrement> incs = TurningIncrements(200);
+    for (const double lin : {0.0, 0.5}) {
+      for (int samples = 1; samples <= 200; samples += 13) {
+        const PreintegratedImu at = ScaledPreintegrator(incs, samples, zero, zero).Result();
+        const Eigen::Vector3d bg_lin = lin * b_g, ba_lin = lin * b_a;
+        const GnssResidual d = GnssResidual::Displacement(at.dt_s, at.delta_R, at.delta_p_m, at.d_R_d_bg,
+                                                          at.d_p_d_bg, at.d_p_d_ba, bg_lin, ba_lin, lever);
+        const Eigen::Matrix3d B_g = at.d_p_d_bg - at.delta_R * Skew(lever) * at.d_R_d_bg;
+        const Eigen::Vector3d exact = at.delta_p_m + at.delta_R * lever + B_g * (b_g - bg_lin) +
+                                      at.d_p_d_ba * (b_a - ba_lin);
+        const Eigen::Vector3d stored = d.x_b0 + d.B_g.cast<double>() * b_g + d.B_a.cast<double>() * b_a;
+        largest_m = std::max(largest_m, (stored - exact).norm());
+      }
+    }
+  }
+  std::printf("largest single-precision error of x_b: %.2g m\n", largest_m);
+  EXPECT_LT(largest_m, 1e-8);
+}
+
 // The smoother keeps one LdvBeamSums per beam and interval for the whole drive (docs/smoother.md
 // §4.4), so the sums hold only what their factor reads: the time offset's rate sum where it is
 // asked for, the scale-factor part where an epoch carried scale-factor Jacobians. Leaving either

@@ -829,5 +829,40 @@ TEST(SmootherScaleFactors, UnknownScaleFactorsOnAPerfectDriveWithoutThemGiveTheT
   }
 }
 
+// Under the Gauss-Markov rounds the unknown scale factors are solved for (not held), and their
+// covariance is the last round's, at the solution (FinishDrive), as for declared ones: the run
+// with them unknown is the run with them declared at the loose prior's sigma, every parameter
+// and sigma to rounding (the same problem from the same start; only noise_model and the
+// assumptions say where the prior came from), the scale factors' sigmas included. The DGPS
+// model declared (no white solve, where unknown ones are held at 0 and declared ones not) and the
+// bias wander estimated (kGaussMarkov), so that there are rounds with a posterior.
+TEST(SmootherScaleFactors, UnknownOnesUnderTheGaussMarkovRoundsAreDeclaredOnesAtTheLoosePrior) {
+  Dataset d = sim::Simulate(CorrelatedDgpsDrive(), 5);
+  d.config.gnss.markov_sigma_enu_m = Eigen::Vector3d(0.3, 0.3, 0.5);
+  d.config.gnss.markov_tau_s = 60.0;
+  ASSERT_FALSE(d.config.imu.gyro_scale_factor.has_value());
+  ASSERT_FALSE(d.config.imu.accel_scale_factor.has_value());
+  SmootherOptions o;
+  o.bias_model = SmootherBiasModel::kGaussMarkov;
+  const SmootherRun unknown = RunSmoother(d, o);
+  ASSERT_TRUE(unknown.summary.gnss_markov);
+  ASSERT_GE(unknown.summary.gnss_model_rounds, 2);
+  Dataset declared_d = d;
+  declared_d.config.imu.gyro_scale_factor = kLooseScaleFactorPriorPpm * kPpm;
+  declared_d.config.imu.accel_scale_factor = kLooseScaleFactorPriorPpm * kPpm;
+  const SmootherRun declared = RunSmoother(declared_d, o);
+  ASSERT_EQ(unknown.result.parameters.size(), declared.result.parameters.size());
+  int scale_factors = 0;
+  for (const CalibrationParameter& p : declared.result.parameters) {
+    const CalibrationParameter* u = unknown.result.Find(p.name);
+    ASSERT_NE(u, nullptr) << p.name;
+    scale_factors += p.name.find("scale_factor") != std::string::npos;
+    EXPECT_NEAR(u->value, p.value, 1e-9 * p.sigma) << p.name;
+    EXPECT_NEAR(u->sigma, p.sigma, 1e-9 * p.sigma) << p.name;
+  }
+  EXPECT_EQ(scale_factors, 6);
+  EXPECT_EQ(unknown.summary.gnss_model_rounds, declared.summary.gnss_model_rounds);
+}
+
 }  // namespace
 }  // namespace ldvcal

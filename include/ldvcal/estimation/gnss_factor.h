@@ -29,14 +29,25 @@ namespace ldvcal::smoother {
 struct GnssDisplacement {
   double tau_s = 0.0;                              ///< t - t_k, s
   Eigen::Vector3d x_b0 = Eigen::Vector3d::Zero();  ///< x_b at zero biases, m
-  Eigen::Matrix3d B_g = Eigen::Matrix3d::Zero();   ///< d x_b / d b_g, m per rad/s
-  Eigen::Matrix3d B_a = Eigen::Matrix3d::Zero();   ///< d x_b / d b_a, m per m/s^2
+  // B_g, B_a in single precision (104 bytes a fix instead of 176, 26 MB less at 10 h): float's
+  // rounding moves B b by < 1e-8 m at biases up to 10 deg/h and 1 mg (docs/smoother.md §5).
+  Eigen::Matrix3f B_g = Eigen::Matrix3f::Zero();   ///< d x_b / d b_g, m per rad/s
+  Eigen::Matrix3f B_a = Eigen::Matrix3f::Zero();   ///< d x_b / d b_a, m per m/s^2
 };
 /// ... its scale-factor terms x_b += B_sg s_g + B_sa s_a (kept only where those are estimated) ...
 struct GnssScaleDisplacement {
   Eigen::Matrix3d B_sg = Eigen::Matrix3d::Zero();  ///< d x_b / d s_g, m per unit scale factor
   Eigen::Matrix3d B_sa = Eigen::Matrix3d::Zero();  ///< d x_b / d s_a, m per unit scale factor
 };
+/// A bound on a fix's scale-factor terms, from the preintegration's recursions (preintegration.h;
+/// |J_r| <= 1, so |d_R_d_sg s_g| <= omega_max tau |s_g|_inf, and Delta v, Delta p integrate it):
+///   |B_sg s_g + B_sa s_a| <= tau^2/2 f_max |s_a|_inf + (tau^3/6 f_max + |l_b| tau) omega_max |s_g|_inf,
+/// with f_max (m/s^2, the reaction to gravity included) and omega_max (rad/s) the largest measured
+/// specific force and rotation rate up to tau (s) and |l_b| the antenna lever arm (m). The
+/// smoother leaves the terms out where this is far below the DGPS sigma (docs/smoother.md §5.4).
+double GnssScaleDisplacementBound_m(double tau_s, double specific_force_max_mps2, double rate_max_radps,
+                                    double lever_arm_m, double gyro_scale_max, double accel_scale_max);
+
 /// ... and what depends on the fix and on the build (GnssResidual::SetFix): the whitening, the
 /// constant terms, the correlated error's weights.
 struct GnssFixTerms {
@@ -65,7 +76,8 @@ struct GnssFixTerms {
 /// (used only by a GnssNodeFactor built with_scale_factors),
 /// the whitened residual is  SC (p_k + (v_k + omega_ie x p_k) tau + C_e_b,k x_b) + offset  with
 /// SC = diag(1/sigma_enu) C_n_e C_e_i(tau) and `offset` every constant term (origin, gravity,
-/// the fix). 22 numbers per fix from the preintegration (+ 18 with the scale factors) and 17
+/// the fix). 22 numbers per fix from the preintegration (B_g, B_a in single precision; + 18 with
+/// the scale factors) and 17
 /// per build, instead of the whole preintegration: the 48 700 fixes of paper-sim are evaluated
 /// ~10 times per solve.
 struct GnssResidual : GnssDisplacement, GnssScaleDisplacement, GnssFixTerms {
@@ -106,7 +118,8 @@ struct GnssResidual : GnssDisplacement, GnssScaleDisplacement, GnssFixTerms {
                   T* residual) const {
     const Eigen::Map<const Eigen::Quaternion<T>> q_e_b(q);
     const Eigen::Map<const Eigen::Matrix<T, 3, 1>> v_k(v), p_k(p), b_g(bg), b_a(ba);
-    Eigen::Matrix<T, 3, 1> x_b = x_b0.cast<T>() + B_g.cast<T>() * b_g + B_a.cast<T>() * b_a;
+    Eigen::Matrix<T, 3, 1> x_b =
+        x_b0.cast<T>() + B_g.cast<double>().cast<T>() * b_g + B_a.cast<double>().cast<T>() * b_a;
     if (sg != nullptr && sa != nullptr) {
       x_b += B_sg.cast<T>() * Eigen::Map<const Eigen::Matrix<T, 3, 1>>(sg) +
              B_sa.cast<T>() * Eigen::Map<const Eigen::Matrix<T, 3, 1>>(sa);
