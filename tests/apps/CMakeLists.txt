@@ -1,6 +1,7 @@
-# The `ldvcal` command line against the bad-input corpus (issue #8): the tests run the built
+# The `ldvcal` command line against the bad-input corpus (issue #8), and `ldvcal demo` on a tiny
+# drive (demo_cli_test.cpp): the tests run the built
 # binary, whose path they get at compile time, so the binary is built first.
-add_executable(ldvcal_test_apps cli_corpus_test.cpp)
+add_executable(ldvcal_test_apps cli_corpus_test.cpp demo_cli_test.cpp)
 ldvcal_configure_target(ldvcal_test_apps)
 target_link_libraries(ldvcal_test_apps PRIVATE ldvcal::io GTest::gtest_main GTest::gmock nlohmann_json::nlohmann_json)
 # io/io_test_util.h: the corpus paths, scratch directories and file helpers of the io tests.
