@@ -18,6 +18,7 @@
 
 #include "commands.h"
 #include "ldvcal/config/calibrate_config.h"
+#include "ldvcal/core/allocator_tuning.h"
 #include "ldvcal/core/error.h"
 #include "ldvcal/core/units.h"
 #include "ldvcal/estimation/fixed_point_calibrator.h"
@@ -358,6 +359,10 @@ int RunCalibrate(const CalibrateOptions& options) {
   } else {  // "smoother"
     const SmootherOptions& smoother_options = config.smoother;
     ProgressBar bar("calibrate smoother", options.quiet);
+    // The program's allocator policy (allocator_tuning.h): long drives give back the solves'
+    // free heap pages as they go, at the page faults' cost.
+    const double drive_s = dataset.imu.empty() ? 0.0 : dataset.imu.back().time_s - dataset.imu.front().time_s;
+    const PeriodicMallocTrim trim(drive_s >= kPeriodicTrimMinDrive_s);
     smoother_run = filter_start.valid()
                        ? RunSmoother(dataset, smoother_options, std::move(filter_start), bar.Callback())
                        : RunSmoother(dataset, smoother_options, bar.Callback());

@@ -114,13 +114,20 @@ struct NodeValues {
   }
 };
 
+/// The correlated error's part of one fix (GnssErrorTerms): its weights and white sigma, with
+/// error blocks only.
+struct FixError {
+  const GnssErrorWeights* weights = nullptr;
+  const Eigen::Vector3d* white_sigma_enu_m = nullptr;
+};
+
 /// One fix's whitened residual (displacement d, its scale-factor terms sd where the node has
 /// them, build terms r_; with the correlated error term of the error states x[5], x[6]
-/// where num_error_blocks says) and, where J != nullptr, its tangent Jacobian: 3 rows of
-/// `cols` (row-major), columns [phi, v, p, b_g, b_a, e_k, e_k+1, s_g, s_a] as present.
+/// where num_error_blocks says, from `error`) and, where J != nullptr, its tangent Jacobian: 3
+/// rows of `cols` (row-major), columns [phi, v, p, b_g, b_a, e_k, e_k+1, s_g, s_a] as present.
 void EvaluateFix(const GnssDisplacement& d, const GnssScaleDisplacement* sd, const GnssFixTerms& r_,
-                 const NodeValues& n, double const* const* x, int num_error_blocks, double* residual, double* J,
-                 int cols) {
+                 const FixError& error, const NodeValues& n, double const* const* x, int num_error_blocks,
+                 double* residual, double* J, int cols) {
   const Eigen::Matrix3d B_g = d.B_g.cast<double>(), B_a = d.B_a.cast<double>();
   Eigen::Vector3d x_b = d.x_b0 + B_g * n.bg + B_a * n.ba;
   if (n.with_scale_factors) x_b += sd->B_sg * n.sg + sd->B_sa * n.sa;
@@ -128,10 +135,14 @@ void EvaluateFix(const GnssDisplacement& d, const GnssScaleDisplacement* sd, con
   const Eigen::Vector3d inner = n.p + n.v_inertial * tau + n.C * x_b;
   Eigen::Map<Eigen::Vector3d> res(residual);
   res = r_.SC * inner + r_.offset;
-  // The correlated error term + diag(1/sigma) (w_k e_k + w_k1 e_k+1) (GnssResidual).
-  const Eigen::Vector3d w_k = r_.error_weight_k * r_.error_inv_sigma_enu;
-  const Eigen::Vector3d w_k1 = r_.error_weight_k1 * r_.error_inv_sigma_enu;
-  if (num_error_blocks >= 1) res += w_k.cwiseProduct(Eigen::Map<const Eigen::Vector3d>(x[5]));
+  // The correlated error term + diag(1/sigma) (w_k e_k + w_k1 e_k+1) (GnssErrorTerms).
+  Eigen::Vector3d w_k = Eigen::Vector3d::Zero(), w_k1 = Eigen::Vector3d::Zero();
+  if (num_error_blocks >= 1) {
+    const Eigen::Vector3d inv_sigma = error.white_sigma_enu_m->cwiseInverse();
+    w_k = error.weights->w_k * inv_sigma;
+    w_k1 = error.weights->w_k1 * inv_sigma;
+    res += w_k.cwiseProduct(Eigen::Map<const Eigen::Vector3d>(x[5]));
+  }
   if (num_error_blocks >= 2) res += w_k1.cwiseProduct(Eigen::Map<const Eigen::Vector3d>(x[6]));
   if (J == nullptr) return;
   Eigen::Map<RowMajorX> Jm(J, 3, cols);
@@ -180,7 +191,7 @@ bool GnssFactor::Evaluate(double const* const* x, double* residuals, double** ja
   const NodeValues node(x);
   constexpr int kCols = kTangentPerBlock * kNodeBlocks;
   Eigen::Matrix<double, 3, kCols, Eigen::RowMajor> J;
-  EvaluateFix(r_, nullptr, r_, node, x, 0, residuals, jacobians != nullptr ? J.data() : nullptr, kCols);
+  EvaluateFix(r_, nullptr, r_, FixError{}, node, x, 0, residuals, jacobians != nullptr ? J.data() : nullptr, kCols);
   if (jacobians != nullptr) WriteBlockJacobians(J, node, kNodeBlocks, 0, jacobians);
   return true;
 }
@@ -188,10 +199,11 @@ bool GnssFactor::Evaluate(double const* const* x, double* residuals, double** ja
 GnssNodeFactor::GnssNodeFactor(std::shared_ptr<const GnssNodeDisplacements> displacements,
                                std::vector<uint32_t> index, std::vector<GnssFixTerms> terms,
                                const ceres::LossFunction* loss, int num_error_blocks, bool with_scale_factors,
-                               GnssNodeRows rows)
+                               GnssNodeRows rows, GnssErrorTerms error)
     : displacements_(std::move(displacements)),
       index_(std::move(index)),
       terms_(std::move(terms)),
+      error_(std::move(error)),
       loss_(loss),
       num_error_blocks_(num_error_blocks),
       with_scale_factors_(with_scale_factors) {
@@ -216,8 +228,11 @@ std::shared_ptr<const GnssNodeDisplacements> GnssNodeDisplacements::Own(std::vec
 }
 
 GnssNodeFactor::GnssNodeFactor(const std::vector<GnssResidual>& fixes, const ceres::LossFunction* loss,
-                               int num_error_blocks, bool with_scale_factors, GnssNodeRows rows)
-    : loss_(loss), num_error_blocks_(num_error_blocks), with_scale_factors_(with_scale_factors) {
+                               int num_error_blocks, bool with_scale_factors, GnssNodeRows rows, GnssErrorTerms error)
+    : error_(std::move(error)),
+      loss_(loss),
+      num_error_blocks_(num_error_blocks),
+      with_scale_factors_(with_scale_factors) {
   std::vector<GnssDisplacement> at;
   std::vector<GnssScaleDisplacement> scale;
   for (const GnssResidual& f : fixes) {
@@ -234,6 +249,9 @@ void GnssNodeFactor::Configure(GnssNodeRows rows) {
   if (displacements_ == nullptr || index_.size() != terms_.size() ||
       (with_scale_factors_ && displacements_->scale == nullptr && displacements_->count > 0)) {
     throw std::invalid_argument("GnssNodeFactor: displacements, indices and terms do not match");
+  }
+  if (num_error_blocks_ > 0 && (error_.white_sigma_enu_m == nullptr || error_.weights.size() != terms_.size())) {
+    throw std::invalid_argument("GnssNodeFactor: error blocks without the white sigma and weights of every fix");
   }
   for (const uint32_t i : index_) {
     if (i >= displacements_->count) throw std::invalid_argument("GnssNodeFactor: displacement index out of range");
@@ -256,9 +274,9 @@ namespace {
 /// r' = g(s) r, J' = g J + 2 g'(s) r r^T J, g = sqrt(rho(s)/s) (rho(0)/0 -> rho'(0) = 1 for
 /// Ceres' losses).
 void FixRowsWithLoss(const GnssDisplacement& d, const GnssScaleDisplacement* sd, const GnssFixTerms& t,
-                     const NodeValues& node, double const* const* x, int num_error_blocks,
+                     const FixError& error, const NodeValues& node, double const* const* x, int num_error_blocks,
                      const ceres::LossFunction* loss, double* residual, double* J, int cols) {
-  EvaluateFix(d, sd, t, node, x, num_error_blocks, residual, J, cols);
+  EvaluateFix(d, sd, t, error, node, x, num_error_blocks, residual, J, cols);
   if (loss == nullptr) return;
   Eigen::Map<Eigen::Vector3d> r(residual);
   const double s = r.squaredNorm();
@@ -275,14 +293,20 @@ void FixRowsWithLoss(const GnssDisplacement& d, const GnssScaleDisplacement* sd,
   r *= g;
 }
 
+/// Fix i's correlated-error part of factor f (none without error blocks).
+FixError FixErrorOf(const GnssNodeFactor& f, size_t i) {
+  if (f.num_error_blocks() == 0) return {};
+  return {&f.error_weights(i), &f.white_sigma_enu_m(i)};
+}
+
 }  // namespace
 
 Eigen::Vector3d GnssNodeFactor::RawResidual(size_t i, double const* const* x) const {
   Eigen::Vector3d r;
   const uint32_t k = index_[i];
   const NodeValues node(x, with_scale_factors_ ? kNodeBlocks + num_error_blocks_ : -1);
-  EvaluateFix(displacements_->at[k], with_scale_factors_ ? &displacements_->scale[k] : nullptr, terms_[i], node, x,
-              num_error_blocks_, r.data(), nullptr, tangent_size_);
+  EvaluateFix(displacements_->at[k], with_scale_factors_ ? &displacements_->scale[k] : nullptr, terms_[i],
+              FixErrorOf(*this, i), node, x, num_error_blocks_, r.data(), nullptr, tangent_size_);
   return r;
 }
 
@@ -294,8 +318,8 @@ bool GnssNodeFactor::Evaluate(double const* const* x, double* residuals, double*
   // Fix i's loss-corrected rows (J: nullptr for none).
   auto fix_rows = [&](size_t i, double* r, double* J) {
     const uint32_t k = index_[i];
-    FixRowsWithLoss(displacements_->at[k], with_scale_factors_ ? &displacements_->scale[k] : nullptr, terms_[i], node,
-                    x, num_error_blocks_, loss_, r, J, cols);
+    FixRowsWithLoss(displacements_->at[k], with_scale_factors_ ? &displacements_->scale[k] : nullptr, terms_[i],
+                    FixErrorOf(*this, i), node, x, num_error_blocks_, loss_, r, J, cols);
   };
   if (!compressed_) {
     // Per fix: 3 rows each, written as they come.

@@ -533,13 +533,12 @@ void DgpsMinusTrajectory(const BuiltProblem& built, const Dataset& d, const std:
   for (const auto& g : built.gnss) {
     for (size_t f = 0; f < g.fixes.size(); ++f) {
       if (rejected[g.fixes[f]]) continue;  // rejected after the last solve
-      const GnssFixTerms& fix = g.factor->fix_terms(f);
       Eigen::Vector3d e = Eigen::Vector3d::Zero();
       const int error_blocks = g.factor->num_error_blocks();
-      if (error_blocks >= 1) e += fix.error_weight_k * Eigen::Map<const Eigen::Vector3d>(g.blocks[5]);
-      if (error_blocks >= 2) e += fix.error_weight_k1 * Eigen::Map<const Eigen::Vector3d>(g.blocks[6]);
+      if (error_blocks >= 1) e += g.factor->error_weights(f).w_k * Eigen::Map<const Eigen::Vector3d>(g.blocks[5]);
+      if (error_blocks >= 2) e += g.factor->error_weights(f).w_k1 * Eigen::Map<const Eigen::Vector3d>(g.blocks[6]);
       // RawResidual = (predicted - fix + e) / sigma_white per axis.
-      const Eigen::Vector3d diff = g.sigma_enu[f].cwiseProduct(g.factor->RawResidual(f, g.blocks.data())) - e;
+      const Eigen::Vector3d diff = g.WhiteSigma(f, d).cwiseProduct(g.factor->RawResidual(f, g.blocks.data())) - e;
       rows.emplace_back(d.gnss[g.fixes[f]].time_s, diff);
     }
   }
@@ -618,7 +617,7 @@ bool GnssEmStep(const Context& c, const PassState& s, const Parameters& x, const
       const double interval = k + 1 < t.size() ? t[k + 1] - t[k] : 0.0;
       const GaussMarkovBridge bridge = GaussMarkovBridge::At(fix.time_s - t[std::min(k, t.size() - 1)], interval, m.markov_tau_s);
       for (int a = 0; a < 3; ++a) {
-        const double sigma = g.sigma_enu[f](a);
+        const double sigma = g.WhiteSigma(f, c.d)(a);
         const double expected2 = sigma * sigma * (r(a) * r(a) + leverage);
         const double white2 = expected2 - bridge.variance_fraction * m.markov_sigma_enu_m(a) * m.markov_sigma_enu_m(a);
         sum_ratio2(a) += white2 / (fix.sigma_enu_m(a) * fix.sigma_enu_m(a));

@@ -370,7 +370,7 @@ std::vector<SensorResidualStatistics> ResidualStatistics(const BuiltProblem& bui
   for (const auto& g : built.gnss) {
     for (size_t f = 0; f < g.fixes.size(); ++f) {
       const Eigen::Vector3d white = g.factor->RawResidual(f, g.blocks.data());
-      for (int i = 0; i < 3; ++i) accumulate(&gnss_stats, white(i) * g.sigma_enu[f](i), white(i));
+      for (int i = 0; i < 3; ++i) accumulate(&gnss_stats, white(i) * g.WhiteSigma(f, d)(i), white(i));
     }
   }
   gnss_stats.count = built.gnss_fixes;

@@ -410,7 +410,7 @@ void SetGnssWhitening(Context* c) {
   GnssNoiseModel& m = c->gnss_model;
   const std::vector<double>& t = c->layout.time_s;
   if (!m.markov) return;  // each fix is whitened with its own total sigma (AddGnssNodeFactor)
-  m.white_sigma_enu_m.resize(d.gnss.size());
+  auto white_sigma_enu_m = std::make_shared<std::vector<Eigen::Vector3d>>(d.gnss.size());
   for (size_t i = 0; i < d.gnss.size(); ++i) {
     const GnssSample& g = d.gnss[i];
     Eigen::Vector3d sigma;
@@ -432,8 +432,9 @@ void SetGnssWhitening(Context* c) {
       }
       sigma(a) = std::sqrt(white2 + bridge.variance_fraction * markov2);
     }
-    m.white_sigma_enu_m[i] = sigma;
+    (*white_sigma_enu_m)[i] = sigma;
   }
+  m.white_sigma_enu_m = std::move(white_sigma_enu_m);
 }
 
 namespace {
@@ -565,7 +566,7 @@ void AddGnssNodeFactor(const Context& c, const IntervalData& iv, size_t k,
   const Eigen::Vector3d dG = k + 1 < n ? Eigen::Vector3d(grav[k + 1].G_lin_e_mps2 - G_k) : Eigen::Vector3d::Zero();
   const double T = k + 1 < n ? iv.imu->dt_s : 1.0;
   BuiltProblem::Gnss node{nullptr, nullptr, {x->q[k].data(), x->v[k].data(), x->p[k].data(), x->Bg(k), x->Ba(k)},
-                          {}, {}};
+                          {}};
   const bool markov = c.gnss_model.markov;
   if (markov) {
     node.blocks.push_back(x->gnss_error[k].data());
@@ -577,10 +578,16 @@ void AddGnssNodeFactor(const Context& c, const IntervalData& iv, size_t k,
   const size_t count = iv.gnss.displacements->count;
   std::vector<uint32_t> index;
   std::vector<GnssFixTerms> terms;
+  GnssErrorTerms error;
   index.reserve(count);
   terms.reserve(count);
   node.fixes.reserve(count);
-  node.sigma_enu.reserve(count);
+  if (markov) {
+    // The model's white sigma by displacement index (the interval's fixes are consecutive).
+    error.white_sigma_enu_m = std::shared_ptr<const Eigen::Vector3d>(
+        c.gnss_model.white_sigma_enu_m, c.gnss_model.white_sigma_enu_m->data() + iv.gnss.Fix(0));
+    error.weights.reserve(count);
+  }
   for (size_t j = 0; j < count; ++j) {
     const size_t fix = iv.gnss.Fix(j);
     if (rejected[fix]) continue;
@@ -588,19 +595,16 @@ void AddGnssNodeFactor(const Context& c, const IntervalData& iv, size_t k,
     // The whitening diag(1 / sigma) C_n_e is recomputed here, not kept per fix for the drive
     // (72 bytes a fix, 26 MB at 10 h): four sines and cosines beside Set's own ExpSO3.
     const GnssSample& g = c.d.gnss[fix];
-    const Eigen::Vector3d& white_sigma_enu_m = markov ? c.gnss_model.white_sigma_enu_m[fix] : g.sigma_enu_m;
+    const Eigen::Vector3d& white_sigma_enu_m = markov ? (*c.gnss_model.white_sigma_enu_m)[fix] : g.sigma_enu_m;
     t.Set(at[j].tau_s, c.origin, c.fixes_e[fix], GnssResidual::Whitening(g.lat_rad, g.lon_rad, white_sigma_enu_m),
           G_k, dG, T);
     if (markov) {
       const GaussMarkovBridge bridge =
           GaussMarkovBridge::At(at[j].tau_s, k + 1 < n ? T : 0.0, c.gnss_model.markov_tau_s);
-      t.error_inv_sigma_enu = c.gnss_model.white_sigma_enu_m[fix].cwiseInverse();
-      t.error_weight_k = bridge.w0;
-      t.error_weight_k1 = bridge.w1;
+      error.weights.push_back({bridge.w0, bridge.w1});
     }
     index.push_back(static_cast<uint32_t>(j));
     node.fixes.push_back(fix);
-    node.sigma_enu.push_back(white_sigma_enu_m);
   }
   if (terms.empty()) return;
   const int error_blocks = static_cast<int>(node.blocks.size()) - 5;
@@ -612,7 +616,7 @@ void AddGnssNodeFactor(const Context& c, const IntervalData& iv, size_t k,
     node.blocks.push_back(x->sa.data());
   }
   auto* factor = new GnssNodeFactor(iv.gnss.displacements, std::move(index), std::move(terms), gnss_loss, error_blocks,
-                                    scale_terms, GnssNodeRows::kCompressed);
+                                    scale_terms, GnssNodeRows::kCompressed, std::move(error));
   node.factor = factor;
   node.id = b->problem->AddResidualBlock(factor, nullptr, node.blocks);
   b->gnss_fixes += static_cast<int>(node.fixes.size());
@@ -701,13 +705,16 @@ void DropRejectedFixes(const std::vector<bool>& rejected, ceres::LossFunction* g
     // The kept fixes' build terms, on the same (shared) displacements.
     std::vector<uint32_t> index;
     std::vector<GnssFixTerms> terms;
-    BuiltProblem::Gnss replacement{nullptr, nullptr, node.blocks, {}, {}};
+    GnssErrorTerms error;
+    const bool with_error = node.factor->num_error_blocks() > 0;
+    if (with_error) error.white_sigma_enu_m = node.factor->error_terms().white_sigma_enu_m;
+    BuiltProblem::Gnss replacement{nullptr, nullptr, node.blocks, {}};
     for (size_t i = 0; i < node.fixes.size(); ++i) {
       if (rejected[node.fixes[i]]) continue;
       index.push_back(node.factor->displacement_index(i));
       terms.push_back(node.factor->fix_terms(i));
+      if (with_error) error.weights.push_back(node.factor->error_weights(i));
       replacement.fixes.push_back(node.fixes[i]);
-      replacement.sigma_enu.push_back(node.sigma_enu[i]);
     }
     b->gnss_fixes -= static_cast<int>(node.fixes.size() - replacement.fixes.size());
     const int error_blocks = node.factor->num_error_blocks();
@@ -716,7 +723,7 @@ void DropRejectedFixes(const std::vector<bool>& rejected, ceres::LossFunction* g
     b->problem->RemoveResidualBlock(node.id);  // deletes node.factor
     if (terms.empty()) continue;
     auto* factor = new GnssNodeFactor(displacements, std::move(index), std::move(terms), gnss_loss, error_blocks, sf,
-                                      GnssNodeRows::kCompressed);
+                                      GnssNodeRows::kCompressed, std::move(error));
     replacement.factor = factor;
     replacement.id = b->problem->AddResidualBlock(factor, nullptr, replacement.blocks);
     kept.push_back(std::move(replacement));

@@ -177,7 +177,9 @@ struct GnssNoiseModel {
   std::optional<Eigen::Vector3d> white_sigma_at_median_enu_m;
   Eigen::Vector3d median_total_sigma_enu_m = Eigen::Vector3d::Ones();
   /// Per fix: the white 1-sigma each fix is whitened with (plus what the bridge leaves), ENU, m.
-  std::vector<Eigen::Vector3d> white_sigma_enu_m;
+  /// Shared with the DGPS factors built on it (GnssErrorTerms), which read it and 1/sigma from
+  /// here instead of keeping copies; SetGnssWhitening makes a new vector, never changes one.
+  std::shared_ptr<const std::vector<Eigen::Vector3d>> white_sigma_enu_m;
 };
 
 /// One assembled problem and what is needed to read its residuals back.
@@ -192,7 +194,11 @@ struct BuiltProblem {
     const GnssNodeFactor* factor;
     std::vector<double*> blocks;           // node k's 5 blocks (+ the error states of k, k + 1)
     std::vector<size_t> fixes;             // indices into Dataset::gnss, in the factor's order
-    std::vector<Eigen::Vector3d> sigma_enu;  // the white sigma each fix is whitened with
+    /// The white sigma fix f is whitened with (m, ENU): the noise model's where the correlated
+    /// error is modelled (the factor's, the one it was built with), else the fix's own total.
+    const Eigen::Vector3d& WhiteSigma(size_t f, const Dataset& d) const {
+      return factor->num_error_blocks() > 0 ? factor->white_sigma_enu_m(f) : d.gnss[fixes[f]].sigma_enu_m;
+    }
   };
   std::vector<Imu> imu;
   std::vector<Ldv> ldv;

@@ -557,6 +557,24 @@ TEST(GnssFactor, JacobiansMatchNumericDifferencesAtAndBetweenNodes) {
   }
 }
 
+/// 1 / the white sigma the test fixes' correlated error is divided by, 1/m: not the sigma their SC
+/// was made with (0.5, 0.4, 0.9 m), so that a factor mixing the two up fails.
+const Eigen::Vector3d kTestErrorInvSigma(2.0, 2.5, 1.1);
+
+/// The correlated error's terms of `fixes` (GnssErrorTerms): every fix's white sigma
+/// 1 / kTestErrorInvSigma, the weights of the bridge at the fix's tau into a 2-s interval with a
+/// 30-s correlation time.
+GnssErrorTerms TestErrorTerms(const std::vector<GnssResidual>& fixes) {
+  auto sigma = std::make_shared<std::vector<Eigen::Vector3d>>(fixes.size(), kTestErrorInvSigma.cwiseInverse());
+  GnssErrorTerms error;
+  error.white_sigma_enu_m = std::shared_ptr<const Eigen::Vector3d>(sigma, sigma->data());
+  for (const GnssResidual& f : fixes) {
+    const GaussMarkovBridge bridge = GaussMarkovBridge::At(f.tau_s, 2.0, 30.0);
+    error.weights.push_back({bridge.w0, bridge.w1});
+  }
+  return error;
+}
+
 // The node block with the correlated DGPS error states (e_k, e_k+1) and the per-fix Huber loss,
 // some fixes beyond its corner: every block's Jacobian through the manifold.
 TEST(GnssNodeFactor, JacobiansMatchNumericDifferencesWithErrorStatesAndLoss) {
@@ -572,13 +590,10 @@ TEST(GnssNodeFactor, JacobiansMatchNumericDifferencesWithErrorStatesAndLoss) {
       GnssResidual r = GnssResidual::Make(at, Eigen::Vector3d(0.1, 0.5, 1.2), kOrigin, fix,
                                           Eigen::Vector3d(0.5, 0.4, 0.9), GravitationEcef(kOrigin), RandomVector(1e-4),
                                           1.0);
-      r.error_inv_sigma_enu = Eigen::Vector3d(2.0, 2.5, 1.1);
-      const GaussMarkovBridge bridge = GaussMarkovBridge::At(0.1 * i + 0.05, 2.0, 30.0);
-      r.error_weight_k = bridge.w0;
-      r.error_weight_k1 = bridge.w1;
       fixes.push_back(r);
     }
-    const GnssNodeFactor factor(fixes, &huber, error_blocks);
+    const GnssErrorTerms error = TestErrorTerms(fixes);
+    const GnssNodeFactor factor(fixes, &huber, error_blocks, false, GnssNodeRows::kPerFix, error);
     Eigen::Quaterniond q = RandomQuaternion();
     Eigen::Vector3d v = RandomVector(20.0), p = base + RandomVector(3.0);
     Eigen::Vector3d bg = RandomVector(1e-6), ba = RandomVector(1e-3), e0 = RandomVector(0.5), e1 = RandomVector(0.5);
@@ -594,11 +609,11 @@ TEST(GnssNodeFactor, JacobiansMatchNumericDifferencesWithErrorStatesAndLoss) {
     ExpectJacobiansCorrect(factor, manifolds, params, steps);
     // The error term enters as + diag(1/sigma) (w_k e_k + w_k1 e_k1), whatever the loss.
     if (error_blocks == 2) {
-      const GnssNodeFactor without(fixes, nullptr, 0), with(fixes, nullptr, 2);
+      const GnssNodeFactor without(fixes, nullptr, 0), with(fixes, nullptr, 2, false, GnssNodeRows::kPerFix, error);
       for (size_t i = 0; i < fixes.size(); ++i) {
+        const GnssErrorWeights& w = error.weights[i];
         const Eigen::Vector3d expected =
-            without.RawResidual(i, params.data()) +
-            fixes[i].error_inv_sigma_enu.cwiseProduct(fixes[i].error_weight_k * e0 + fixes[i].error_weight_k1 * e1);
+            without.RawResidual(i, params.data()) + kTestErrorInvSigma.cwiseProduct(w.w_k * e0 + w.w_k1 * e1);
         EXPECT_LT((with.RawResidual(i, params.data()) - expected).norm(), 1e-9);
       }
     }
@@ -925,13 +940,11 @@ TEST(GnssNodeFactor, ScaleFactorJacobiansMatchNumericDifferencesAndAutoDiff) {
                                           1.0);
       EXPECT_GT(r.B_sg.norm(), 0.0);
       EXPECT_GT(r.B_sa.norm(), 0.0);
-      r.error_inv_sigma_enu = Eigen::Vector3d(2.0, 2.5, 1.1);
-      const GaussMarkovBridge bridge = GaussMarkovBridge::At(0.1 * i + 0.05, 2.0, 30.0);
-      r.error_weight_k = bridge.w0;
-      r.error_weight_k1 = bridge.w1;
       fixes.push_back(r);
     }
-    const GnssNodeFactor factor(fixes, &huber, error_blocks, true), without(fixes, &huber, error_blocks);
+    const GnssErrorTerms error = TestErrorTerms(fixes);
+    const GnssNodeFactor factor(fixes, &huber, error_blocks, true, GnssNodeRows::kPerFix, error),
+        without(fixes, &huber, error_blocks, false, GnssNodeRows::kPerFix, error);
     ASSERT_EQ(factor.parameter_block_sizes().size(), static_cast<size_t>(7 + error_blocks));
     Eigen::Quaterniond q = RandomQuaternion();
     Eigen::Vector3d v = RandomVector(20.0), p = base + RandomVector(3.0);
@@ -1000,10 +1013,6 @@ std::vector<GnssResidual> NodeFixes(int count, const Eigen::Vector3d& base, bool
     GnssResidual r = GnssResidual::Make(at, Eigen::Vector3d(0.1, 0.5, 1.2), kOrigin, fix,
                                         Eigen::Vector3d(0.5, 0.4, 0.9), GravitationEcef(kOrigin), RandomVector(1e-4),
                                         2.0);
-    r.error_inv_sigma_enu = Eigen::Vector3d(2.0, 2.5, 1.1);
-    const GaussMarkovBridge bridge = GaussMarkovBridge::At(at.dt_s, 2.0, 30.0);
-    r.error_weight_k = bridge.w0;
-    r.error_weight_k1 = bridge.w1;
     fixes.push_back(r);
   }
   return fixes;
@@ -1033,6 +1042,44 @@ double CostOnly(const ceres::CostFunction& cost, const std::vector<double*>& par
   return 0.5 * r.squaredNorm();
 }
 
+// A factor on some of a node's fixes (as DropRejectedFixes builds it) reads each fix's white
+// sigma by its displacement index: its residuals are the whole node factor's of the same fixes,
+// bit for bit. Error blocks without the white sigma and weights are refused.
+TEST(GnssNodeFactor, ErrorTermsFollowTheDisplacementIndex) {
+  const RestoreRngOnExit restore;
+  const Eigen::Vector3d base = RandomVector(100.0);
+  const std::vector<GnssResidual> fixes = NodeFixes(4, base);
+  GnssErrorTerms error = TestErrorTerms(fixes);
+  auto sigma = std::make_shared<std::vector<Eigen::Vector3d>>();
+  for (size_t i = 0; i < fixes.size(); ++i) sigma->push_back(Eigen::Vector3d(0.3, 0.4, 0.5) * (1.0 + double(i)));
+  error.white_sigma_enu_m = std::shared_ptr<const Eigen::Vector3d>(sigma, sigma->data());
+  const GnssNodeFactor all(fixes, nullptr, 2, false, GnssNodeRows::kPerFix, error);
+  const std::vector<uint32_t> kept = {0, 2, 3};
+  std::vector<GnssFixTerms> terms;
+  GnssErrorTerms kept_error;
+  kept_error.white_sigma_enu_m = all.error_terms().white_sigma_enu_m;
+  for (const uint32_t k : kept) {
+    terms.push_back(all.fix_terms(k));
+    kept_error.weights.push_back(all.error_weights(k));
+  }
+  const GnssNodeFactor some(all.displacements(), kept, terms, nullptr, 2, false, GnssNodeRows::kPerFix, kept_error);
+  Eigen::Quaterniond q = RandomQuaternion();
+  Eigen::Vector3d v = RandomVector(20.0), p = base + RandomVector(3.0);
+  Eigen::Vector3d bg = RandomVector(1e-6), ba = RandomVector(1e-3), e0 = RandomVector(0.5), e1 = RandomVector(0.5);
+  const double* x[] = {q.coeffs().data(), v.data(), p.data(), bg.data(), ba.data(), e0.data(), e1.data()};
+  for (size_t j = 0; j < kept.size(); ++j) {
+    EXPECT_EQ(some.white_sigma_enu_m(j), (*sigma)[kept[j]]) << j;
+    EXPECT_EQ(some.RawResidual(j, x), all.RawResidual(kept[j], x)) << j;
+  }
+  // The error term is divided by the fix's own white sigma (fix 3's: 4 x fix 0's).
+  const GnssNodeFactor none(fixes, nullptr, 0);
+  const Eigen::Vector3d e3 = all.RawResidual(3, x) - none.RawResidual(3, x);
+  const Eigen::Vector3d expected =
+      (error.weights[3].w_k * e0 + error.weights[3].w_k1 * e1).cwiseQuotient((*sigma)[3]);
+  EXPECT_LT((e3 - expected).norm(), 1e-9 * expected.norm());
+  EXPECT_THROW(GnssNodeFactor(fixes, nullptr, 1), std::invalid_argument);
+}
+
 /// The compressed factor against the per-fix one: the same cost (with and without Jacobians),
 /// the same normal equations J^T J and gradient J^T r, entry by entry relative to
 /// sqrt(H_ii H_jj) and sqrt(H_ii) |r| (the Cauchy-Schwarz scale of each entry: a Cholesky or
@@ -1041,8 +1088,10 @@ double CostOnly(const ceres::CostFunction& cost, const std::vector<double*>& par
 void ExpectCompressedEqualsPerFix(const std::vector<GnssResidual>& fixes, int error_blocks, bool scale_factors,
                                   const std::vector<double*>& params, const std::vector<double>& steps) {
   ceres::HuberLoss huber(3.0);
-  const GnssNodeFactor per_fix(fixes, &huber, error_blocks, scale_factors, GnssNodeRows::kPerFix);
-  const GnssNodeFactor compressed(fixes, &huber, error_blocks, scale_factors, GnssNodeRows::kCompressed);
+  const GnssNodeFactor per_fix(fixes, &huber, error_blocks, scale_factors, GnssNodeRows::kPerFix,
+                               TestErrorTerms(fixes));
+  const GnssNodeFactor compressed(fixes, &huber, error_blocks, scale_factors, GnssNodeRows::kCompressed,
+                                  TestErrorTerms(fixes));
   const int n_t = 15 + 3 * error_blocks + (scale_factors ? 6 : 0);
   ASSERT_EQ(compressed.tangent_size(), n_t);
   ASSERT_TRUE(compressed.compressed());
@@ -1142,8 +1191,9 @@ TEST(GnssNodeFactor, CompressedRowsHoldWhereTheNormalEquationsAreSingular) {
     std::vector<double*> params = {q.coeffs().data(), v.data(), p.data(), bg.data(), ba.data()};
     if (error_blocks >= 1) params.push_back(e0.data());
     ceres::HuberLoss huber(3.0);
-    const GnssNodeFactor per_fix(fixes, &huber, error_blocks), compressed(fixes, &huber, error_blocks, false,
-                                                                            GnssNodeRows::kCompressed);
+    const GnssNodeFactor per_fix(fixes, &huber, error_blocks, false, GnssNodeRows::kPerFix, TestErrorTerms(fixes));
+    const GnssNodeFactor compressed(fixes, &huber, error_blocks, false, GnssNodeRows::kCompressed,
+                                    TestErrorTerms(fixes));
     ASSERT_TRUE(compressed.compressed());
     Eigen::VectorXd r_p, r_c;
     Eigen::MatrixXd J_p, J_c;

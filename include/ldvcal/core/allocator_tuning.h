@@ -15,7 +15,10 @@
 // The tunable is read only when a process starts, so the program re-executes itself once with it
 // set (UseTransparentHugePages). LDVCAL_HUGEPAGES=0 in the environment leaves it off.
 // A third setting is for the peak memory of long drives: one malloc arena for all threads
-// (kMallocArenas), so that what a worker thread frees is reused by the others.
+// (kMallocArenas), so that what a worker thread frees is reused by the others. A fourth, for
+// long drives only, gives the free pages inside the heap back while the smoother runs
+// (PeriodicMallocTrim): the page faults it brings back are what the two above keep away, so it
+// is for drives whose peak, not their speed, is the limit (kPeriodicTrimMinDrive_s).
 
 #if defined(__linux__) && defined(__GLIBC__)
 #include <malloc.h>
@@ -26,6 +29,11 @@
 #include <cstring>
 #include <string>
 #endif
+
+#include <chrono>
+#include <condition_variable>
+#include <mutex>
+#include <thread>
 
 namespace ldvcal {
 
@@ -47,6 +55,17 @@ inline constexpr int kTrimThreshold_bytes = 1024 * 1024 * 1024;
 /// thread starts (arenas are made when a thread first allocates).
 inline constexpr int kMallocArenas = 1;
 
+/// Drives at least this long (s) get PeriodicMallocTrim while the smoother runs: from ~4 h the
+/// peak is ~0.5 GB and grows by ~120 MiB an hour (docs/results.md "Memory on long drives",
+/// sessions 8-11), while the 80-min drives, whose speed is the goal, stay as they are.
+inline constexpr double kPeriodicTrimMinDrive_s = 4.0 * 3600.0;
+/// How often PeriodicMallocTrim returns the heap's free pages. The free memory at the 10-h
+/// drive's peak is a Ceres solve's own (its evaluation's and factorisation's buffers freed and
+/// re-allocated within the solve, ~190 MiB free in the arena at the factorisation), so no phase
+/// boundary of the smoother's lies where a single trim would help. At 50 and 200 ms: peak RSS
+/// 1218-1283 -> 1155 and 1106 MiB, system CPU +4 s of ~30 s (session 11).
+inline constexpr std::chrono::milliseconds kPeriodicTrimInterval{200};
+
 /// Applies the three settings above where the C library is glibc; elsewhere does nothing.
 inline void TuneAllocatorForLargeBatches() {
 #if defined(__linux__) && defined(__GLIBC__)
@@ -55,6 +74,44 @@ inline void TuneAllocatorForLargeBatches() {
   mallopt(M_ARENA_MAX, kMallocArenas);
 #endif
 }
+
+/// While it lives, a thread of its own returns the free pages inside the heap to the kernel
+/// every `interval` (malloc_trim(0), glibc: MADV_DONTNEED on the free chunks' whole pages, which
+/// M_TRIM_THRESHOLD, acting on the heap's top only, does not reach). malloc_trim takes the
+/// arena's lock like any malloc, so it is safe beside the solver's threads. Where the C library
+/// is not glibc, or `active` is false, it does nothing.
+class PeriodicMallocTrim {
+ public:
+  explicit PeriodicMallocTrim(bool active, std::chrono::milliseconds interval = kPeriodicTrimInterval) {
+#if defined(__linux__) && defined(__GLIBC__)
+    if (!active) return;
+    thread_ = std::thread([this, interval] {
+      std::unique_lock<std::mutex> lock(mutex_);
+      while (!cv_.wait_for(lock, interval, [this] { return stop_; })) malloc_trim(0);
+    });
+#else
+    (void)active;
+    (void)interval;
+#endif
+  }
+  ~PeriodicMallocTrim() {
+    if (!thread_.joinable()) return;
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+    }
+    cv_.notify_one();
+    thread_.join();
+  }
+  PeriodicMallocTrim(const PeriodicMallocTrim&) = delete;
+  PeriodicMallocTrim& operator=(const PeriodicMallocTrim&) = delete;
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  bool stop_ = false;
+  std::thread thread_;
+};
 
 /// Re-executes the program (argv as given) with glibc.malloc.hugetlb=1 added to GLIBC_TUNABLES,
 /// unless it is already there (so at most once), LDVCAL_HUGEPAGES=0 is set, or this is not

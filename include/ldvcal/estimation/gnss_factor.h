@@ -48,17 +48,11 @@ struct GnssScaleDisplacement {
 double GnssScaleDisplacementBound_m(double tau_s, double specific_force_max_mps2, double rate_max_radps,
                                     double lever_arm_m, double gyro_scale_max, double accel_scale_max);
 
-/// ... and what depends on the fix and on the build (GnssResidual::SetFix): the whitening, the
-/// constant terms, the correlated error's weights.
+/// ... and what depends on the fix and on the build (GnssResidual::SetFix): the whitening and
+/// the constant terms (the correlated error's terms, where modelled, are GnssErrorTerms').
 struct GnssFixTerms {
   Eigen::Matrix3d SC = Eigen::Matrix3d::Identity();  ///< diag(1/sigma_enu) C_n_e C_e_i(tau), 1/m
   Eigen::Vector3d offset = Eigen::Vector3d::Zero();  ///< whitened constant terms (see Make), -
-  /// The correlated DGPS error at the fix (gauss_markov.h), ENU: fix = truth + e(t) + white, with
-  /// e(t) = w_k e_k + w_k1 e_k+1 from the error states of nodes k, k + 1 (GaussMarkovBridge), so
-  /// the whitened residual gains + diag(error_inv_sigma) (w_k e_k + w_k1 e_k+1). Unused (zero
-  /// weights) under the white model.
-  Eigen::Vector3d error_inv_sigma_enu = Eigen::Vector3d::Zero();  ///< 1 / the white sigma, 1/m
-  double error_weight_k = 0.0, error_weight_k1 = 0.0;
 
   /// Sets SC and offset for a fix tau_s after its node (GnssResidual::SetFix).
   void Set(double tau_s, const Eigen::Vector3d& origin_e_m, const Eigen::Vector3d& fix_e_m,
@@ -77,8 +71,8 @@ struct GnssFixTerms {
 /// the whitened residual is  SC (p_k + (v_k + omega_ie x p_k) tau + C_e_b,k x_b) + offset  with
 /// SC = diag(1/sigma_enu) C_n_e C_e_i(tau) and `offset` every constant term (origin, gravity,
 /// the fix). 22 numbers per fix from the preintegration (B_g, B_a in single precision; + 18 with
-/// the scale factors) and 17
-/// per build, instead of the whole preintegration: the 48 700 fixes of paper-sim are evaluated
+/// the scale factors) and 12 per build (+ 2 weights with the correlated error), instead of the
+/// whole preintegration: the 48 700 fixes of paper-sim are evaluated
 /// ~10 times per solve.
 struct GnssResidual : GnssDisplacement, GnssScaleDisplacement, GnssFixTerms {
   /// The one way a fix is built is Displacement (while preintegrating) then SetFix (per build).
@@ -173,6 +167,22 @@ struct GnssNodeDisplacements {
                                                           std::vector<GnssScaleDisplacement> scale = {});
 };
 
+/// The correlated DGPS error at one fix (gauss_markov.h), ENU: fix = truth + e(t) + white, with
+/// e(t) = w_k e_k + w_k1 e_k+1 from the error states of nodes k, k + 1 (GaussMarkovBridge).
+struct GnssErrorWeights {
+  double w_k = 0.0, w_k1 = 0.0;
+};
+/// A GnssNodeFactor's correlated-error terms (with error blocks only): fix i's whitened residual
+/// gains + diag(1 / white sigma) (w_k e_k + w_k1 e_k+1). The white sigma is the one its SC was
+/// made with, read from the model's per-fix vector (shared, not copied: 24 bytes a fix less, and
+/// 1/sigma recomputed per evaluation, three divisions, instead of kept: 24 more).
+struct GnssErrorTerms {
+  /// White 1-sigma (m, ENU) by displacement index, parallel to the factor's displacements (an
+  /// aliasing pointer into the noise model's vector, which it keeps alive).
+  std::shared_ptr<const Eigen::Vector3d> white_sigma_enu_m;
+  std::vector<GnssErrorWeights> weights;  ///< per fix, parallel to the factor's terms
+};
+
 /// How a GnssNodeFactor presents its fixes to Ceres (docs/smoother.md §5, "Compressed rows").
 enum class GnssNodeRows {
   /// 3 whitened, loss-corrected rows per fix: the residual whose Jacobian the tests check by
@@ -217,12 +227,14 @@ class GnssNodeFactor final : public ceres::CostFunction {
   /// preintegration, not copied) with terms[i]. `loss` (nullptr: none) is applied per fix and
   /// must outlive the factor (not owned). `with_scale_factors`: x_b gains B_sg s_g + B_sa s_a
   /// (displacements->scale, which must then be filled), two blocks appended.
+  /// `error`: the correlated error's terms, required (filled) where num_error_blocks > 0.
   GnssNodeFactor(std::shared_ptr<const GnssNodeDisplacements> displacements, std::vector<uint32_t> index,
                  std::vector<GnssFixTerms> terms, const ceres::LossFunction* loss, int num_error_blocks,
-                 bool with_scale_factors, GnssNodeRows rows);
-  /// From whole residuals, fix i = fixes[i] (tests, benchmarks).
+                 bool with_scale_factors, GnssNodeRows rows, GnssErrorTerms error = {});
+  /// From whole residuals, fix i = fixes[i] (tests, benchmarks); with error blocks, `error`
+  /// gives the white sigma by fix (fixes' order) and the weights.
   GnssNodeFactor(const std::vector<GnssResidual>& fixes, const ceres::LossFunction* loss, int num_error_blocks = 0,
-                 bool with_scale_factors = false, GnssNodeRows rows = GnssNodeRows::kPerFix);
+                 bool with_scale_factors = false, GnssNodeRows rows = GnssNodeRows::kPerFix, GnssErrorTerms error = {});
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
   /// The whitened residual of fix i without the loss (outlier test, statistics).
   Eigen::Vector3d RawResidual(size_t i, double const* const* parameters) const;
@@ -230,6 +242,12 @@ class GnssNodeFactor final : public ceres::CostFunction {
   /// Fix i's build terms (SC, offset, the correlated error's weights) and its displacement.
   const GnssFixTerms& fix_terms(size_t i) const { return terms_[i]; }
   uint32_t displacement_index(size_t i) const { return index_[i]; }
+  /// Fix i's correlated-error weights and the white sigma its SC was made with (m, ENU); with
+  /// error blocks only.
+  const GnssErrorWeights& error_weights(size_t i) const { return error_.weights[i]; }
+  const Eigen::Vector3d& white_sigma_enu_m(size_t i) const { return error_.white_sigma_enu_m.get()[index_[i]]; }
+  /// The correlated-error terms (DropRejectedFixes: the kept fixes' on the same shared sigma).
+  const GnssErrorTerms& error_terms() const { return error_; }
   const std::shared_ptr<const GnssNodeDisplacements>& displacements() const { return displacements_; }
   int num_error_blocks() const { return num_error_blocks_; }
   bool with_scale_factors() const { return with_scale_factors_; }
@@ -245,6 +263,7 @@ class GnssNodeFactor final : public ceres::CostFunction {
   std::shared_ptr<const GnssNodeDisplacements> displacements_;
   std::vector<uint32_t> index_;
   std::vector<GnssFixTerms> terms_;
+  GnssErrorTerms error_;
   const ceres::LossFunction* loss_;
   int num_error_blocks_;
   bool with_scale_factors_;
