@@ -39,8 +39,8 @@ const ldvcal::sim::analytic::TurnTrajectory& Helix() {
   return helix;
 }
 
-const std::vector<ldvcal::ImuSample>& Samples() {
-  static const std::vector<ldvcal::ImuSample> samples =
+const std::vector<ldvcal::ImuSampleDouble>& Samples() {
+  static const std::vector<ldvcal::ImuSampleDouble> samples =
       ldvcal::sim::IdealImuIncrements(Helix(), kRate_hz);
   return samples;
 }
@@ -56,7 +56,7 @@ ldvcal::NavState InitialState() {
 
 // Replays the samples; when they run out, the mechanization restarts (outside the timing).
 void RunUpdates(benchmark::State& state, const ldvcal::MechanizationOptions& options, bool held) {
-  const std::vector<ldvcal::ImuSample>& samples = Samples();
+  const std::vector<ldvcal::ImuSampleDouble>& samples = Samples();
   ldvcal::StrapdownMechanization mech(InitialState(), options);
   size_t k = 0;
   for (auto _ : state) {
@@ -93,7 +93,7 @@ void BM_StrapdownUpdateGravityEveryStep(benchmark::State& state) {
 BENCHMARK(BM_StrapdownUpdateGravityEveryStep);
 
 void BM_UpdateAttitude(benchmark::State& state) {
-  const std::vector<ldvcal::ImuSample>& samples = Samples();
+  const std::vector<ldvcal::ImuSampleDouble>& samples = Samples();
   const Eigen::Vector3d omega_in(0.0, 6.3e-5, 3.7e-5);
   Eigen::Quaterniond q = InitialState().q_n_b;
   size_t k = 1;

@@ -30,8 +30,10 @@ std::vector<ldvcal::ImuSample> Drive() {
   for (int i = 0; i < kRows; ++i) {
     ldvcal::ImuSample& sample = imu[static_cast<std::size_t>(i)];
     sample.time_s = kStart_s + kPeriod_s * (i + 1);
-    sample.dtheta_b_rad = Eigen::Vector3d(7.3e-7 + 1e-6 * noise(engine), 1e-6 * noise(engine), 3e-7 + 1e-6 * noise(engine));
-    sample.dvel_b_mps = Eigen::Vector3d(1e-3 * noise(engine), 1e-2 * noise(engine), 0.0979 + 1e-3 * noise(engine));
+    sample.dtheta_b_rad = Eigen::Vector3d(7.3e-7 + 1e-6 * noise(engine), 1e-6 * noise(engine), 3e-7 + 1e-6 * noise(engine))
+                              .cast<ldvcal::SampleScalar>();
+    sample.dvel_b_mps = Eigen::Vector3d(1e-3 * noise(engine), 1e-2 * noise(engine), 0.0979 + 1e-3 * noise(engine))
+                            .cast<ldvcal::SampleScalar>();
   }
   return imu;
 }

@@ -39,9 +39,10 @@ BeamTiltCheck CheckBeamTilts(const LdvSeries& ldv, double wavelength_m, double d
   for (const LdvSample& s : ldv.samples) {
     // f = 0: no Doppler signal on that beam (SPEC §3), not a measurement.
     if (!(s.f1_hz > 0.0 && s.f2_hz > 0.0)) continue;
-    const double sum = s.f1_hz + s.f2_hz;
+    const double f1_hz = static_cast<double>(s.f1_hz), f2_hz = static_cast<double>(s.f2_hz);
+    const double sum = f1_hz + f2_hz;
     if (!(sum >= min_sum_hz) || !std::isfinite(sum)) continue;
-    phi.push_back(std::atan((s.f2_hz - s.f1_hz) / (sum * tan_mean_tilt)));
+    phi.push_back(std::atan((f2_hz - f1_hz) / (sum * tan_mean_tilt)));
   }
   const int n = static_cast<int>(phi.size());
   check.samples = n;

@@ -199,10 +199,11 @@ NavState Interpolate(const NavState& a, const NavState& b, double t) {
 bool LdvSpeed(const LdvSeries& ldv, const LdvSample& sample, const LdvConfig& config, double* speed_mps) {
   if (ldv.mode == LdvMode::kFrequencies) {
     if (!(sample.f1_hz > 0.0) || !(sample.f2_hz > 0.0)) return false;
-    *speed_mps = JanusSpeed_mps(sample.f1_hz, sample.f2_hz, config.wavelength_m, config.design_tilt_rad);
+    *speed_mps = JanusSpeed_mps(static_cast<double>(sample.f1_hz), static_cast<double>(sample.f2_hz),
+                                config.wavelength_m, config.design_tilt_rad);
   } else {
     if (!(sample.speed_mps > 0.0)) return false;
-    *speed_mps = sample.speed_mps;
+    *speed_mps = static_cast<double>(sample.speed_mps);
   }
   return true;
 }
@@ -630,7 +631,7 @@ KalmanRun KalmanCalibrator::Run(const ProgressCallback& progress) {
   for (std::size_t k = first; k < imu.size(); ++k) {
     const NavState before = mech_->state();
     const double dt = imu[k].time_s - before.time_s;
-    ImuSample corrected = imu[k];
+    ImuSampleDouble corrected = ToDouble(imu[k]);
     corrected.dtheta_b_rad -= gyro_bias_ * dt;
     corrected.dvel_b_mps -= accel_bias_ * dt;
     const Eigen::Vector3d omega_ib_b = corrected.dtheta_b_rad / dt;

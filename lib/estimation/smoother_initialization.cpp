@@ -55,8 +55,8 @@ InitialValues InitializeFromDgps(const Dataset& d, const std::vector<double>& no
   if (has_static) {
     for (size_t i = 1; i < d.imu.size(); ++i) {
       if (!in_static(d.imu[i - 1].time_s) || !in_static(d.imu[i].time_s)) continue;
-      sum_dtheta += d.imu[i].dtheta_b_rad;
-      sum_dvel += d.imu[i].dvel_b_mps;
+      sum_dtheta += d.imu[i].dtheta_b_rad.cast<double>();
+      sum_dvel += d.imu[i].dvel_b_mps.cast<double>();
       sum_dt += d.imu[i].time_s - d.imu[i - 1].time_s;
     }
   }

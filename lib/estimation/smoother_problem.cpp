@@ -20,8 +20,8 @@ namespace {
 
 ImuIncrement Increment(const std::vector<ImuSample>& imu, size_t i, double nominal_dt_s) {
   ImuIncrement inc;
-  inc.dtheta_rad = imu[i].dtheta_b_rad;
-  inc.dvel_mps = imu[i].dvel_b_mps;
+  inc.dtheta_rad = imu[i].dtheta_b_rad.cast<double>();
+  inc.dvel_mps = imu[i].dvel_b_mps.cast<double>();
   inc.dt_s = i > 0 ? imu[i].time_s - imu[i - 1].time_s : nominal_dt_s;  // SPEC §3: first row one period
   return inc;
 }
@@ -30,10 +30,10 @@ bool LdvValue(const LdvSeries& ldv, size_t j, int beam, double* value) {
   const LdvSample& s = ldv.samples[j];
   if (ldv.mode == LdvMode::kCombinedSpeed) {
     if (beam != 0) return false;
-    *value = s.speed_mps;
-    return std::isfinite(s.speed_mps) && s.speed_mps > 0.0;
+    *value = static_cast<double>(s.speed_mps);
+    return std::isfinite(*value) && *value > 0.0;
   }
-  *value = beam == 0 ? s.f1_hz : s.f2_hz;
+  *value = static_cast<double>(beam == 0 ? s.f1_hz : s.f2_hz);
   return std::isfinite(*value) && *value > 0.0;  // 0: no Doppler signal (SPEC §3)
 }
 
@@ -254,8 +254,8 @@ bool GnssScaleTermsModelled(const Dataset& d, const NodeLayout& layout, const Sm
   for (size_t i = 0; i < d.imu.size(); ++i) {
     const double dt = i > 0 ? d.imu[i].time_s - d.imu[i - 1].time_s : layout.nominal_dt_s;
     if (!(dt > 0.0)) continue;
-    f_max_mps2 = std::max(f_max_mps2, d.imu[i].dvel_b_mps.norm() / dt);
-    omega_max_radps = std::max(omega_max_radps, d.imu[i].dtheta_b_rad.norm() / dt);
+    f_max_mps2 = std::max(f_max_mps2, d.imu[i].dvel_b_mps.cast<double>().norm() / dt);
+    omega_max_radps = std::max(omega_max_radps, d.imu[i].dtheta_b_rad.cast<double>().norm() / dt);
   }
   double interval_max_s = 0.0;
   for (size_t k = 0; k + 1 < layout.time_s.size(); ++k) {

@@ -265,8 +265,10 @@ ValidationResult Validate(const Dataset& dataset, const CalibrationResult& calib
           // nominal period long (SPEC §3).
           const double dt = s > 0 ? dataset.imu[s].time_s - dataset.imu[s - 1].time_s
                                   : (dataset.imu.size() > 1 ? dataset.imu[1].time_s - dataset.imu[0].time_s : 0.0);
-          if (axis < 3) perturbed.imu[s].dtheta_b_rad[axis] += bias * dt;
-          else perturbed.imu[s].dvel_b_mps[axis - 3] += bias * dt;
+          // Added in double, stored at the samples' storage precision (measurements.h): the
+          // central difference's +h and -h runs round alike, so the slope keeps its sign and size.
+          SampleScalar& stored = axis < 3 ? perturbed.imu[s].dtheta_b_rad[axis] : perturbed.imu[s].dvel_b_mps[axis - 3];
+          stored = static_cast<SampleScalar>(static_cast<double>(stored) + bias * dt);
         }
         tracks[side] = track_of(run(perturbed, applied));
       }

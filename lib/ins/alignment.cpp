@@ -84,8 +84,8 @@ CoarseAlignment CoarseAlignFromImu(const std::vector<ImuSample>& imu, double sta
   double duration = 0.0;
   for (std::size_t i = 0; i < imu.size(); ++i) {
     if (imu[i].time_s <= start_s || imu[i].time_s > end_s) continue;
-    sum_dv += imu[i].dvel_b_mps;
-    sum_dtheta += imu[i].dtheta_b_rad;
+    sum_dv += imu[i].dvel_b_mps.cast<double>();
+    sum_dtheta += imu[i].dtheta_b_rad.cast<double>();
     duration += imu[i].time_s - IntervalStart(imu, i);
   }
   if (!(duration > 0.0)) {
@@ -166,7 +166,7 @@ AlignmentResult Align(const std::vector<ImuSample>& imu, const geodesy::Geodetic
   std::size_t i = first;
   for (; i < imu.size() && imu[i].time_s <= static_end_s; ++i) {
     const double dt = imu[i].time_s - mech.state().time_s;
-    ImuSample corrected = imu[i];
+    ImuSampleDouble corrected = ToDouble(imu[i]);
     corrected.dtheta_b_rad -= gyro_bias * dt;
     corrected.dvel_b_mps -= accel_bias * dt;
     sum_dv_n += mech.state().q_n_b * corrected.dvel_b_mps;
@@ -219,6 +219,10 @@ AlignmentResult Align(const std::vector<ImuSample>& imu, const geodesy::Geodetic
     throw InputError("alignment: the static period holds fewer than two update intervals of IMU data");
   }
   result.state = mech.state();
+  // The vehicle stood still at the known position: the mechanization's integrated position, off
+  // it by what the zero-velocity updates left of the velocity (4-9 cm on paper-sim, session 10),
+  // is not the better one (the header's promise, docs/alignment.md).
+  result.state.position = position;
   result.next_imu_index = i;
   result.covariance = P;
   result.gyro_bias_b_radps = gyro_bias;

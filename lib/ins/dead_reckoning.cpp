@@ -143,13 +143,13 @@ bool CalibratedLdvVelocity_m(const LdvSample& sample, LdvMode mode, const LdvCon
   if (mode == LdvMode::kCombinedSpeed) {
     if (!(sample.speed_mps > 0.0)) return false;
     // Eq. 11 at the design tilt reads cos(th)/cos(th_d) of the speed for equal true tilts.
-    *v_m = {0.0, sample.speed_mps * std::cos(th_d) / std::cos(th_d + calibration.mean_tilt_error_rad()), 0.0};
+    *v_m = {0.0, static_cast<double>(sample.speed_mps) * std::cos(th_d) / std::cos(th_d + calibration.mean_tilt_error_rad()), 0.0};
     return true;
   }
   const double th1 = th_d + calibration.tilt_error_beam1_rad;
   if (model == LdvVelocityModel::kSingleBeam) {
     if (!(sample.f1_hz > 0.0)) return false;
-    *v_m = {0.0, SingleBeamSpeed_mps(sample.f1_hz, config.wavelength_m, th1), 0.0};
+    *v_m = {0.0, SingleBeamSpeed_mps(static_cast<double>(sample.f1_hz), config.wavelength_m, th1), 0.0};
     return true;
   }
   if (!(sample.f1_hz > 0.0) || !(sample.f2_hz > 0.0)) return false;
@@ -157,8 +157,9 @@ bool CalibratedLdvVelocity_m(const LdvSample& sample, LdvMode mode, const LdvCon
   // [cos th1, -sin th1; cos th2, sin th2] [v_y; v_z] = lambda / 2 [f1; f2] (paper eqs. 8-9).
   const double half_lambda = 0.5 * config.wavelength_m;
   const double det = std::sin(th1 + th2);
-  const double v_y = half_lambda * (sample.f1_hz * std::sin(th2) + sample.f2_hz * std::sin(th1)) / det;
-  const double v_z = half_lambda * (sample.f2_hz * std::cos(th1) - sample.f1_hz * std::cos(th2)) / det;
+  const double f1_hz = static_cast<double>(sample.f1_hz), f2_hz = static_cast<double>(sample.f2_hz);
+  const double v_y = half_lambda * (f1_hz * std::sin(th2) + f2_hz * std::sin(th1)) / det;
+  const double v_z = half_lambda * (f2_hz * std::cos(th1) - f1_hz * std::cos(th2)) / det;
   if (model == LdvVelocityModel::kJanusBeamPlane) {
     *v_m = {0.0, v_y, v_z};
   } else {
@@ -266,7 +267,7 @@ DeadReckoningResult DeadReckon(const Dataset& dataset, const LdvCalibration& cal
   Eigen::Vector3d omega_ib_b = Eigen::Vector3d::Zero();
   for (std::size_t k = first; k < imu.size(); ++k) {
     const double dt = imu[k].time_s - t_prev;
-    const Eigen::Vector3d dtheta = imu[k].dtheta_b_rad - gyro_bias * dt;
+    const Eigen::Vector3d dtheta = imu[k].dtheta_b_rad.cast<double>() - gyro_bias * dt;
     omega_ib_b = dtheta / dt;
     // Gyro-only attitude (Savage 1998 part 1 via UpdateAttitude) with the navigation-frame rate
     // at the dead-reckoned position and velocity.

@@ -97,7 +97,7 @@ StrapdownMechanization::StrapdownMechanization(const NavState& initial,
   if (!options_.IsValid(&why)) throw InputError("MechanizationOptions: " + why);
 }
 
-void StrapdownMechanization::Update(const ImuSample& sample) {
+void StrapdownMechanization::Update(const ImuSampleDouble& sample) {
   if (options_.vertical == VerticalChannel::kExternalHeight) {
     const ExternalVertical hold{state_.position.height_m, 0.0};
     Step(sample, &hold);
@@ -106,13 +106,13 @@ void StrapdownMechanization::Update(const ImuSample& sample) {
   }
 }
 
-void StrapdownMechanization::Update(const ImuSample& sample, double external_height_m,
+void StrapdownMechanization::Update(const ImuSampleDouble& sample, double external_height_m,
                                     double external_vertical_velocity_mps) {
   const ExternalVertical external{external_height_m, external_vertical_velocity_mps};
   Step(sample, &external);
 }
 
-void StrapdownMechanization::Step(const ImuSample& sample, const ExternalVertical* external) {
+void StrapdownMechanization::Step(const ImuSampleDouble& sample, const ExternalVertical* external) {
   const double dt = sample.time_s - state_.time_s;
   assert(dt > 0.0 && "ImuSample times must increase");
 

@@ -20,8 +20,8 @@ double SampleInterval_s(const std::vector<ImuSample>& imu, std::size_t i) {
 // Speed the LDV sample shows, m/s: the faster beam's single-beam speed (paper eq. 3), so that one
 // beam that lost the ground does not halve the evidence of motion.
 double LdvSpeed_mps(const LdvSeries& ldv, const LdvSample& sample, const LdvConfig& config) {
-  if (ldv.mode == LdvMode::kCombinedSpeed) return std::abs(sample.speed_mps);
-  return SingleBeamSpeed_mps(std::max(sample.f1_hz, sample.f2_hz), config.wavelength_m,
+  if (ldv.mode == LdvMode::kCombinedSpeed) return std::abs(static_cast<double>(sample.speed_mps));
+  return SingleBeamSpeed_mps(static_cast<double>(std::max(sample.f1_hz, sample.f2_hz)), config.wavelength_m,
                              config.design_tilt_rad);
 }
 
@@ -182,8 +182,8 @@ std::vector<StopInterval> DetectStops(const Dataset& dataset, const StopDetectio
   // build up over a long drive; the values are taken about the first sample's (the variance
   // is then a difference of small numbers).
   const double dt0 = SampleInterval_s(imu, 0);
-  const Eigen::Vector3d f_ref = dt0 > 0.0 ? Eigen::Vector3d(imu[0].dvel_b_mps / dt0) : Eigen::Vector3d::Zero();
-  const Eigen::Vector3d w_ref = dt0 > 0.0 ? Eigen::Vector3d(imu[0].dtheta_b_rad / dt0) : Eigen::Vector3d::Zero();
+  const Eigen::Vector3d f_ref = dt0 > 0.0 ? Eigen::Vector3d(imu[0].dvel_b_mps.cast<double>() / dt0) : Eigen::Vector3d::Zero();
+  const Eigen::Vector3d w_ref = dt0 > 0.0 ? Eigen::Vector3d(imu[0].dtheta_b_rad.cast<double>() / dt0) : Eigen::Vector3d::Zero();
   WindowSums sums;
   auto add = [&](std::size_t i, double sign) {
     const double dt = SampleInterval_s(imu, i);
@@ -191,8 +191,8 @@ std::vector<StopInterval> DetectStops(const Dataset& dataset, const StopDetectio
       sums.gaps += sign > 0.0 ? 1 : -1;
       return;
     }
-    const Eigen::Vector3d f = imu[i].dvel_b_mps / dt - f_ref;
-    const Eigen::Vector3d w = imu[i].dtheta_b_rad / dt - w_ref;
+    const Eigen::Vector3d f = imu[i].dvel_b_mps.cast<double>() / dt - f_ref;
+    const Eigen::Vector3d w = imu[i].dtheta_b_rad.cast<double>() / dt - w_ref;
     sums.f1 += sign * f;
     sums.f2 += sign * f.cwiseAbs2();
     sums.w1 += sign * w;

@@ -144,8 +144,8 @@ Context BuildContext(const Dataset& d, const InspectionFiles& files) {
     const double dt = s.time_s - previous;
     previous = s.time_s;
     if (s.time_s - dt < start - 1e-9 || s.time_s > end + 1e-9) continue;
-    sum_theta += s.dtheta_b_rad;
-    sum_v += s.dvel_b_mps;
+    sum_theta += s.dtheta_b_rad.cast<double>();
+    sum_v += s.dvel_b_mps.cast<double>();
     sum_dt += dt;
   }
   c.has_rest = sum_dt >= kMinRestDuration_s;
@@ -181,8 +181,8 @@ Context BuildContext(const Dataset& d, const InspectionFiles& files) {
     const int k = c.GridIndex(s.time_s - 0.5 * dt);  // the bin of the interval's middle
     previous = s.time_s;
     if (k < 0 || k >= n) continue;
-    theta[k] += s.dtheta_b_rad;
-    dv[k] += s.dvel_b_mps;
+    theta[k] += s.dtheta_b_rad.cast<double>();
+    dv[k] += s.dvel_b_mps.cast<double>();
     weight[k] += dt;
   }
   c.omega_b_radps.assign(n, nan3);
@@ -202,12 +202,13 @@ Context BuildContext(const Dataset& d, const InspectionFiles& files) {
     if (d.ldv.mode == LdvMode::kFrequencies) {
       if (s.f1_hz <= 0.0 || s.f2_hz <= 0.0) continue;
       ++c.ldv_usable[k];
-      speed_sum[k] += JanusSpeed_mps(s.f1_hz, s.f2_hz, lambda, tilt);
-      pitch_sum[k] += JanusPitchChange_rad(s.f1_hz, s.f2_hz, tilt);
+      const double f1_hz = static_cast<double>(s.f1_hz), f2_hz = static_cast<double>(s.f2_hz);
+      speed_sum[k] += JanusSpeed_mps(f1_hz, f2_hz, lambda, tilt);
+      pitch_sum[k] += JanusPitchChange_rad(f1_hz, f2_hz, tilt);
     } else {
       if (s.speed_mps <= 0.0) continue;
       ++c.ldv_usable[k];
-      speed_sum[k] += s.speed_mps;
+      speed_sum[k] += static_cast<double>(s.speed_mps);
     }
   }
   c.ldv_speed_mps.assign(n, kNaN);

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <limits>
 #include <thread>
 #include <utility>
 
@@ -66,6 +67,11 @@ std::string CsvSchema::HeaderLine() const {
 }
 
 std::string ValueProblem(const CsvColumn& column, double value) {
+  // The smallest magnitude that rounds to an infinite float: FLT_MAX plus half its ulp (2^103).
+  constexpr double kFloatOverflow = 0x1.ffffffp+127;
+  if (column.single_precision && !(std::abs(value) < kFloatOverflow)) {
+    return std::string(column.name) + " " + FormatDouble(value) + " is beyond single precision's range (3.4e38)";
+  }
   switch (column.rule) {
     case ValueRule::kAny:
       return {};
@@ -279,7 +285,7 @@ bool CsvReader::ParseRowFast(std::string_view line, double* values) const {
     const auto [stop, error] = std::from_chars(p, end, values[i]);
     if (error != std::errc() || !std::isfinite(values[i])) return false;
     const CsvColumn& column = schema_->columns[i];
-    if (column.rule != ValueRule::kAny && !ValueProblem(column, values[i]).empty()) return false;
+    if (column.Checked() && !ValueProblem(column, values[i]).empty()) return false;
     p = SkipBlanks(stop, end);
     if (i + 1 < count) {
       if (p == end || *p != ',') return false;
@@ -321,7 +327,7 @@ void CsvReader::ParseRow(std::string_view line, long line_number, double* values
                                                      std::string(column.name) + ") " + Quoted(field) +
                                                      " is not finite");
     }
-    if (column.rule != ValueRule::kAny) {
+    if (column.Checked()) {
       std::string problem = ValueProblem(column, values[i]);
       if (!problem.empty()) throw InputError::At(path_, line_number, problem);
     }
@@ -341,7 +347,7 @@ void CsvWriter::Row(const double* values) {
     std::string problem;
     if (!std::isfinite(values[i])) {
       problem = std::string(schema_.columns[i].name) + " is not finite";
-    } else if (schema_.columns[i].rule != ValueRule::kAny) {
+    } else if (schema_.columns[i].Checked()) {
       problem = ValueProblem(schema_.columns[i], values[i]);
     }
     if (problem.empty() && i == 0 && rows_ > 1 && !(values[0] > previous_time_s_)) {
@@ -356,7 +362,8 @@ void CsvWriter::Row(const double* values) {
   char* out = buffer;
   for (std::size_t i = 0; i < count; ++i) {
     if (i > 0) *out++ = ',';
-    out = FormatDouble(out, values[i]);
+    out = schema_.columns[i].single_precision ? FormatFloat(out, static_cast<float>(values[i]))
+                                              : FormatDouble(out, values[i]);
   }
   *out++ = '\n';
   file_.Write(std::string_view(buffer, static_cast<std::size_t>(out - buffer)));

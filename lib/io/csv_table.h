@@ -31,6 +31,11 @@ enum class ValueRule {
 struct CsvColumn {
   std::string_view name;
   ValueRule rule = ValueRule::kAny;
+  /// Stored as float (sensors/measurements.h): the reader refuses values beyond float's range,
+  /// the writer writes the float's shortest text (FormatFloat).
+  bool single_precision = false;
+  /// Whether ValueProblem has anything to check beyond finiteness.
+  bool Checked() const { return rule != ValueRule::kAny || single_precision; }
 };
 
 struct CsvSchema {

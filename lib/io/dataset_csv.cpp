@@ -20,16 +20,19 @@ using io_internal::ReadRows;
 using io_internal::ToFileUnit;
 using io_internal::ValueRule;
 
+// The sample columns are stored in single precision (sensors/measurements.h), the times in double.
+constexpr bool kSingle = true;
 const CsvSchema kImuSchema{{{"time_s"},
-                            {"dtheta_x_rad"},
-                            {"dtheta_y_rad"},
-                            {"dtheta_z_rad"},
-                            {"dvel_x_mps"},
-                            {"dvel_y_mps"},
-                            {"dvel_z_mps"}}};
-const CsvSchema kLdvFrequencySchema{
-    {{"time_s"}, {"f1_hz", ValueRule::kNonNegative}, {"f2_hz", ValueRule::kNonNegative}}};
-const CsvSchema kLdvSpeedSchema{{{"time_s"}, {"v_mps"}}};
+                            {"dtheta_x_rad", ValueRule::kAny, kSingle},
+                            {"dtheta_y_rad", ValueRule::kAny, kSingle},
+                            {"dtheta_z_rad", ValueRule::kAny, kSingle},
+                            {"dvel_x_mps", ValueRule::kAny, kSingle},
+                            {"dvel_y_mps", ValueRule::kAny, kSingle},
+                            {"dvel_z_mps", ValueRule::kAny, kSingle}}};
+const CsvSchema kLdvFrequencySchema{{{"time_s"},
+                                     {"f1_hz", ValueRule::kNonNegative, kSingle},
+                                     {"f2_hz", ValueRule::kNonNegative, kSingle}}};
+const CsvSchema kLdvSpeedSchema{{{"time_s"}, {"v_mps", ValueRule::kAny, kSingle}}};
 const CsvSchema kGnssSchema{{{"time_s"},
                              {"lat_deg", ValueRule::kLatitudeDeg},
                              {"lon_deg", ValueRule::kLongitudeDeg},
@@ -125,16 +128,16 @@ std::vector<ImuSample> ParseImuCsv(std::string_view text, const std::string& sou
   return ReadRows<ImuSample>(reader, options.num_threads, options.min_piece_bytes,
                              [axes](const double* v, ImuSample* sample) {
                                sample->time_s = v[0];
-                               sample->dtheta_b_rad = RfuFromAxes(axes, v[1], v[2], v[3]);
-                               sample->dvel_b_mps = RfuFromAxes(axes, v[4], v[5], v[6]);
+                               sample->dtheta_b_rad = RfuFromAxes(axes, v[1], v[2], v[3]).cast<SampleScalar>();
+                               sample->dvel_b_mps = RfuFromAxes(axes, v[4], v[5], v[6]).cast<SampleScalar>();
                              });
 }
 
 void WriteImuCsv(const std::string& path, const std::vector<ImuSample>& imu, ImuAxes axes) {
   CsvWriter writer(path, kImuSchema);
   for (const ImuSample& sample : imu) {
-    const Eigen::Vector3d dtheta_a = AxesFromRfu(axes, sample.dtheta_b_rad);  // C_a_b = C_b_a^T
-    const Eigen::Vector3d dvel_a = AxesFromRfu(axes, sample.dvel_b_mps);
+    const Eigen::Vector3d dtheta_a = AxesFromRfu(axes, sample.dtheta_b_rad.cast<double>());  // C_a_b = C_b_a^T
+    const Eigen::Vector3d dvel_a = AxesFromRfu(axes, sample.dvel_b_mps.cast<double>());
     const double row[] = {sample.time_s, dtheta_a.x(), dtheta_a.y(), dtheta_a.z(),
                           dvel_a.x(),    dvel_a.y(),   dvel_a.z()};
     writer.Row(row);
@@ -155,10 +158,10 @@ LdvSeries ParseLdvCsv(std::string_view text, const std::string& source, const Cs
                                     [mode](const double* v, LdvSample* sample) {
                                       sample->time_s = v[0];
                                       if (mode == LdvMode::kFrequencies) {
-                                        sample->f1_hz = v[1];
-                                        sample->f2_hz = v[2];
+                                        sample->f1_hz = static_cast<SampleScalar>(v[1]);
+                                        sample->f2_hz = static_cast<SampleScalar>(v[2]);
                                       } else {
-                                        sample->speed_mps = v[1];
+                                        sample->speed_mps = static_cast<SampleScalar>(v[1]);
                                       }
                                     });
   return ldv;
@@ -168,7 +171,8 @@ void WriteLdvCsv(const std::string& path, const LdvSeries& ldv) {
   const bool frequencies = ldv.mode == LdvMode::kFrequencies;
   CsvWriter writer(path, frequencies ? kLdvFrequencySchema : kLdvSpeedSchema);
   for (const LdvSample& sample : ldv.samples) {
-    const double row[] = {sample.time_s, frequencies ? sample.f1_hz : sample.speed_mps, sample.f2_hz};
+    const double row[] = {sample.time_s, static_cast<double>(frequencies ? sample.f1_hz : sample.speed_mps),
+                          static_cast<double>(sample.f2_hz)};
     writer.Row(row);
   }
   writer.Commit();

@@ -28,9 +28,16 @@ using io_internal::ValueRule;
 // Column names, used in messages only (the files have no header).
 constexpr std::size_t kImuFields = 7;
 constexpr std::size_t kImuOdometerFields = 8;
+constexpr bool kSingle = true;  // stored as float (sensors/measurements.h)
 const CsvColumn kImuColumns[kImuOdometerFields] = {
-    {"time_s"},     {"dtheta_x_rad"}, {"dtheta_y_rad"}, {"dtheta_z_rad"},
-    {"dvel_x_mps"}, {"dvel_y_mps"},   {"dvel_z_mps"},   {"odometer_speed_mps"}};
+    {"time_s"},
+    {"dtheta_x_rad", ValueRule::kAny, kSingle},
+    {"dtheta_y_rad", ValueRule::kAny, kSingle},
+    {"dtheta_z_rad", ValueRule::kAny, kSingle},
+    {"dvel_x_mps", ValueRule::kAny, kSingle},
+    {"dvel_y_mps", ValueRule::kAny, kSingle},
+    {"dvel_z_mps", ValueRule::kAny, kSingle},
+    {"odometer_speed_mps", ValueRule::kAny, kSingle}};
 constexpr std::size_t kGnssFields = 7;
 const CsvColumn kGnssColumns[kGnssFields] = {{"time_s"},
                                              {"lat_deg", ValueRule::kLatitudeDeg},
@@ -184,7 +191,7 @@ class PeerTable {
       }
       throw InputError::At(source_, line_number, problem);
     }
-    if (column.rule != ValueRule::kAny) {
+    if (column.Checked()) {
       const std::string problem = io_internal::ValueProblem(column, value);
       if (!problem.empty()) throw InputError::At(source_, line_number, problem);
     }
@@ -215,14 +222,14 @@ PeerImu ParsePeerImuText(std::string_view text, const std::string& source) {
   while (table.Next(v)) {
     ImuSample& sample = peer.imu.emplace_back();
     sample.time_s = v[0];
-    sample.dtheta_b_rad = ApplySignedPermutation(C_b_a, Eigen::Vector3d(v[1], v[2], v[3]));
-    sample.dvel_b_mps = ApplySignedPermutation(C_b_a, Eigen::Vector3d(v[4], v[5], v[6]));
+    sample.dtheta_b_rad = ApplySignedPermutation(C_b_a, Eigen::Vector3d(v[1], v[2], v[3])).cast<SampleScalar>();
+    sample.dvel_b_mps = ApplySignedPermutation(C_b_a, Eigen::Vector3d(v[4], v[5], v[6])).cast<SampleScalar>();
     if (table.field_count() == kImuOdometerFields) {
       // The odometer reads the speed along the vehicle's forward axis: the LDV's combined-speed
       // form (SPEC §3, v_mps), at the IMU's instants.
       LdvSample& speed = peer.odometer.samples.emplace_back();
       speed.time_s = v[0];
-      speed.speed_mps = v[7];
+      speed.speed_mps = static_cast<SampleScalar>(v[7]);
     }
   }
   return peer;

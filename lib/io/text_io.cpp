@@ -177,6 +177,14 @@ char* FormatDouble(char* first, double value) {
   return std::to_chars(first, first + kMaxDoubleChars, value).ptr;
 }
 
+char* FormatFloat(char* first, float value) {
+  char* const end = std::to_chars(first, first + kMaxDoubleChars, value).ptr;
+  double read = 0.0;
+  std::from_chars(first, end, read);
+  if (static_cast<float>(read) == value || !std::isfinite(value)) return end;
+  return FormatDouble(first, static_cast<double>(value));
+}
+
 std::string FormatDouble(double value) {
   char buffer[kMaxDoubleChars];
   return std::string(buffer, FormatDouble(buffer, value));

@@ -86,6 +86,11 @@ inline constexpr std::size_t kMaxDoubleChars = 32;
 /// `first` must have kMaxDoubleChars characters of room.
 char* FormatDouble(char* first, double value);
 std::string FormatDouble(double value);
+/// Writes the shortest text that, read as a double (as every reader here does) and rounded to
+/// float, gives exactly `value` (std::to_chars on the float; in the rare case that reading
+/// through double rounds it twice to the other neighbour, the float's exact double text).
+/// `first` must have kMaxDoubleChars characters of room.
+char* FormatFloat(char* first, float value);
 
 /// The value in a file unit whose conversion back, `file_value * unit_to_si`, gives exactly
 /// `si`: si / unit_to_si, moved by up to a few ulps if that makes the round trip exact (it does

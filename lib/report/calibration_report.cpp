@@ -122,7 +122,7 @@ DriveFacts FactsOf(const Dataset& d) {
   double static_angle = 0.0, static_time = 0.0, previous_s = f.start_s;
   for (const ImuSample& s : d.imu) {
     if (s.time_s > d.config.alignment.static_start_s && s.time_s <= f.static_end_s) {
-      static_angle += s.dtheta_b_rad.z();
+      static_angle += static_cast<double>(s.dtheta_b_rad.z());
       static_time += s.time_s - previous_s;
     }
     previous_s = s.time_s;
@@ -135,7 +135,7 @@ DriveFacts FactsOf(const Dataset& d) {
     previous_s = s.time_s;
     if (s.time_s <= f.static_end_s) continue;
     // About Z_b: the yaw change, to first order on a level road.
-    window_sum += s.dtheta_b_rad.z() - rest_rate_radps * dt;
+    window_sum += static_cast<double>(s.dtheta_b_rad.z()) - rest_rate_radps * dt;
     if (s.time_s - window_start >= kTurnWindowS) {
       f.turning_deg += std::abs(window_sum) * kRadToDeg;
       window_sum = 0.0;

@@ -74,7 +74,7 @@ void CheckOptions(const IdealImuOptions& options) {
   if (!options.IsValid(&why)) throw InputError("IdealImuOptions: " + why);
 }
 
-ImuSample Increment(const Trajectory& trajectory, double t0_s, double t1_s,
+ImuSampleDouble Increment(const Trajectory& trajectory, double t0_s, double t1_s,
                     const IdealImuOptions& options) {
   const GaussRule& rule = Rule(options.gauss_points);
   const double h = (t1_s - t0_s) / options.subintervals;
@@ -88,7 +88,7 @@ ImuSample Increment(const Trajectory& trajectory, double t0_s, double t1_s,
       sum_f += rule.weights[i] * rates.f_ib_b_mps2;
     }
   }
-  ImuSample sample;
+  ImuSampleDouble sample;
   sample.time_s = t1_s;
   sample.dtheta_b_rad = (0.5 * h) * sum_omega;
   sample.dvel_b_mps = (0.5 * h) * sum_f;
@@ -125,15 +125,15 @@ ImuRates IdealImuRates(const KinematicState& state) {
   return rates;
 }
 
-ImuSample IdealImuIncrement(const Trajectory& trajectory, double t0_s, double t1_s,
+ImuSampleDouble IdealImuIncrement(const Trajectory& trajectory, double t0_s, double t1_s,
                             const IdealImuOptions& options) {
   CheckOptions(options);
   return Increment(trajectory, t0_s, t1_s, options);
 }
 
-std::vector<ImuSample> IdealImuIncrements(const Trajectory& trajectory, double rate_hz,
-                                          const ProgressCallback& progress,
-                                          const IdealImuOptions& options) {
+std::vector<ImuSampleDouble> IdealImuIncrements(const Trajectory& trajectory, double rate_hz,
+                                                const ProgressCallback& progress,
+                                                const IdealImuOptions& options) {
   CheckOptions(options);
   if (!(rate_hz > 0.0 && std::isfinite(rate_hz))) {
     throw InputError("IdealImuIncrements: rate_hz must be positive and finite");
@@ -142,7 +142,7 @@ std::vector<ImuSample> IdealImuIncrements(const Trajectory& trajectory, double r
   const double span_periods = (trajectory.end_time_s() - start) * rate_hz;
   const long count =
       span_periods > 0.0 ? static_cast<long>(std::floor(span_periods + kEndTolerancePeriods)) : 0;
-  std::vector<ImuSample> samples;
+  std::vector<ImuSampleDouble> samples;
   samples.reserve(static_cast<size_t>(count));
   const long report_every = std::max(1L, count / kProgressReports);
   for (long k = 1; k <= count; ++k) {

@@ -54,7 +54,7 @@ ImuErrors DrawImuErrors(const ImuScenario& imu, std::uint64_t seed) {
 }
 
 void AddImuErrors(const ImuErrors& errors, double nominal_period_s, std::uint64_t seed,
-                  std::vector<ImuSample>* samples) {
+                  std::vector<ImuSampleDouble>* samples) {
   RandomSource gyro_noise(seed, RandomStream::kGyroNoise);
   RandomSource accel_noise(seed, RandomStream::kAccelNoise);
   BiasWander gyro_wander(errors.gyro_bias_instability_radps, errors.bias_correlation_s, seed,
@@ -64,7 +64,7 @@ void AddImuErrors(const ImuErrors& errors, double nominal_period_s, std::uint64_
   const bool gyro_scaled = !errors.gyro_scale_factor.isZero(0.0);
   const bool accel_scaled = !errors.accel_scale_factor.isZero(0.0);
   double previous_time = samples->empty() ? 0.0 : samples->front().time_s - nominal_period_s;
-  for (ImuSample& sample : *samples) {
+  for (ImuSampleDouble& sample : *samples) {
     const double dt = sample.time_s - previous_time;
     previous_time = sample.time_s;
     // (I + diag(s)) * true increment, before the additive errors.

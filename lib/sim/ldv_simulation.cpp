@@ -65,8 +65,9 @@ LdvSample LdvSimulator::FromIdeal(double time_s, const Eigen::Vector2d& ideal_hz
       f1 += ldv_.velocity_noise_rel * f[0] * m1;
       f2 += ldv_.velocity_noise_rel * f[1] * m2;
     }
-    sample.f1_hz = std::abs(f1);
-    sample.f2_hz = std::abs(f2);
+    // Computed in double, rounded to storage precision once here (measurements.h).
+    sample.f1_hz = static_cast<SampleScalar>(std::abs(f1));
+    sample.f2_hz = static_cast<SampleScalar>(std::abs(f2));
   }
   return sample;
 }
@@ -106,7 +107,7 @@ std::size_t ApplyLdvDropouts(const LdvDropouts& dropouts, double sample_rate_hz,
     if (lost[i]) {
       ++count;
       if (dropouts.mode == LdvDropoutMode::kMissing) continue;
-      sample.f1_hz = sample.f2_hz = sample.speed_mps = 0.0;
+      sample.f1_hz = sample.f2_hz = sample.speed_mps = 0.0F;
     }
     kept.push_back(sample);
   }

@@ -129,7 +129,9 @@ Dataset Simulate(const Scenario& scenario, std::uint64_t seed, const ProgressCal
   // noise-free LDV frequencies. Everything random is added afterwards, in time order.
   const double rate_hz = scenario.imu.rate_hz;
   const std::size_t count = ImuSampleCount(trajectory, rate_hz);
-  data.imu.resize(count);
+  // The increments are computed in double and rounded to storage precision once, after the
+  // errors are added (measurements.h).
+  std::vector<ImuSampleDouble> imu(count);
   data.truth.resize(count);
   std::vector<Eigen::Vector2d> ideal_hz(count);
   const auto work = [&](std::size_t begin, std::size_t end, const ProgressCallback& chunk_progress) {
@@ -139,7 +141,7 @@ Dataset Simulate(const Scenario& scenario, std::uint64_t seed, const ProgressCal
       // Sample k = i + 1 covers (start + (k-1)/rate, start + k/rate] (ideal_imu.h).
       const double t0 = start + static_cast<double>(i) / rate_hz;
       const double t1 = start + static_cast<double>(i + 1) / rate_hz;
-      data.imu[i] = IdealImuIncrement(trajectory, t0, t1);
+      imu[i] = IdealImuIncrement(trajectory, t0, t1);
       const KinematicState state = trajectory.At(t1);
       data.truth[i] = Truth(state);
       ideal_hz[i] = IdealLdvFrequencies_hz(
@@ -174,7 +176,9 @@ Dataset Simulate(const Scenario& scenario, std::uint64_t seed, const ProgressCal
 
   ImuErrors imu_errors;  // all zero with perfect sensors
   if (!scenario.perfect_sensors) imu_errors = DrawImuErrors(scenario.imu, seed);
-  AddImuErrors(imu_errors, 1.0 / rate_hz, seed, &data.imu);
+  AddImuErrors(imu_errors, 1.0 / rate_hz, seed, &imu);
+  data.imu = ToStorage(imu);
+  imu = {};
 
   LdvSimulator ldv_simulator(ldv, seed);
   data.ldv.mode = LdvMode::kFrequencies;

@@ -67,8 +67,10 @@ TEST(BeamTiltCheck, MeanAngleIsTheHalfDifferenceExactlyWithoutNoise) {
     ASSERT_TRUE(c.available);
     EXPECT_EQ(c.samples, drive.samples);
     // phi = h + gamma sample by sample (beam_tilt_check.h); the mean of a sine over whole
-    // periods is 0 to rounding.
-    EXPECT_NEAR(c.half_difference_rad, drive.half_difference_rad, 1e-12) << h_deg;
+    // periods is 0 to rounding. The frequencies are stored as float (measurements.h): f2 - f1
+    // then carries up to 2^-24 (f1 + f2), so each phi up to 2^-24 / tan(th) (2.2e-8 rad).
+    EXPECT_NEAR(c.half_difference_rad, drive.half_difference_rad, kSampleRelativeRounding / std::tan(kDesignTilt_rad))
+        << h_deg;
     EXPECT_EQ(c.unequal, std::abs(h_deg) > 0.01) << h_deg;
   }
 }

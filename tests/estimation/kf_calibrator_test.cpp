@@ -79,9 +79,13 @@ TEST(KalmanCalibration, CombinedSpeedColumnGivesTheSameCalibrationAsFrequencies)
   }
   data.ldv.mode = LdvMode::kCombinedSpeed;
   const KalmanRun from_speed = RunKalmanCalibration(data);
+  // The speed is stored as float, rounded once (measurements.h): a relative 2^-24 of the speed,
+  // which eq. 11 reads as a tilt of at most 2^-24 / tan(th_d) (1.3e-6 deg at 70 deg).
+  const double storage_deg = kSampleRelativeRounding / std::tan(data.config.ldv.design_tilt_rad) * kRadToDeg;
   EXPECT_NEAR(Value(from_speed.result, "heading_misalignment_deg"),
-              Value(from_frequencies.result, "heading_misalignment_deg"), 1e-9);
-  EXPECT_NEAR(Value(from_speed.result, "tilt_error_deg"), Value(from_frequencies.result, "tilt_error_deg"), 1e-9);
+              Value(from_frequencies.result, "heading_misalignment_deg"), storage_deg);
+  EXPECT_NEAR(Value(from_speed.result, "tilt_error_deg"), Value(from_frequencies.result, "tilt_error_deg"),
+              storage_deg);
 }
 
 TEST(KalmanCalibration, ReportedSigmaMatchesTheSpreadOverSeeds) {

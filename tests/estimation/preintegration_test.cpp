@@ -236,8 +236,9 @@ TEST(ImuPreintegration, ChainedPredictionReproducesTheMechanizationOverAnHour) {
     ImuPreintegrator integ(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), noise);
     ImuIncrement prev;
     for (size_t j = i + 1; j <= i + step; ++j) {
-      ImuIncrement inc{d.imu[j].dtheta_b_rad, d.imu[j].dvel_b_mps, d.imu[j].time_s - d.imu[j - 1].time_s};
-      prev = ImuIncrement{d.imu[j - 1].dtheta_b_rad, d.imu[j - 1].dvel_b_mps,
+      ImuIncrement inc{d.imu[j].dtheta_b_rad.cast<double>(), d.imu[j].dvel_b_mps.cast<double>(),
+                       d.imu[j].time_s - d.imu[j - 1].time_s};
+      prev = ImuIncrement{d.imu[j - 1].dtheta_b_rad.cast<double>(), d.imu[j - 1].dvel_b_mps.cast<double>(),
                           d.imu[j - 1].time_s - (j >= 2 ? d.imu[j - 2].time_s : d.imu[j - 1].time_s - 0.01)};
       integ.Integrate(inc, &prev);
       mech.Update(d.imu[j]);

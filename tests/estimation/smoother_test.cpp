@@ -731,8 +731,8 @@ TEST(SmootherScaleFactors, DeclaredScaleFactorsAreEstimatedAndRemoveTheirBias) {
   // (measured = (I + diag(s)) true; perfect_sensors switches the simulator's own off).
   const Eigen::Vector3d s_g(0.0, 0.0, 200e-6), s_a(0.0, 500e-6, 0.0);
   for (ImuSample& m : d.imu) {
-    m.dtheta_b_rad = m.dtheta_b_rad.cwiseProduct(Eigen::Vector3d::Ones() + s_g);
-    m.dvel_b_mps = m.dvel_b_mps.cwiseProduct(Eigen::Vector3d::Ones() + s_a);
+    m.dtheta_b_rad = m.dtheta_b_rad.cast<double>().cwiseProduct(Eigen::Vector3d::Ones() + s_g).cast<SampleScalar>();
+    m.dvel_b_mps = m.dvel_b_mps.cast<double>().cwiseProduct(Eigen::Vector3d::Ones() + s_a).cast<SampleScalar>();
   }
   SmootherOptions not_modelled;
   not_modelled.unknown_scale_factor_prior_ppm = 0.0;  // unknown taken as 0 (before session 7)

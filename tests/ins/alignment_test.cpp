@@ -39,7 +39,7 @@ std::vector<ImuSample> StaticImu(const Eigen::Matrix3d& C_n_b, double duration_s
   std::vector<ImuSample> imu;
   const int n = static_cast<int>(std::lround(duration_s * kRate_hz));
   for (int k = 1; k <= n; ++k) {
-    ImuSample s;
+    ImuSampleDouble s;
     s.time_s = k * dt;
     s.dtheta_b_rad = (omega_b + e.gyro_bias_b) * dt;
     s.dvel_b_mps = (f_b + e.accel_bias_b) * dt;
@@ -48,7 +48,7 @@ std::vector<ImuSample> StaticImu(const Eigen::Matrix3d& C_n_b, double duration_s
       s.dtheta_b_rad[a] += e.gyro_arw * std::sqrt(dt) * normal(rng);
       s.dvel_b_mps[a] += e.accel_vrw * std::sqrt(dt) * normal(rng);
     }
-    imu.push_back(s);
+    imu.push_back(ToStorage(s));
   }
   return imu;
 }

@@ -249,7 +249,8 @@ TEST(DeadReckoning, GyroBiasOverrideIsRemovedInsteadOfTheAlignments) {
   Dataset data = testing::PerfectShortDrive(1.0, 1.0);
   const Eigen::Vector3d bias_radps = Eigen::Vector3d(0.01, -0.01, 0.02) * kDphToRadps;
   for (std::size_t k = 1; k < data.imu.size(); ++k) {
-    data.imu[k].dtheta_b_rad += bias_radps * (data.imu[k].time_s - data.imu[k - 1].time_s);
+    data.imu[k].dtheta_b_rad = (data.imu[k].dtheta_b_rad.cast<double>() +
+                                bias_radps * (data.imu[k].time_s - data.imu[k - 1].time_s)).cast<SampleScalar>();
   }
   const LdvCalibration truth = TrueCalibration(data);
   DeadReckoningOptions options;

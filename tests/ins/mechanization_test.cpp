@@ -63,7 +63,7 @@ enum class Height { kFree, kHeldToTruth };
 /// Runs the mechanization from the true initial state over `duration_s` at kRate_hz with
 /// increments from `increment(t0, t1)` and returns the largest errors against the truth.
 Errors Navigate(const sim::Trajectory& truth, double duration_s, Height height,
-                const std::function<ImuSample(double, double)>& increment,
+                const std::function<ImuSampleDouble(double, double)>& increment,
                 MechanizationOptions options = {}) {
   StrapdownMechanization mech(TruthState(truth.At(truth.start_time_s())), options);
   Errors e;
@@ -71,7 +71,7 @@ Errors Navigate(const sim::Trajectory& truth, double duration_s, Height height,
   for (long k = 1; k <= steps; ++k) {
     const double t0 = truth.start_time_s() + static_cast<double>(k - 1) / kRate_hz;
     const double t1 = truth.start_time_s() + static_cast<double>(k) / kRate_hz;
-    const ImuSample sample = increment(t0, t1);
+    const ImuSampleDouble sample = increment(t0, t1);
     const sim::KinematicState ref = truth.At(t1);
     if (height == Height::kHeldToTruth) {
       mech.Update(sample, ref.position.height_m, ref.v_n_mps.z());
@@ -94,12 +94,12 @@ void Report(const char* what, const Errors& e) {
               e.horizontal_m, e.vertical_m, e.velocity_mps, e.attitude_arcsec);
 }
 
-std::function<ImuSample(double, double)> IdealIncrements(const sim::Trajectory& truth) {
+std::function<ImuSampleDouble(double, double)> IdealIncrements(const sim::Trajectory& truth) {
   return [&truth](double t0, double t1) { return sim::IdealImuIncrement(truth, t0, t1); };
 }
 
 /// The ideal increments of the whole trajectory at kRate_hz, computed once for several runs.
-std::function<ImuSample(double, double)> Precomputed(const std::vector<ImuSample>& samples,
+std::function<ImuSampleDouble(double, double)> Precomputed(const std::vector<ImuSampleDouble>& samples,
                                                      const sim::Trajectory& truth) {
   return [&samples, &truth](double, double t1) {
     return samples.at(static_cast<size_t>(std::lround((t1 - truth.start_time_s()) * kRate_hz)) - 1);
@@ -110,12 +110,12 @@ std::function<ImuSample(double, double)> Precomputed(const std::vector<ImuSample
 // At rest.
 
 /// Exact increments at rest for this latitude (Groves 2013 eq. 5.53 with v = a = 0).
-std::function<ImuSample(double, double)> StationaryIncrements(const Eigen::Matrix3d& C_n_b) {
+std::function<ImuSampleDouble(double, double)> StationaryIncrements(const Eigen::Matrix3d& C_n_b) {
   const Eigen::Vector3d omega_ib_b = C_n_b.transpose() * geodesy::EarthRate_n(kSite.lat_rad);
   const Eigen::Vector3d f_b =
       -(C_n_b.transpose() * geodesy::Gravity_n(kSite.lat_rad, kSite.height_m));
   return [=](double t0, double t1) {
-    ImuSample s;
+    ImuSampleDouble s;
     s.time_s = t1;
     s.dtheta_b_rad = omega_ib_b * (t1 - t0);
     s.dvel_b_mps = f_b * (t1 - t0);
@@ -162,7 +162,7 @@ SchulerRun RunWithTilt(const geodesy::Geodetic& site, int tilt_axis, double tilt
   options.vertical = VerticalChannel::kExternalHeight;  // the free channel would diverge
   StrapdownMechanization mech(initial, options);
   // Exact increments at rest (Groves 2013 eq. 5.53 with v = a = 0), constant in time.
-  ImuSample sample;
+  ImuSampleDouble sample;
   sample.dtheta_b_rad = geodesy::EarthRate_n(site.lat_rad) / kRate_hz;
   sample.dvel_b_mps = -geodesy::Gravity_n(site.lat_rad, site.height_m) / kRate_hz;
   SchulerRun run;
@@ -237,7 +237,7 @@ TEST(StrapdownMechanization, ReproducesConstantVelocityAlongAParallel) {
   // 3e-3 m/s^2: a wrong sign or a missing term moves kilometres). Body rate and specific force
   // are constant, so the two-sample terms are exact and only rounding is left, as at rest.
   const ParallelTrajectory drive(kSite, 20.0, RotZ(-kPi / 2) * kTilt, kHour_s);
-  const std::vector<ImuSample> samples = sim::IdealImuIncrements(drive, kRate_hz);
+  const std::vector<ImuSampleDouble> samples = sim::IdealImuIncrements(drive, kRate_hz);
   for (Height height : {Height::kFree, Height::kHeldToTruth}) {
     const Errors e = Navigate(drive, kHour_s, height, Precomputed(samples, drive));
     Report(
@@ -278,7 +278,7 @@ TEST(StrapdownMechanization, ReproducesAConstantRateTurnForAnHour) {
                                geodesy::MeridianRadius_m(kSite.lat_rad));
   const double predicted_m = geodesy::MeridianRadius_m(kSite.lat_rad) * drift_radps *
                              (kHour_s - std::sin(w_s * kHour_s) / w_s);
-  const std::vector<ImuSample> samples = sim::IdealImuIncrements(turn, kRate_hz);
+  const std::vector<ImuSampleDouble> samples = sim::IdealImuIncrements(turn, kRate_hz);
   for (Height height : {Height::kFree, Height::kHeldToTruth}) {
     const Errors e = Navigate(turn, kHour_s, height, Precomputed(samples, turn));
     Report(height == Height::kFree ? "circle, free vertical" : "circle, height held", e);
@@ -357,7 +357,7 @@ TEST(StrapdownMechanization, ReproducesAClimbingTurnWithTheVerticalChannelFree) 
   StrapdownMechanization exact(TruthState(helix.At(0.0)), exact_gravity);
   double max_difference_m = 0.0;
   for (long k = 1; k <= std::lround(p.duration_s * kRate_hz); ++k) {
-    const ImuSample s = sim::IdealImuIncrement(helix, (k - 1) / kRate_hz, k / kRate_hz);
+    const ImuSampleDouble s = sim::IdealImuIncrement(helix, (k - 1) / kRate_hz, k / kRate_hz);
     cached.Update(s);
     exact.Update(s);
     max_difference_m =
@@ -472,7 +472,7 @@ TEST(StrapdownMechanization, HeldHeightIgnoresVerticalSpecificForce) {
   NavState initial;
   initial.position = kSite;
   StrapdownMechanization mech(initial, options);
-  ImuSample s;
+  ImuSampleDouble s;
   s.time_s = 0.01;
   s.dvel_b_mps = Eigen::Vector3d(0.0, 0.0, 0.5);  // far from the 0.098 m/s that gravity needs
   mech.Update(s);

@@ -95,7 +95,7 @@ Dataset MakeDataset(const SyntheticDrive& drive) {
   const int n = static_cast<int>(std::lround(drive.duration_s * kRate_hz));
   for (int i = 1; i <= n; ++i) {
     const double t1 = i * dt, t0 = t1 - dt;
-    ImuSample s;
+    ImuSampleDouble s;
     s.time_s = t1;
     // f = a - g in ENU = body (level, heading North); the acceleration is along North (Y).
     s.dvel_b_mps = (-gravity_n + accel_bias) * dt + Eigen::Vector3d(0.0, drive.DeltaV(t0, t1), 0.0);
@@ -104,7 +104,7 @@ Dataset MakeDataset(const SyntheticDrive& drive) {
       s.dvel_b_mps[k] += imu.accel_vrw_mpspsqrts * std::sqrt(dt) * normal(rng);
       s.dtheta_b_rad[k] += imu.gyro_arw_radpsqrts * std::sqrt(dt) * normal(rng);
     }
-    d.imu.push_back(s);
+    d.imu.push_back(ToStorage(s));
     // LDV at the IMU epochs: both beams see the forward speed (SPEC §2), none below 5 cm/s.
     LdvSample l;
     l.time_s = t1;

@@ -106,7 +106,10 @@ TEST(Inspection, ExpectedUnitAndAxisFaultsOfTheDeclarationToo) {
   Dataset d = ShortDrive();
   d.config.imu.axes = ImuAxes::kFRD;
   const Eigen::Matrix3d C_b_a = RfuFromImuAxes(ImuAxes::kFRD);
-  for (ImuSample& s : d.imu) s.dtheta_b_rad = C_b_a * s.dtheta_b_rad, s.dvel_b_mps = C_b_a * s.dvel_b_mps;
+  for (ImuSample& s : d.imu) {  // a signed permutation: exact in float too
+    s.dtheta_b_rad = (C_b_a * s.dtheta_b_rad.cast<double>()).cast<SampleScalar>();
+    s.dvel_b_mps = (C_b_a * s.dvel_b_mps.cast<double>()).cast<SampleScalar>();
+  }
   const InspectionReport r = InspectDataset(d);
   ASSERT_NE(r.Find("imu_axes_at_rest"), nullptr);
   EXPECT_EQ(r.Find("imu_axes_at_rest")->status, CheckStatus::kError);

@@ -29,8 +29,8 @@ struct PlausibilityCase {
 inline void ImuInOtherAxes(Dataset* d, ImuAxes actual) {
   const Eigen::Matrix3d C_a_b = RfuFromImuAxes(actual).transpose();
   for (ImuSample& s : d->imu) {
-    s.dtheta_b_rad = C_a_b * s.dtheta_b_rad;
-    s.dvel_b_mps = C_a_b * s.dvel_b_mps;
+    s.dtheta_b_rad = (C_a_b * s.dtheta_b_rad.cast<double>()).cast<SampleScalar>();
+    s.dvel_b_mps = (C_a_b * s.dvel_b_mps.cast<double>()).cast<SampleScalar>();
   }
 }
 
@@ -38,12 +38,12 @@ inline std::vector<PlausibilityCase> PlausibilityCorpus() {
   return {
       {"dtheta_in_degrees",
        [](Dataset* d) {
-         for (ImuSample& s : d->imu) s.dtheta_b_rad *= kRadToDeg;
+         for (ImuSample& s : d->imu) s.dtheta_b_rad = (s.dtheta_b_rad.cast<double>() * kRadToDeg).cast<SampleScalar>();
        },
        "imu_rotation_rate_at_rest", CheckStatus::kError, "dtheta in degrees, not radians?"},
       {"dvel_in_g",
        [](Dataset* d) {
-         for (ImuSample& s : d->imu) s.dvel_b_mps /= kStandardGravity_mps2;
+         for (ImuSample& s : d->imu) s.dvel_b_mps = (s.dvel_b_mps.cast<double>() / kStandardGravity_mps2).cast<SampleScalar>();
        },
        "imu_specific_force_at_rest", CheckStatus::kError, "dvel in units of g"},
       {"frd_declared_rfu", [](Dataset* d) { ImuInOtherAxes(d, ImuAxes::kFRD); }, "imu_axes_at_rest", CheckStatus::kError,
@@ -57,7 +57,10 @@ inline std::vector<PlausibilityCase> PlausibilityCorpus() {
        "ldv_beam_order", CheckStatus::kError, "f1 and f2 swapped?"},
       {"ldv_in_khz",
        [](Dataset* d) {
-         for (LdvSample& s : d->ldv.samples) s.f1_hz /= 1000.0, s.f2_hz /= 1000.0;
+         for (LdvSample& s : d->ldv.samples) {
+           s.f1_hz = static_cast<SampleScalar>(static_cast<double>(s.f1_hz) / 1000.0);
+           s.f2_hz = static_cast<SampleScalar>(static_cast<double>(s.f2_hz) / 1000.0);
+         }
        },
        "ldv_speed_against_gnss", CheckStatus::kError, "in kHz, not Hz?"},
       {"wrong_wavelength", [](Dataset* d) { d->config.ldv.wavelength_m = 1064e-9; }, "ldv_speed_against_gnss",

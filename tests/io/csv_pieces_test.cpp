@@ -39,7 +39,8 @@ void Append(std::string* out, double value) {
   std::snprintf(hex, sizeof hex, "%016llx ", static_cast<unsigned long long>(Bits(value)));
   *out += hex;
 }
-void Append(std::string* out, const Eigen::Vector3d& v) {
+template <typename Scalar>
+void Append(std::string* out, const Eigen::Matrix<Scalar, 3, 1>& v) {
   for (int k = 0; k < 3; ++k) Append(out, v[k]);
 }
 std::string Bytes(const std::vector<ImuSample>& imu) {

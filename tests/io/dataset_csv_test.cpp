@@ -37,6 +37,17 @@ class AnyDouble {
     }
   }
   double NonNegative() { return std::abs((*this)()); }
+  /// Any finite float, likewise from its bit pattern (the IMU and LDV columns are stored as
+  /// float, sensors/measurements.h: their text must carry the float's 9 significant digits).
+  float Float() {
+    for (;;) {
+      const std::uint32_t bits = static_cast<std::uint32_t>(engine_());
+      float value;
+      std::memcpy(&value, &bits, sizeof value);
+      if (std::isfinite(value)) return value;
+    }
+  }
+  float NonNegativeFloat() { return std::abs(Float()); }
   double Positive() {
     double value = 0.0;
     while (!(value > 0.0)) value = NonNegative();
@@ -67,11 +78,11 @@ std::vector<ImuSample> RandomImu(std::uint64_t seed) {
   for (ImuSample& sample : imu) {
     time_s = any.NextTime(time_s);
     sample.time_s = time_s;
-    sample.dtheta_b_rad = Eigen::Vector3d(any(), any(), any());
-    sample.dvel_b_mps = Eigen::Vector3d(any(), any(), any());
+    sample.dtheta_b_rad = Eigen::Vector3f(any.Float(), any.Float(), any.Float());
+    sample.dvel_b_mps = Eigen::Vector3f(any.Float(), any.Float(), any.Float());
   }
-  imu[0].dtheta_b_rad = Eigen::Vector3d(-0.0, 0.0, std::numeric_limits<double>::denorm_min());
-  imu[1].dvel_b_mps = Eigen::Vector3d(std::numeric_limits<double>::max(), -std::numeric_limits<double>::min(), 0.1);
+  imu[0].dtheta_b_rad = Eigen::Vector3f(-0.0F, 0.0F, std::numeric_limits<float>::denorm_min());
+  imu[1].dvel_b_mps = Eigen::Vector3f(std::numeric_limits<float>::max(), -std::numeric_limits<float>::min(), 0.1F);
   return imu;
 }
 
@@ -105,6 +116,47 @@ TEST(ImuCsv, RoundTripIsBitExactInEveryAxisConvention) {
   }
 }
 
+TEST(ImuCsv, WritesTheFloatsShortestText) {
+  // The shortest text that reads back as the stored float: 0.1F is "0.1", not the 17 digits
+  // of its double value 0.10000000149011612 (so a simulated imu.csv is shorter, too).
+  ScratchDir dir;
+  std::vector<ImuSample> imu(1);
+  imu[0].time_s = 0.01;
+  imu[0].dtheta_b_rad = Eigen::Vector3f(0.1F, -3e-3F, 7.292115e-7F);
+  imu[0].dvel_b_mps = Eigen::Vector3f(0.0F, 1e-5F, 0.0980665F);
+  WriteImuCsv(dir.File("imu.csv"), imu);
+  const std::string text = test::Slurp(dir.File("imu.csv"));
+  EXPECT_EQ(text.substr(text.find('\n') + 1), "0.01,0.1,-0.003,7.292115e-07,0,1e-05,0.0980665\n");
+  ExpectSameImu(imu, ReadImuCsv(dir.File("imu.csv"), ImuAxes::kRFU));
+}
+
+TEST(ImuCsv, ReadsTheFloatNearestToTheText) {
+  // A file with more digits than a float keeps (an older ldvcal wrote the double's 17) is read
+  // as the float nearest to its number: the rounding is at most half a float ulp, 2^-24 of it.
+  const std::vector<ImuSample> imu =
+      ParseImuCsv("time_s,dtheta_x_rad,dtheta_y_rad,dtheta_z_rad,dvel_x_mps,dvel_y_mps,dvel_z_mps\n"
+                  "0.01,0.0030000000000000001,-2.209342193162882e-08,0,0.09789213107204870,0,0\n",
+                  "test", ImuAxes::kRFU);
+  ASSERT_EQ(imu.size(), 1u);
+  EXPECT_EQ(imu[0].time_s, 0.01);  // times stay double
+  EXPECT_EQ(imu[0].dtheta_b_rad.x(), 3e-3F);
+  EXPECT_EQ(imu[0].dtheta_b_rad.y(), static_cast<float>(-2.209342193162882e-08));
+  EXPECT_EQ(imu[0].dvel_b_mps.x(), static_cast<float>(0.09789213107204870));
+  EXPECT_LE(std::abs(static_cast<double>(imu[0].dvel_b_mps.x()) - 0.09789213107204870),
+            kSampleRelativeRounding * 0.09789213107204870);
+}
+
+TEST(ImuCsv, RejectsANumberBeyondSinglePrecision) {
+  // Finite as a double but infinite as the float it is stored in.
+  ExpectInputError(
+      [] {
+        ParseImuCsv("time_s,dtheta_x_rad,dtheta_y_rad,dtheta_z_rad,dvel_x_mps,dvel_y_mps,dvel_z_mps\n"
+                    "0.01,0,0,0,1e39,0,0\n",
+                    "imu.csv", ImuAxes::kRFU);
+      },
+      {"imu.csv:2: ", "dvel_x_mps 1e+39 is beyond single precision"});
+}
+
 TEST(ImuCsv, WritesTheSpecHeaderLine) {
   ScratchDir dir;
   WriteImuCsv(dir.File("imu.csv"), RandomImu(3));
@@ -117,11 +169,12 @@ TEST(ImuCsv, AcceptsBomCrlfSpacesCommentsAndBlankLines) {
   const std::vector<ImuSample> imu = ReadImuCsv(IoData("imu_crlf_bom.csv"), ImuAxes::kRFU);
   ASSERT_EQ(imu.size(), 2u);
   EXPECT_EQ(imu[0].time_s, 0.01);
-  EXPECT_EQ(imu[0].dtheta_b_rad, Eigen::Vector3d(1.5e-07, -2.5e-07, 3.5e-07));
-  EXPECT_EQ(imu[0].dvel_b_mps, Eigen::Vector3d(0.001, 0.002, 0.0980665));
+  // The increments are stored as the float the text's number rounds to (measurements.h).
+  EXPECT_EQ(imu[0].dtheta_b_rad, Eigen::Vector3d(1.5e-07, -2.5e-07, 3.5e-07).cast<float>());
+  EXPECT_EQ(imu[0].dvel_b_mps, Eigen::Vector3d(0.001, 0.002, 0.0980665).cast<float>());
   EXPECT_EQ(imu[1].time_s, 0.02);
-  EXPECT_EQ(imu[1].dtheta_b_rad, Eigen::Vector3d(4.5e-07, -5.5e-07, 6.5e-07));  // "+4.5e-07" accepted
-  EXPECT_EQ(imu[1].dvel_b_mps, Eigen::Vector3d(-0.001, -0.002, 0.0980666));
+  EXPECT_EQ(imu[1].dtheta_b_rad, Eigen::Vector3d(4.5e-07, -5.5e-07, 6.5e-07).cast<float>());  // "+4.5e-07" accepted
+  EXPECT_EQ(imu[1].dvel_b_mps, Eigen::Vector3d(-0.001, -0.002, 0.0980666).cast<float>());
 }
 
 TEST(ImuCsv, RejectsMissingColumn) {
@@ -216,15 +269,15 @@ TEST(ImuAxes, ReaderAppliesTheDocumentedMatrix) {
     for (ImuSample& sample : raw) {
       time_s = any.NextTime(time_s);
       sample.time_s = time_s;
-      sample.dtheta_b_rad = Eigen::Vector3d::Random();
-      sample.dvel_b_mps = Eigen::Vector3d::Random();
+      sample.dtheta_b_rad = Eigen::Vector3f::Random();
+      sample.dvel_b_mps = Eigen::Vector3f::Random();
     }
     WriteImuCsv(dir.File("imu.csv"), raw, ImuAxes::kRFU);
     const std::vector<ImuSample> read = ReadImuCsv(dir.File("imu.csv"), axes);
     const Eigen::Matrix3d C_b_a = RfuFromImuAxes(axes);
     for (std::size_t i = 0; i < raw.size(); ++i) {
-      EXPECT_EQ(read[i].dtheta_b_rad, C_b_a * raw[i].dtheta_b_rad) << ImuAxesName(axes);
-      EXPECT_EQ(read[i].dvel_b_mps, C_b_a * raw[i].dvel_b_mps) << ImuAxesName(axes);
+      EXPECT_EQ(read[i].dtheta_b_rad, (C_b_a * raw[i].dtheta_b_rad.cast<double>()).cast<float>()) << ImuAxesName(axes);
+      EXPECT_EQ(read[i].dvel_b_mps, (C_b_a * raw[i].dvel_b_mps.cast<double>()).cast<float>()) << ImuAxesName(axes);
     }
   }
 }
@@ -257,11 +310,12 @@ TEST(ImuAxes, LevelCarTurningLeftReadsTheSameInEveryConvention) {
     test::Spit(dir.File("imu.csv"), text.str());
     const ImuSample sample = ReadImuCsv(dir.File("imu.csv"), row.axes).at(0);
     SCOPED_TRACE(ImuAxesName(row.axes));
-    EXPECT_NEAR(sample.dtheta_b_rad.z(), yaw_rate * kDt, 1e-15);  // left turn: +z (up) in RFU
+    // Stored as the floats the written doubles round to (measurements.h); the mapping is exact.
+    EXPECT_EQ(sample.dtheta_b_rad.z(), static_cast<float>(yaw_rate * kDt));  // left turn: +z (up) in RFU
     EXPECT_NEAR(sample.dtheta_b_rad.head<2>().norm(), 0.0, 1e-12);
-    EXPECT_NEAR(sample.dvel_b_mps.x(), 0.2 * kDt, 1e-15);  // skid to the right: +x
-    EXPECT_NEAR(sample.dvel_b_mps.y(), 1.0 * kDt, 1e-15);  // speeding up: +y
-    EXPECT_NEAR(sample.dvel_b_mps.z(), g * kDt, 1e-15);    // gravity reaction: +z
+    EXPECT_EQ(sample.dvel_b_mps.x(), static_cast<float>(0.2 * kDt));  // skid to the right: +x
+    EXPECT_EQ(sample.dvel_b_mps.y(), static_cast<float>(1.0 * kDt));  // speeding up: +y
+    EXPECT_EQ(sample.dvel_b_mps.z(), static_cast<float>(g * kDt));    // gravity reaction: +z
   }
 }
 
@@ -273,7 +327,9 @@ TEST(LdvCsv, ReadsTheFrequencyForm) {
   ASSERT_EQ(ldv.samples.size(), 2u);
   EXPECT_EQ(ldv.samples[0].time_s, 100.0);
   EXPECT_EQ(ldv.samples[0].f1_hz, 5123456.5);
-  EXPECT_EQ(ldv.samples[0].f2_hz, 5119876.25);
+  // 5119876.25 needs 25 significant bits: stored as the float nearest to it (a tie: to even).
+  EXPECT_EQ(ldv.samples[0].f2_hz, static_cast<float>(5119876.25));
+  EXPECT_EQ(ldv.samples[0].f2_hz, 5119876.0F);
   EXPECT_EQ(ldv.samples[1].f1_hz, 0.0);  // no Doppler signal
 }
 
@@ -298,10 +354,10 @@ TEST(LdvCsv, RoundTripIsBitExactInBothForms) {
       time_s = any.NextTime(time_s);
       sample.time_s = time_s;
       if (mode == LdvMode::kFrequencies) {
-        sample.f1_hz = any.NonNegative();
-        sample.f2_hz = any.NonNegative();
+        sample.f1_hz = any.NonNegativeFloat();
+        sample.f2_hz = any.NonNegativeFloat();
       } else {
-        sample.speed_mps = any();
+        sample.speed_mps = any.Float();
       }
       ldv.samples.push_back(sample);
     }

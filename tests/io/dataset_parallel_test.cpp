@@ -51,8 +51,9 @@ Dataset Drive(int imu_rows = kDriveImuRows) {
   for (int i = 1; i <= imu_rows; ++i) {
     ImuSample& s = dataset.imu.emplace_back();
     s.time_s = kStart_s + 0.01 * i;
-    s.dtheta_b_rad = 1e-5 * Eigen::Vector3d(noise(engine), noise(engine), noise(engine));
-    s.dvel_b_mps = Eigen::Vector3d(1e-3 * noise(engine), 1e-3 * noise(engine), 0.0980665 + 1e-4 * noise(engine));
+    s.dtheta_b_rad = (1e-5 * Eigen::Vector3d(noise(engine), noise(engine), noise(engine))).cast<SampleScalar>();
+    s.dvel_b_mps = Eigen::Vector3d(1e-3 * noise(engine), 1e-3 * noise(engine), 0.0980665 + 1e-4 * noise(engine))
+                       .cast<SampleScalar>();
   }
   for (int i = 0; i < 2 * imu_rows; ++i) {
     LdvSample& s = dataset.ldv.samples.emplace_back();
@@ -90,7 +91,9 @@ DatasetReadOptions Threads(int num_threads, bool read_truth_trajectory = true) {
   return options;
 }
 
-void ExpectSameBits(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const char* what, std::size_t i) {
+template <typename Scalar>
+void ExpectSameBits(const Eigen::Matrix<Scalar, 3, 1>& a, const Eigen::Matrix<Scalar, 3, 1>& b, const char* what,
+                    std::size_t i) {
   for (int k = 0; k < 3; ++k) EXPECT_EQ(Bits(a[k]), Bits(b[k])) << what << "[" << k << "] of row " << i;
 }
 
@@ -354,11 +357,11 @@ TEST(DatasetParallelRead, WithoutTheTruthTrajectoryTruthCsvIsNotRead) {
 }
 
 // Files big enough to be cut into pieces at the default piece size (CsvReadOptions): imu.csv of
-// about 13 MB and truth.csv of 17 MB in 3 pieces with 3 threads, ldv.csv of 8 MB in 2. Good, they
+// about 14 MB (single-precision text, 92 bytes a row) and truth.csv of 28 MB in 3 pieces with 3 threads, ldv.csv of 8 MB in 2. Good, they
 // read as with one thread; a bad row in the last piece of truth.csv, and then a row going back in
 // time where the two halves of imu.csv meet, give the error of the one-thread read.
 TEST(DatasetParallelRead, BigFilesReadInPiecesGiveTheSequentialResult) {
-  constexpr int kBigImuRows = 90000;
+  constexpr int kBigImuRows = 150000;
   ScratchDir dir;
   const Dataset drive = Drive(kBigImuRows);
   WriteDataset(dir.path().string(), drive);

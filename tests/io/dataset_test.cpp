@@ -36,8 +36,9 @@ Dataset SmallDrive(ImuAxes axes) {
   for (int i = 1; i <= 2000; ++i) {
     ImuSample sample;
     sample.time_s = kStart_s + 0.01 * i;
-    sample.dtheta_b_rad = 1e-6 * Eigen::Vector3d(noise(engine), noise(engine), noise(engine));
-    sample.dvel_b_mps = Eigen::Vector3d(1e-4 * noise(engine), 1e-3 * noise(engine), 0.0980665 + 1e-4 * noise(engine));
+    sample.dtheta_b_rad = (1e-6 * Eigen::Vector3d(noise(engine), noise(engine), noise(engine))).cast<SampleScalar>();
+    sample.dvel_b_mps = Eigen::Vector3d(1e-4 * noise(engine), 1e-3 * noise(engine), 0.0980665 + 1e-4 * noise(engine))
+                            .cast<SampleScalar>();
     dataset.imu.push_back(sample);
   }
   for (int i = 0; i < 4000; ++i) {

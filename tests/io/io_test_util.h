@@ -77,6 +77,12 @@ inline std::uint64_t Bits(double value) {
   std::memcpy(&bits, &value, sizeof bits);
   return bits;
 }
+/// The same for a float (the stored IMU and LDV samples, sensors/measurements.h).
+inline std::uint32_t Bits(float value) {
+  std::uint32_t bits = 0;
+  std::memcpy(&bits, &value, sizeof bits);
+  return bits;
+}
 
 /// Expects `action` to throw ldvcal::InputError whose message contains every fragment.
 inline void ExpectInputError(const std::function<void()>& action, std::initializer_list<std::string> fragments) {

@@ -59,9 +59,9 @@ SmallDrive MakeSmallDrive() {
   for (int i = 1; i <= 1000; ++i) {
     ImuSample sample;
     sample.time_s = kStart_s + 0.01 * i;
-    sample.dtheta_b_rad = 1e-5 * Eigen::Vector3d(noise(engine), noise(engine), noise(engine));
-    sample.dvel_b_mps = Eigen::Vector3d(1e-3 * noise(engine), 0.02 + 1e-3 * noise(engine), 0.0980665);
-    if (i == 3) sample.dtheta_b_rad.z() = -0.0;  // the sign of zero must survive as well
+    sample.dtheta_b_rad = (1e-5 * Eigen::Vector3d(noise(engine), noise(engine), noise(engine))).cast<SampleScalar>();
+    sample.dvel_b_mps = Eigen::Vector3d(1e-3 * noise(engine), 0.02 + 1e-3 * noise(engine), 0.0980665).cast<SampleScalar>();
+    if (i == 3) sample.dtheta_b_rad.z() = -0.0F;  // the sign of zero must survive as well
     dataset.imu.push_back(sample);
   }
   for (int i = 0; i < 2000; ++i) {
@@ -159,8 +159,9 @@ TEST(PeerFormats, ImuAxesAreForwardRightDownMappedToRightForwardUp) {
   EXPECT_FALSE(peer.has_odometer());
   // Row 1: dθ = (-1.234e-6, 2.345e-6, -3.456e-6), dv = (1.23e-4, -2.34e-4, -0.049033) in FRD.
   EXPECT_EQ(peer.imu[0].time_s, 456300.0);
-  EXPECT_EQ(peer.imu[0].dtheta_b_rad, Eigen::Vector3d(0.000002345, -0.000001234, 0.000003456));
-  EXPECT_EQ(peer.imu[0].dvel_b_mps, Eigen::Vector3d(-0.000234, 0.000123, 0.049033));
+  // Stored as the float the text's number rounds to (sensors/measurements.h).
+  EXPECT_EQ(peer.imu[0].dtheta_b_rad, Eigen::Vector3d(0.000002345, -0.000001234, 0.000003456).cast<float>());
+  EXPECT_EQ(peer.imu[0].dvel_b_mps, Eigen::Vector3d(-0.000234, 0.000123, 0.049033).cast<float>());
   EXPECT_EQ(peer.imu[2].time_s, 456300.010);
 }
 
@@ -184,8 +185,8 @@ TEST(PeerFormats, ImuMappingIsRfuFromImuAxesFrdAndMatchesTheImuCsvReader) {
   const PeerImu peer = ParsePeerImuText(peer_text, "imu.txt");
   ASSERT_EQ(peer.imu.size(), 50u);
   for (std::size_t i = 0; i < peer.imu.size(); ++i) {
-    EXPECT_EQ(peer.imu[i].dtheta_b_rad, C_b_a * dtheta_a[i]);
-    EXPECT_EQ(peer.imu[i].dvel_b_mps, C_b_a * dvel_a[i]);
+    EXPECT_EQ(peer.imu[i].dtheta_b_rad, (C_b_a * dtheta_a[i]).cast<float>());
+    EXPECT_EQ(peer.imu[i].dvel_b_mps, (C_b_a * dvel_a[i]).cast<float>());
   }
   // The same numbers as imu.csv with imu.axes FRD give the same bits, the sign of zero included
   // (row 7 has dθz = +0 in FRD, so up is -0).
@@ -201,9 +202,9 @@ TEST(PeerFormats, StandingLevelImuFeelsGravityUpAndARightTurnIsNegativeYawRate) 
   const std::string text = "100.000 0 0 1e-4 0 0 " + Text(-kG_mps2 * kDt_s) + "\n100.005 0 0 1e-4 0.01 0 " +
                            Text(-kG_mps2 * kDt_s) + "\n";
   const PeerImu peer = ParsePeerImuText(text, "imu.txt");
-  EXPECT_EQ(peer.imu[0].dvel_b_mps.z(), kG_mps2 * kDt_s);  // up in b
+  EXPECT_EQ(peer.imu[0].dvel_b_mps.z(), static_cast<float>(kG_mps2 * kDt_s));  // up in b (float storage)
   EXPECT_LT(peer.imu[0].dtheta_b_rad.z(), 0.0);           // yaw decreases: heading increases
-  EXPECT_EQ(peer.imu[1].dvel_b_mps.y(), 0.01);            // accelerating forward is +Y in b
+  EXPECT_EQ(peer.imu[1].dvel_b_mps.y(), 0.01F);           // accelerating forward is +Y in b
 }
 
 TEST(PeerFormats, GnssSigmasInNorthEastDownOrderBecomeEastNorthUp) {
@@ -241,8 +242,8 @@ TEST(PeerFormats, EighthColumnIsAnOdometerForwardSpeedAtTheImuTimes) {
   ASSERT_EQ(peer.odometer.samples.size(), 3u);
   for (std::size_t i = 0; i < 3; ++i) EXPECT_EQ(peer.odometer.samples[i].time_s, peer.imu[i].time_s);
   EXPECT_EQ(peer.odometer.samples[0].speed_mps, 2.50);
-  EXPECT_EQ(peer.odometer.samples[2].speed_mps, 2.60);
-  EXPECT_EQ(peer.imu[0].dvel_b_mps, Eigen::Vector3d(0.0001, 0.0125, 0.0490));
+  EXPECT_EQ(peer.odometer.samples[2].speed_mps, static_cast<float>(2.60));  // stored as float
+  EXPECT_EQ(peer.imu[0].dvel_b_mps, Eigen::Vector3d(0.0001, 0.0125, 0.0490).cast<float>());
 }
 
 TEST(PeerFormats, WithoutLdvCsvTheOdometerIsTheCombinedSpeedSeries) {
@@ -256,7 +257,9 @@ TEST(PeerFormats, WithoutLdvCsvTheOdometerIsTheCombinedSpeedSeries) {
   ASSERT_EQ(read.ldv.samples.size(), drive.dataset.imu.size());
   for (std::size_t i = 0; i < read.ldv.samples.size(); ++i) {
     ASSERT_EQ(read.ldv.samples[i].time_s, drive.dataset.imu[i].time_s);
-    ASSERT_EQ(read.ldv.samples[i].speed_mps, 100.0 * drive.dataset.imu[i].dvel_b_mps.y());
+    // The odometer text is the double 100 dv_y, stored as the float nearest to it.
+    ASSERT_EQ(read.ldv.samples[i].speed_mps,
+              static_cast<float>(100.0 * static_cast<double>(drive.dataset.imu[i].dvel_b_mps.y())));
   }
   ExpectSameImu(read.imu, drive.dataset.imu);
 }
@@ -348,8 +351,8 @@ TEST(PeerFormats, BlanksTabsAndCommasSeparateFieldsAlike) {
     const PeerImu peer = ParsePeerImuText(row + "\n", "imu.txt");
     ASSERT_EQ(peer.imu.size(), 1u);
     EXPECT_EQ(peer.imu[0].time_s, 1.0);
-    EXPECT_EQ(peer.imu[0].dtheta_b_rad, Eigen::Vector3d(3, 2, -4));
-    EXPECT_EQ(peer.imu[0].dvel_b_mps, Eigen::Vector3d(6, 5, -7));
+    EXPECT_EQ(peer.imu[0].dtheta_b_rad, Eigen::Vector3f(3, 2, -4));
+    EXPECT_EQ(peer.imu[0].dvel_b_mps, Eigen::Vector3f(6, 5, -7));
   }
 }
 

@@ -2,7 +2,10 @@
 // mechanization, must reproduce the simulator's truth. This checks the trajectory (analytic
 // attitude, rates, velocity, acceleration; integrated position), the ideal IMU and the
 // mechanization against each other; any inconsistency in frames, signs, Earth model or the
-// position integration shows as a drift.
+// position integration shows as a drift. Twice: with the increments in double, as the simulator
+// computes them (the mechanization's own error), and as the dataset stores them, in single
+// precision (measurements.h): their rounding, ~6e-8 of each increment, is a specific-force error
+// of ~0.06 µg that the Schuler loop keeps to centimetres over the paper's drives.
 
 #include <gtest/gtest.h>
 
@@ -13,6 +16,8 @@
 #include "ldvcal/geodesy/coordinates.h"
 #include "ldvcal/ins/mechanization.h"
 #include "ldvcal/math/rotation.h"
+#include "ldvcal/sim/ideal_imu.h"
+#include "ldvcal/sim/road_trajectory.h"
 #include "ldvcal/sim/scenario.h"
 #include "ldvcal/sim/simulate.h"
 #include "sim_test_support.h"
@@ -30,10 +35,12 @@ Eigen::Matrix3d TruthAttitude(const TruthSample& row) {
   return DcmFromEuler({row.roll_rad, row.pitch_rad, row.yaw_rad});
 }
 
-// Runs the mechanization from the first truth row over all later IMU samples, the vertical
-// channel fed from truth (SPEC: kExternalHeight), and returns the largest errors.
-Reproduction Reproduce(const Dataset& data) {
-  const TruthSample& first = data.truth.front();
+// Runs the mechanization from the first truth row over all later IMU samples (ImuSample as
+// stored, or ImuSampleDouble), the vertical channel fed from truth (SPEC: kExternalHeight), and
+// returns the largest errors.
+template <typename Sample>
+Reproduction Reproduce(const std::vector<Sample>& imu, const std::vector<TruthSample>& truth_rows) {
+  const TruthSample& first = truth_rows.front();
   NavState initial;
   initial.time_s = first.time_s;
   initial.q_n_b = Eigen::Quaterniond(TruthAttitude(first));
@@ -43,10 +50,11 @@ Reproduction Reproduce(const Dataset& data) {
   options.vertical = VerticalChannel::kExternalHeight;
   StrapdownMechanization mechanization(initial, options);
   Reproduction r;
-  for (std::size_t k = 1; k < data.imu.size(); ++k) {
-    const TruthSample& truth = data.truth[k];
-    EXPECT_EQ(data.imu[k].time_s, truth.time_s);
-    mechanization.Update(data.imu[k], truth.height_m, truth.v_n_mps.z());
+  EXPECT_EQ(imu.size(), truth_rows.size());
+  for (std::size_t k = 1; k < std::min(imu.size(), truth_rows.size()); ++k) {
+    const TruthSample& truth = truth_rows[k];
+    EXPECT_EQ(imu[k].time_s, truth.time_s);
+    mechanization.Update(imu[k], truth.height_m, truth.v_n_mps.z());
     const NavState& state = mechanization.state();
     const Eigen::Vector3d d_enu = geodesy::EnuFromGeodeticDelta(
         truth.lat_rad, truth.height_m,
@@ -60,24 +68,39 @@ Reproduction Reproduce(const Dataset& data) {
   return r;
 }
 
-void ExpectReproduces(const Scenario& scenario, double horizontal_m, double attitude_arcsec) {
-  const Dataset data = Simulate(scenario, 1);
-  const Reproduction r = Reproduce(data);
+void Print(const char* what, const Scenario& scenario, std::size_t samples, const Reproduction& r) {
   // The figures for docs/results.md ("Simulator").
-  std::printf("[ reproduce ] %s: %zu samples, max horizontal %.3g m, max attitude %.3g arcsec, "
+  std::printf("[ reproduce ] %s, %s: %zu samples, max horizontal %.3g m, max attitude %.3g arcsec, "
               "max horizontal velocity %.3g m/s\n",
-              scenario.name.c_str(), data.imu.size(), r.max_horizontal_m, r.max_attitude_arcsec,
+              scenario.name.c_str(), what, samples, r.max_horizontal_m, r.max_attitude_arcsec,
               r.max_horizontal_velocity_mps);
-  EXPECT_LT(r.max_horizontal_m, horizontal_m);
-  EXPECT_LT(r.max_attitude_arcsec, attitude_arcsec);
 }
 
+// The increments in double (limits `horizontal_m`, `attitude_arcsec`) and as the dataset stores
+// them (limits `stored_horizontal_m`, `attitude_arcsec`).
+void ExpectReproduces(const Scenario& scenario, double horizontal_m, double attitude_arcsec,
+                      double stored_horizontal_m) {
+  const Dataset data = Simulate(scenario, 1);
+  const RoadTrajectory trajectory(scenario.drive, scenario.misalignment.C_b_m());
+  const std::vector<ImuSampleDouble> exact = IdealImuIncrements(trajectory, scenario.imu.rate_hz);
+  const Reproduction r = Reproduce(exact, data.truth);
+  Print("double", scenario, exact.size(), r);
+  EXPECT_LT(r.max_horizontal_m, horizontal_m);
+  EXPECT_LT(r.max_attitude_arcsec, attitude_arcsec);
+  const Reproduction stored = Reproduce(data.imu, data.truth);
+  Print("stored", scenario, data.imu.size(), stored);
+  EXPECT_LT(stored.max_horizontal_m, stored_horizontal_m);
+  EXPECT_LT(stored.max_attitude_arcsec, attitude_arcsec);
+}
+
+// Limits: double, a few times what session 10 measured (0.21 / 0.64 mm); stored, 0.1 m as before
+// single precision (session 11: 40 / 69 mm).
 TEST(EndToEnd, MechanizationReproducesPerfectPaperSim) {
-  ExpectReproduces(WithPerfectSensors(PaperSimScenario()), 0.1, 1.0);
+  ExpectReproduces(WithPerfectSensors(PaperSimScenario()), 2e-3, 0.05, 0.1);
 }
 
 TEST(EndToEnd, MechanizationReproducesPerfectPaperDrive) {
-  ExpectReproduces(WithPerfectSensors(PaperDriveScenario()), 0.1, 1.0);
+  ExpectReproduces(WithPerfectSensors(PaperDriveScenario()), 2e-3, 0.05, 0.1);
 }
 
 TEST(EndToEnd, MechanizationReproducesAShortJoltingDriveWithMisalignedMount) {
@@ -85,7 +108,7 @@ TEST(EndToEnd, MechanizationReproducesAShortJoltingDriveWithMisalignedMount) {
   // the IMU's own trajectory is then far from the road's, and must still be reproduced.
   Scenario s = WithPerfectSensors(testing::WithJolts(testing::ShortScenario(), 0.8, 0.5, 0.03));
   s.misalignment = {3.0 * kDegToRad, -2.0 * kDegToRad, 1.5 * kDegToRad};
-  ExpectReproduces(s, 1e-3, 0.05);
+  ExpectReproduces(s, 1e-3, 0.05, 1e-3);
 }
 
 }  // namespace

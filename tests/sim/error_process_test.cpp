@@ -240,15 +240,19 @@ TEST(ImuScaleFactor, IsAppliedExactlyToTheTrueIncrements) {
   const Dataset scaled = Simulate(s, 2);
   ASSERT_EQ(ideal.imu.size(), scaled.imu.size());
   std::size_t checked = 0;
+  // Both increments are stored in single precision, each rounded once (measurements.h): their
+  // ratio is (1 + s) to within two roundings, 2^-23 (still 0.04 % of these scale factors).
+  const double ratio_tolerance = 2.0 * kSampleRelativeRounding * (1.0 + 1e-3);
   for (std::size_t k = 0; k < ideal.imu.size(); ++k) {
     for (int i = 0; i < 3; ++i) {
-      const double w = ideal.imu[k].dtheta_b_rad[i], f = ideal.imu[k].dvel_b_mps[i];
+      const double w = static_cast<double>(ideal.imu[k].dtheta_b_rad[i]);
+      const double f = static_cast<double>(ideal.imu[k].dvel_b_mps[i]);
       if (std::abs(w) > 1e-9) {
-        ASSERT_NEAR(scaled.imu[k].dtheta_b_rad[i] / w, 1.0 + gyro_sf[i], 1e-14) << k;
+        ASSERT_NEAR(static_cast<double>(scaled.imu[k].dtheta_b_rad[i]) / w, 1.0 + gyro_sf[i], ratio_tolerance) << k;
         ++checked;
       }
       if (std::abs(f) > 1e-9) {
-        ASSERT_NEAR(scaled.imu[k].dvel_b_mps[i] / f, 1.0 + accel_sf[i], 1e-14) << k;
+        ASSERT_NEAR(static_cast<double>(scaled.imu[k].dvel_b_mps[i]) / f, 1.0 + accel_sf[i], ratio_tolerance) << k;
       }
     }
   }
@@ -292,7 +296,7 @@ TEST(BiasInstability, IsAGaussMarkovWanderOnTopOfTheTurnOnBias) {
   // wander being the exact recursion on its own stream (x, y, z per sample).
   const std::size_t n = 20000;
   const double dt = 0.01;
-  std::vector<ImuSample> samples(n);
+  std::vector<ImuSampleDouble> samples(n);
   for (std::size_t k = 0; k < n; ++k) samples[k].time_s = dt * static_cast<double>(k + 1);
   ImuErrors e;
   e.gyro_bias_radps = Eigen::Vector3d(1e-7, -2e-7, 3e-7);
@@ -370,8 +374,9 @@ TEST(LdvScaleWander, ScalesBothBeamsByTheSameGaussMarkovFactor) {
   for (std::size_t k = 0; k < 5000; ++k) {
     const double s = k == 0 ? expected.Start(random) : expected.Step(0.01, random);
     const LdvSample out = simulator.FromIdeal(0.01 * static_cast<double>(k + 1), f);
-    ASSERT_NEAR(out.f1_hz / f[0] - 1.0, s, 1e-13);
-    ASSERT_NEAR(out.f2_hz / f[1] - 1.0, s, 1e-13);
+    // The frequencies are stored as float, rounded once: 2^-24 of the value (measurements.h).
+    ASSERT_NEAR(static_cast<double>(out.f1_hz) / f[0] - 1.0, s, kSampleRelativeRounding * (1.0 + 1e-3));
+    ASSERT_NEAR(static_cast<double>(out.f2_hz) / f[1] - 1.0, s, kSampleRelativeRounding * (1.0 + 1e-3));
     if (k > 0) moved = std::max(moved, std::abs(s - previous));
     previous = s;
   }

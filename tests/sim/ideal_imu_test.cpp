@@ -41,7 +41,7 @@ TEST(IdealImu, StationaryIncrementsAreEarthRateAndGravityForEveryRule) {
       IdealImuOptions options;
       options.gauss_points = points;
       options.subintervals = subintervals;
-      const ImuSample s = IdealImuIncrement(still, t0, t1, options);
+      const ImuSampleDouble s = IdealImuIncrement(still, t0, t1, options);
       EXPECT_EQ(s.time_s, t1);
       EXPECT_LT(RelativeError(s.dtheta_b_rad, dtheta), kRoundingRelative)
           << points << " points x " << subintervals;
@@ -50,7 +50,7 @@ TEST(IdealImu, StationaryIncrementsAreEarthRateAndGravityForEveryRule) {
     }
   }
   // Sign convention: a level IMU at rest senses the reaction to gravity, upwards.
-  const ImuSample level =
+  const ImuSampleDouble level =
       IdealImuIncrement(StationaryTrajectory(kSite, Eigen::Matrix3d::Identity(), 1.0), 0.0, dt);
   EXPECT_NEAR(level.dvel_b_mps.z() / dt, 9.7932, 1e-3);
   EXPECT_NEAR(level.dtheta_b_rad.z() / dt, geodesy::kEarthRate_radps * std::sin(kSite.lat_rad),
@@ -70,7 +70,7 @@ TEST(IdealImu, QuadratureConvergesAtTheGaussLegendreOrder) {
   const PitchHeaveTrajectory body(p);
   const double t0 = 3.013, t1 = t0 + 0.05;
   for (int points = 1; points <= 3; ++points) {
-    std::vector<ImuSample> by_subintervals;
+    std::vector<ImuSampleDouble> by_subintervals;
     for (int subintervals : {2, 4, 8}) {
       IdealImuOptions options;
       options.gauss_points = points;
@@ -113,8 +113,8 @@ TEST(IdealImu, DefaultQuadratureIsConvergedAt100Hz) {
   IdealImuOptions fine;
   fine.subintervals = 2 * subintervals;
   for (double t0 : {0.0, 0.1234, 7.77}) {
-    const ImuSample coarse = IdealImuIncrement(body, t0, t0 + 0.01);
-    const ImuSample refined = IdealImuIncrement(body, t0, t0 + 0.01, fine);
+    const ImuSampleDouble coarse = IdealImuIncrement(body, t0, t0 + 0.01);
+    const ImuSampleDouble refined = IdealImuIncrement(body, t0, t0 + 0.01, fine);
     EXPECT_LT((coarse.dtheta_b_rad - refined.dtheta_b_rad).norm(), theta_bound);
     EXPECT_LT((coarse.dvel_b_mps - refined.dvel_b_mps).norm(), vel_bound);
   }
@@ -138,7 +138,7 @@ TEST(IdealImu, TurningOnTheSpotAddsTheYawRateToEarthRate) {
   const Eigen::Vector3d g = geodesy::Gravity_n(kSite.lat_rad, kSite.height_m);
   const Eigen::Vector3d dvel(-g.y() * (std::cos(psi0) - std::cos(psi1)) / r,
                              -g.y() * (std::sin(psi1) - std::sin(psi0)) / r, -g.z() * (t1 - t0));
-  const ImuSample s = IdealImuIncrement(turn, t0, t1);
+  const ImuSampleDouble s = IdealImuIncrement(turn, t0, t1);
   EXPECT_LT(RelativeError(s.dtheta_b_rad, dtheta), 1e-14);
   EXPECT_LT(RelativeError(s.dvel_b_mps, dvel), kRoundingRelative);
   EXPECT_GT(s.dtheta_b_rad.z(), r * (t1 - t0));  // Earth rate adds at northern latitudes
@@ -162,7 +162,7 @@ TEST(IdealImu, DrivingInACircleAddsTransportRateAndCentripetalForce) {
   const double transport = V * (std::cos(psi1) - std::cos(psi0)) / r * std::tan(lat) /
                            (geodesy::TransverseRadius_m(lat) + h);
   const double dtheta_z = r * dt + geodesy::kEarthRate_radps * std::sin(lat) * dt + transport;
-  const ImuSample s = IdealImuIncrement(turn, t0, t1);
+  const ImuSampleDouble s = IdealImuIncrement(turn, t0, t1);
   EXPECT_NEAR(s.dtheta_b_rad.z(), dtheta_z, 1e-17);
   EXPECT_GT(std::abs(transport), 1e-10);  // the transport term is resolved, not lost in rounding
   // Body X (right) senses the centripetal acceleration -V r (a left turn pulls to the left),
@@ -182,7 +182,7 @@ TEST(IdealImu, DrivingInACircleAddsTransportRateAndCentripetalForce) {
 TEST(IdealImu, IncrementsCoverTheTrajectoryOnePeriodEach) {
   const StationaryTrajectory still(kSite, Eigen::Matrix3d::Identity(), 2.005, 1000.0);
   std::vector<double> fractions;
-  const std::vector<ImuSample> samples =
+  const std::vector<ImuSampleDouble> samples =
       IdealImuIncrements(still, 100.0, [&](double f) { fractions.push_back(f); });
   ASSERT_EQ(samples.size(), 200u);                    // the 201st would end after the trajectory
   EXPECT_DOUBLE_EQ(samples.front().time_s, 1000.01);  // one period after the start (SPEC imu.csv)
@@ -191,7 +191,7 @@ TEST(IdealImu, IncrementsCoverTheTrajectoryOnePeriodEach) {
     EXPECT_NEAR(samples[k].time_s, 1000.0 + 0.01 * static_cast<double>(k + 1), 1e-10);
   }
   // Each sample is the increment of its own one-period interval.
-  const ImuSample fifth = IdealImuIncrement(still, samples[3].time_s, samples[4].time_s);
+  const ImuSampleDouble fifth = IdealImuIncrement(still, samples[3].time_s, samples[4].time_s);
   EXPECT_LT(RelativeError(samples[4].dvel_b_mps, fifth.dvel_b_mps), kRoundingRelative);
   EXPECT_NEAR(samples.front().dvel_b_mps.z(), fifth.dvel_b_mps.z(), 1e-15);
   ASSERT_FALSE(fractions.empty());

@@ -30,8 +30,13 @@ Eigen::Matrix3d TruthAttitude(const TruthSample& row) {
   return DcmFromEuler({row.roll_rad, row.pitch_rad, row.yaw_rad});
 }
 
+// The simulator stores the frequencies in single precision, rounded once (measurements.h): each
+// check below allows that rounding, 2^-24 of the value, on top of its own tolerance.
+constexpr double kStorage = kSampleRelativeRounding;
+
 double Janus(const LdvSample& s, const LdvScenario& ldv) {
-  return JanusSpeed_mps(s.f1_hz, s.f2_hz, ldv.wavelength_m, ldv.design_tilt_rad);
+  return JanusSpeed_mps(static_cast<double>(s.f1_hz), static_cast<double>(s.f2_hz), ldv.wavelength_m,
+                        ldv.design_tilt_rad);
 }
 
 // A level road without jolts or body motion (only turns and speed changes).
@@ -65,8 +70,8 @@ TEST(LdvSimulation, FrequenciesAreTheBeamModelOfTheTruth) {
     ASSERT_EQ(ldv.time_s, truth.time_s);
     const Eigen::Vector3d v_m = (TruthAttitude(truth) * C_b_m).transpose() * truth.v_n_mps;
     const Eigen::Vector2d f = DopplerFrequencies_hz(v_m, beams);
-    EXPECT_NEAR(ldv.f1_hz, f[0], 1e-9 * std::abs(f[0]) + 1e-6) << "t " << truth.time_s;
-    EXPECT_NEAR(ldv.f2_hz, f[1], 1e-9 * std::abs(f[1]) + 1e-6) << "t " << truth.time_s;
+    EXPECT_NEAR(ldv.f1_hz, f[0], (1e-9 + kStorage) * std::abs(f[0]) + 1e-6) << "t " << truth.time_s;
+    EXPECT_NEAR(ldv.f2_hz, f[1], (1e-9 + kStorage) * std::abs(f[1]) + 1e-6) << "t " << truth.time_s;
     if (f[0] > 0.0) ++moving;
   }
   EXPECT_GT(moving, 5000);
@@ -111,7 +116,8 @@ TEST(LdvSimulation, JanusSpeedIsTheAlongRoadSpeedOnALevelCalmRoad) {
   const Dataset data = Simulate(s, 1);
   const RoadTrajectory road(s.drive, Eigen::Matrix3d::Identity());
   for (const LdvSample& sample : data.ldv.samples) {
-    EXPECT_NEAR(Janus(sample, s.ldv), road.Road(sample.time_s).speed_mps, 1e-6) << sample.time_s;
+    const double v = road.Road(sample.time_s).speed_mps;
+    EXPECT_NEAR(Janus(sample, s.ldv), v, 1e-6 + kStorage * v) << sample.time_s;
   }
 }
 
@@ -127,7 +133,8 @@ TEST(LdvSimulation, TiltErrorReadsLowByTanThetaTimesTheError) {
     if (v < 1.0) continue;
     const double relative = Janus(sample, s.ldv) / v - 1.0;
     // Exact: cos(theta + d) / cos(theta) - 1; to first order -tan(theta) d (SPEC §2).
-    EXPECT_NEAR(relative, std::cos(theta + d) / std::cos(theta) - 1.0, 1e-9);
+    EXPECT_NEAR(relative, std::cos(theta + d) / std::cos(theta) - 1.0,
+                1e-9 + kStorage * std::cos(theta + d) / std::cos(theta));
     EXPECT_NEAR(relative, -std::tan(theta) * d, 0.01 * std::tan(theta) * d);
     ++checked;
   }
@@ -154,10 +161,11 @@ TEST(LdvSimulation, UnderJoltsSingleBeamFollowsEq6AndJanusEq12) {
     const double eq6 = std::cos(dth) + std::tan(theta) * std::sin(dth) -
                        ratio * (std::tan(theta) * std::cos(dth) - std::sin(dth)) - 1.0;
     const double single =
-        SingleBeamSpeed_mps(sample.f1_hz, s.ldv.wavelength_m, theta) / r.speed_mps - 1.0;
-    EXPECT_NEAR(single, eq6, 1e-9) << sample.time_s;
+        SingleBeamSpeed_mps(static_cast<double>(sample.f1_hz), s.ldv.wavelength_m, theta) / r.speed_mps - 1.0;
+    EXPECT_NEAR(single, eq6, 1e-9 + kStorage * (1.0 + std::abs(eq6))) << sample.time_s;  // relative to f
     const double janus = Janus(sample, s.ldv) / r.speed_mps - 1.0;
-    EXPECT_NEAR(janus, std::sqrt(1.0 + ratio * ratio) - 1.0, 1e-9) << sample.time_s;  // eq. 12
+    EXPECT_NEAR(janus, std::sqrt(1.0 + ratio * ratio) - 1.0, 1e-9 + kStorage * std::sqrt(1.0 + ratio * ratio))
+        << sample.time_s;  // eq. 12
     single_rms += single * single;
     janus_rms += janus * janus;
     ++n;

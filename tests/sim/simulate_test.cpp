@@ -135,12 +135,13 @@ TEST(Simulate, ThreadsDoNotChangeTheDataAndTheIncrementsAreIdealImuIncrements) {
   perfect.perfect_sensors = true;
   const Dataset c = Simulate(perfect, 5, {}, nullptr, three);
   const RoadTrajectory trajectory(s.drive, s.misalignment.C_b_m());
-  const std::vector<ImuSample> ideal = IdealImuIncrements(trajectory, s.imu.rate_hz);
+  // Stored in single precision, rounded once from the double increments (measurements.h).
+  const std::vector<ImuSampleDouble> ideal = IdealImuIncrements(trajectory, s.imu.rate_hz);
   ASSERT_EQ(ideal.size(), c.imu.size());
   for (std::size_t k = 0; k < ideal.size(); ++k) {
     ASSERT_EQ(ideal[k].time_s, c.imu[k].time_s);
-    ASSERT_EQ(ideal[k].dtheta_b_rad, c.imu[k].dtheta_b_rad);
-    ASSERT_EQ(ideal[k].dvel_b_mps, c.imu[k].dvel_b_mps);
+    ASSERT_EQ(ideal[k].dtheta_b_rad.cast<float>(), c.imu[k].dtheta_b_rad);
+    ASSERT_EQ(ideal[k].dvel_b_mps.cast<float>(), c.imu[k].dvel_b_mps);
   }
 }
 

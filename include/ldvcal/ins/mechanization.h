@@ -107,12 +107,18 @@ class StrapdownMechanization {
   /// Advances the state from state().time_s to sample.time_s with the increments of that
   /// interval. The caller subtracts any bias estimate from the increments beforehand.
   /// Precondition: sample.time_s > state().time_s.
-  void Update(const ImuSample& sample);
+  void Update(const ImuSampleDouble& sample);
+  /// As Update(ImuSampleDouble) with the stored sample widened to double.
+  void Update(const ImuSample& sample) { Update(ToDouble(sample)); }
   /// As Update, with the vertical channel held to an external height whatever options.vertical
   /// says: the height at sample.time_s (m, ellipsoidal) and the vertical velocity there (m/s,
   /// Up) replace the inertial ones, and their mean over the interval is used mid-interval.
-  void Update(const ImuSample& sample, double external_height_m,
+  void Update(const ImuSampleDouble& sample, double external_height_m,
               double external_vertical_velocity_mps);
+  void Update(const ImuSample& sample, double external_height_m,
+              double external_vertical_velocity_mps) {
+    Update(ToDouble(sample), external_height_m, external_vertical_velocity_mps);
+  }
 
   const NavState& state() const { return state_; }
   /// Replaces the state (closed-loop error feedback). The previous increments, used by the
@@ -150,11 +156,11 @@ class StrapdownMechanization {
     Eigen::Vector3d d_lat_h_ = Eigen::Vector3d::Zero();    ///< 1/(rad s^2)
   };
 
-  void Step(const ImuSample& sample, const ExternalVertical* external);
+  void Step(const ImuSampleDouble& sample, const ExternalVertical* external);
 
   MechanizationOptions options_;
   NavState state_;
-  ImuSample previous_;  ///< the last interval's increments (two-sample corrections)
+  ImuSampleDouble previous_;  ///< the last interval's increments (two-sample corrections)
   double previous_dt_s_ = 0.0;
   bool has_previous_ = false;
   // Compensated (Kahan) summation of latitude and longitude: what the last addition rounded

@@ -44,8 +44,9 @@ ImuRates IdealImuRates(const KinematicState& state);
 
 /// The increments a perfect IMU outputs over (t0_s, t1_s]: time_s = t1_s,
 /// dtheta_b_rad = integral of omega_ib_b (rad), dvel_b_mps = integral of f_ib_b (m/s).
+/// In double: the simulator rounds to storage precision once, when it stores the sample.
 /// Throws InputError if !options.IsValid().
-ImuSample IdealImuIncrement(const Trajectory& trajectory, double t0_s, double t1_s,
+ImuSampleDouble IdealImuIncrement(const Trajectory& trajectory, double t0_s, double t1_s,
                             const IdealImuOptions& options = {});
 
 /// The increments of a perfect IMU at rate_hz (Hz) over the whole trajectory, as imu.csv has
@@ -54,8 +55,8 @@ ImuSample IdealImuIncrement(const Trajectory& trajectory, double t0_s, double t1
 /// the last one ending at or before end_time_s() (within 1e-9 of a period). Times are computed
 /// from k, not accumulated. `progress` is called with the fraction done.
 /// Throws InputError if rate_hz is not positive and finite or !options.IsValid().
-std::vector<ImuSample> IdealImuIncrements(const Trajectory& trajectory, double rate_hz,
-                                          const ProgressCallback& progress = {},
-                                          const IdealImuOptions& options = {});
+std::vector<ImuSampleDouble> IdealImuIncrements(const Trajectory& trajectory, double rate_hz,
+                                                const ProgressCallback& progress = {},
+                                                const IdealImuOptions& options = {});
 
 }  // namespace ldvcal::sim

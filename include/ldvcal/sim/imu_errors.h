@@ -47,6 +47,6 @@ ImuErrors DrawImuErrors(const ImuScenario& imu, std::uint64_t seed);
 /// streams RandomStream::kGyroBiasWander and kAccelBiasWander (three draws per sample, x, y, z);
 /// it is held over each sample's interval. An error that is zero changes nothing, bit for bit.
 void AddImuErrors(const ImuErrors& errors, double nominal_period_s, std::uint64_t seed,
-                  std::vector<ImuSample>* samples);
+                  std::vector<ImuSampleDouble>* samples);
 
 }  // namespace ldvcal::sim
