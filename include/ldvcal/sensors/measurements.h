@@ -21,7 +21,7 @@ namespace ldvcal {
 /// below the paper's gyro (5e-4 deg/sqrt(h); on a straight far less; tests/sensors).
 /// A Doppler frequency of ~25 MHz keeps ~2 Hz, a relative 6e-8 of the speed (beam tilt effect
 /// <= 1e-8 rad). Times stay double: 10 h in float would keep only ~2 ms.
-/// Halving the samples halves the largest item of a long drive's memory (56 -> 32 bytes per
+/// Single precision shrinks the largest item of a long drive's memory (56 -> 32 bytes per
 /// ImuSample, 32 -> 24 per LdvSample; docs/smoother.md §9).
 using SampleScalar = float;
 using SampleVector3 = Eigen::Matrix<SampleScalar, 3, 1>;
