@@ -113,6 +113,124 @@ double MedianLdvInterval_s(const std::vector<LdvSample>& ldv) {
   return dt[dt.size() / 2];
 }
 
+// What `ldvcal deadreckon` applies: the calibration's lever arm if it estimated one, else the
+// dataset's; the alignment is this drive's own (no known gyro bias).
+DeadReckoningOptions AsDeadReckon(DeadReckoningOptions dr, bool lever_arm_applied) {
+  dr.alignment.known_gyro_bias_b_radps.reset();
+  dr.lever_arm_source = lever_arm_applied ? LeverArmSource::kCalibration : LeverArmSource::kDataset;
+  return dr;
+}
+LdvCalibration AppliedCalibration(const Dataset& dataset, const CalibrationResult& calibration, bool lever_arm_applied) {
+  LdvCalibration applied = calibration.calibration;
+  if (!lever_arm_applied) applied.lever_arm_b_m = dataset.config.ldv.lever_arm_b_m;
+  return applied;
+}
+
+// The parameters to propagate: those of the covariance (or, without one, the sigmas) that this
+// drive's dead reckoning applies; the others' names go to *ignored.
+struct Propagated {
+  std::string name;
+  Perturbation perturb;
+  int index = -1;  // in calibration.covariance_names; -1: sigma only
+  double sigma = 0.0;
+};
+
+std::vector<Propagated> PropagatedParameters(const CalibrationResult& calibration, bool lever_arm_applied,
+                                             std::vector<std::string>* ignored) {
+  std::vector<Propagated> propagated;
+  const bool have_covariance = calibration.covariance.size() > 0;
+  std::vector<std::string> names = calibration.covariance_names;
+  if (!have_covariance) {
+    names.clear();
+    for (const CalibrationParameter& p : calibration.parameters) names.push_back(p.name);
+  }
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    Perturbation perturb = PerturbationOf(names[i], calibration, lever_arm_applied);
+    double sigma = kNaN;
+    if (have_covariance) {
+      sigma = std::sqrt(calibration.covariance(static_cast<int>(i), static_cast<int>(i)));
+    } else if (const CalibrationParameter* p = calibration.Find(names[i])) {
+      sigma = p->sigma;
+    }
+    if (!perturb || !std::isfinite(sigma) || !(sigma > 0.0)) {
+      ignored->push_back(names[i]);
+      continue;
+    }
+    propagated.push_back({names[i], std::move(perturb), have_covariance ? static_cast<int>(i) : -1, sigma});
+  }
+  return propagated;
+}
+
+// Their covariance: the calibration's rows and columns, or diagonal from the sigmas.
+Eigen::MatrixXd PropagatedCovariance(const CalibrationResult& calibration, const std::vector<Propagated>& propagated) {
+  const bool have_covariance = calibration.covariance.size() > 0;
+  const int k = static_cast<int>(propagated.size());
+  Eigen::MatrixXd P_c = Eigen::MatrixXd::Zero(k, k);
+  for (int a = 0; a < k; ++a) {
+    for (int b = 0; b < k; ++b) {
+      P_c(a, b) = have_covariance ? calibration.covariance(propagated[a].index, propagated[b].index)
+                                  : (a == b ? propagated[a].sigma * propagated[a].sigma : 0.0);
+    }
+  }
+  return P_c;
+}
+
+// *out = imu with a constant bias (rad/s on axes 0-2, m/s^2 on axes 3-5 of dtheta, dvel) added.
+void WithImuBias(const std::vector<ImuSample>& imu, int axis, double bias, std::vector<ImuSample>* out) {
+  *out = imu;
+  for (std::size_t s = 0; s < out->size(); ++s) {
+    // Each increment integrates the bias over its own interval; the first one is one nominal
+    // period long (SPEC §3).
+    const double dt = s > 0 ? imu[s].time_s - imu[s - 1].time_s : (imu.size() > 1 ? imu[1].time_s - imu[0].time_s : 0.0);
+    // Added in double, stored at the samples' storage precision (measurements.h): the central
+    // difference's +h and -h runs round alike, so the slope keeps its sign and size.
+    SampleScalar& stored = axis < 3 ? (*out)[s].dtheta_b_rad[axis] : (*out)[s].dvel_b_mps[axis - 3];
+    stored = static_cast<SampleScalar>(static_cast<double>(stored) + bias * dt);
+  }
+}
+
+// Trapezoidal moments along the dead-reckoned track, from its start: of the time (M0), of the
+// displacement d (M1, M2) and of the direction of travel uu^T (U), for the angle random walk's and
+// the LDV noise's covariance (the file comment).
+struct TrackMoments {
+  explicit TrackMoments(double start_time_s) : t_prev(start_time_s) {}
+  void Add(double t, const Eigen::Vector2d& d, const Eigen::Matrix2d& uu) {
+    const double ds = t - t_prev;
+    M0 += ds;
+    M1 += 0.5 * ds * (d + d_prev);
+    M2 += 0.5 * ds * (d * d.transpose() + d_prev * d_prev.transpose());
+    U += 0.5 * ds * (uu + uu_prev);
+    d_prev = d;
+    uu_prev = uu;
+    t_prev = t;
+  }
+  // The integral of (d - d(t))(d - d(t))^T dt to now, d the present displacement: the position
+  // covariance per unit ARW variance, before the 90° turn.
+  Eigen::Matrix2d ArwPart(const Eigen::Vector2d& d) const {
+    return M0 * d * d.transpose() - d * M1.transpose() - M1 * d.transpose() + M2;
+  }
+  double M0 = 0.0;
+  Eigen::Vector2d M1 = Eigen::Vector2d::Zero(), d_prev = Eigen::Vector2d::Zero();
+  Eigen::Matrix2d M2 = Eigen::Matrix2d::Zero(), U = Eigen::Matrix2d::Zero(), uu_prev = Eigen::Matrix2d::Zero();
+  double t_prev;
+};
+
+// The comparison at the last row: the error against the total and the calibration's prediction.
+ValidationComparison FinalEpoch(const ValidationRow& last, bool has_truth) {
+  ValidationComparison c;
+  c.calibration_error_m = c.calibration_normalized_error = c.calibration_nees = kNaN;
+  c.time_s = last.time_s;
+  c.horizontal_error_m = last.horizontal_error_m;
+  c.normalized_error = last.horizontal_error_m / last.total.sigma_h_m;
+  c.nees = Nees(last.error_en_m, last.total.covariance_en_m2);
+  if (has_truth) {
+    c.calibration_error_m = last.calibration_error_en_m.norm();
+    c.calibration_normalized_error = c.calibration_error_m / last.calibration.sigma_h_m;
+    c.calibration_nees = Nees(last.calibration_error_en_m, last.calibration.covariance_en_m2);
+  }
+  return c;
+}
+
 }  // namespace
 
 bool ValidationOptions::IsValid(std::string* why) const {
@@ -159,56 +277,15 @@ ValidationResult Validate(const Dataset& dataset, const CalibrationResult& calib
   }
   ValidationResult result;
 
-  // What `ldvcal deadreckon` applies; the alignment is this drive's own (no known gyro bias).
-  DeadReckoningOptions dr = options.dead_reckoning;
-  dr.alignment.known_gyro_bias_b_radps.reset();
-  LdvCalibration applied = calibration.calibration;
   const bool lever_arm_applied = calibration.Find("ldv_lever_arm_x_m") != nullptr;
-  if (lever_arm_applied) {
-    dr.lever_arm_source = LeverArmSource::kCalibration;
-  } else {
-    dr.lever_arm_source = LeverArmSource::kDataset;
-    applied.lever_arm_b_m = dataset.config.ldv.lever_arm_b_m;
-  }
+  const DeadReckoningOptions dr = AsDeadReckon(options.dead_reckoning, lever_arm_applied);
+  const LdvCalibration applied = AppliedCalibration(dataset, calibration, lever_arm_applied);
   result.applied = applied;
 
-  // The parameters to propagate: those of the covariance (or, without one, the sigmas) that
-  // this drive's dead reckoning applies.
-  struct Propagated {
-    std::string name;
-    Perturbation perturb;
-    int index = -1;  // in calibration.covariance_names; -1: sigma only
-    double sigma = 0.0;
-  };
-  std::vector<Propagated> propagated;
-  const bool have_covariance = calibration.covariance.size() > 0;
-  std::vector<std::string> names = calibration.covariance_names;
-  if (!have_covariance) {
-    names.clear();
-    for (const CalibrationParameter& p : calibration.parameters) names.push_back(p.name);
-  }
-  for (std::size_t i = 0; i < names.size(); ++i) {
-    Perturbation perturb = PerturbationOf(names[i], calibration, lever_arm_applied);
-    double sigma = kNaN;
-    if (have_covariance) {
-      sigma = std::sqrt(calibration.covariance(static_cast<int>(i), static_cast<int>(i)));
-    } else if (const CalibrationParameter* p = calibration.Find(names[i])) {
-      sigma = p->sigma;
-    }
-    if (!perturb || !std::isfinite(sigma) || !(sigma > 0.0)) {
-      result.ignored_parameters.push_back(names[i]);
-      continue;
-    }
-    propagated.push_back({names[i], std::move(perturb), have_covariance ? static_cast<int>(i) : -1, sigma});
-  }
+  const std::vector<Propagated> propagated =
+      PropagatedParameters(calibration, lever_arm_applied, &result.ignored_parameters);
   const int k = static_cast<int>(propagated.size());
-  Eigen::MatrixXd P_c = Eigen::MatrixXd::Zero(k, k);
-  for (int a = 0; a < k; ++a) {
-    for (int b = 0; b < k; ++b) {
-      P_c(a, b) = have_covariance ? calibration.covariance(propagated[a].index, propagated[b].index)
-                                  : (a == b ? propagated[a].sigma * propagated[a].sigma : 0.0);
-    }
-  }
+  const Eigen::MatrixXd P_c = PropagatedCovariance(calibration, propagated);
 
   LdvCalibration truth;
   result.has_truth = TrueCalibration(dataset, applied, lever_arm_applied, &truth);
@@ -259,17 +336,7 @@ ValidationResult Validate(const Dataset& dataset, const CalibrationResult& calib
       Track tracks[2];
       for (int side = 0; side < 2; ++side) {
         const double bias = side == 0 ? h : -h;
-        perturbed.imu = dataset.imu;
-        for (std::size_t s = 0; s < perturbed.imu.size(); ++s) {
-          // Each increment integrates the bias over its own interval; the first one is one
-          // nominal period long (SPEC §3).
-          const double dt = s > 0 ? dataset.imu[s].time_s - dataset.imu[s - 1].time_s
-                                  : (dataset.imu.size() > 1 ? dataset.imu[1].time_s - dataset.imu[0].time_s : 0.0);
-          // Added in double, stored at the samples' storage precision (measurements.h): the
-          // central difference's +h and -h runs round alike, so the slope keeps its sign and size.
-          SampleScalar& stored = axis < 3 ? perturbed.imu[s].dtheta_b_rad[axis] : perturbed.imu[s].dvel_b_mps[axis - 3];
-          stored = static_cast<SampleScalar>(static_cast<double>(stored) + bias * dt);
-        }
+        WithImuBias(dataset.imu, axis, bias, &perturbed.imu);
         tracks[side] = track_of(run(perturbed, applied));
       }
       n = std::min({n, tracks[0].size(), tracks[1].size()});
@@ -303,10 +370,7 @@ ValidationResult Validate(const Dataset& dataset, const CalibrationResult& calib
   const geodesy::LocalEnu enu(result.dead_reckoning.alignment.state.position);
   Eigen::Matrix2d R90;
   R90 << 0.0, -1.0, 1.0, 0.0;
-  double M0 = 0.0;
-  Eigen::Vector2d M1 = Eigen::Vector2d::Zero(), d_prev = Eigen::Vector2d::Zero();
-  Eigen::Matrix2d M2 = Eigen::Matrix2d::Zero(), U = Eigen::Matrix2d::Zero(), uu_prev = Eigen::Matrix2d::Zero();
-  double t_prev = result.dead_reckoning.summary.start_time_s;
+  TrackMoments moments(result.dead_reckoning.summary.start_time_s);
 
   result.rows.resize(n);
   int within = 0;
@@ -329,17 +393,9 @@ ValidationResult Validate(const Dataset& dataset, const CalibrationResult& calib
     const Eigen::Vector2d v = s.v_n_mps.head<2>();
     const Eigen::Matrix2d uu = v.norm() >= dr.standstill_speed_mps ? Eigen::Matrix2d(v * v.transpose() / v.squaredNorm())
                                                                    : Eigen::Matrix2d::Zero();
-    const double ds = row.time_s - t_prev;
-    M0 += ds;
-    M1 += 0.5 * ds * (d + d_prev);
-    M2 += 0.5 * ds * (d * d.transpose() + d_prev * d_prev.transpose());
-    U += 0.5 * ds * (uu + uu_prev);
-    d_prev = d;
-    uu_prev = uu;
-    t_prev = row.time_s;
-    const Eigen::Matrix2d turned = sigma_psi0_sq * d * d.transpose() +
-                                   arw * arw * (M0 * d * d.transpose() - d * M1.transpose() - M1 * d.transpose() + M2);
-    const Eigen::Matrix2d P_sensors = P_imu[r] + R90 * turned * R90.transpose() + ldv_noise_density * U;
+    moments.Add(row.time_s, d, uu);
+    const Eigen::Matrix2d turned = sigma_psi0_sq * d * d.transpose() + arw * arw * moments.ArwPart(d);
+    const Eigen::Matrix2d P_sensors = P_imu[r] + R90 * turned * R90.transpose() + ldv_noise_density * moments.U;
     const Eigen::Vector3d& gnss_sigma = dataset.gnss[GnssIndexAt(dataset.gnss, row.time_s)].sigma_enu_m;
     const Eigen::Matrix2d P_dgps = gnss_sigma.head<2>().cwiseAbs2().asDiagonal();
 
@@ -359,19 +415,8 @@ ValidationResult Validate(const Dataset& dataset, const CalibrationResult& calib
     if (n > 0) p.final_sensitivity_en_m = J_cal[a][n - 1] * propagated[a].sigma;
     result.parameters.push_back(p);
   }
-  ValidationComparison& c = result.final_epoch;
-  c.calibration_error_m = c.calibration_normalized_error = c.calibration_nees = kNaN;
   if (n == 0) throw InputError("validate: the dead reckoning compared no DGPS epoch");
-  const ValidationRow& last = result.rows.back();
-  c.time_s = last.time_s;
-  c.horizontal_error_m = last.horizontal_error_m;
-  c.normalized_error = last.horizontal_error_m / last.total.sigma_h_m;
-  c.nees = Nees(last.error_en_m, last.total.covariance_en_m2);
-  if (result.has_truth) {
-    c.calibration_error_m = last.calibration_error_en_m.norm();
-    c.calibration_normalized_error = c.calibration_error_m / last.calibration.sigma_h_m;
-    c.calibration_nees = Nees(last.calibration_error_en_m, last.calibration.covariance_en_m2);
-  }
+  result.final_epoch = FinalEpoch(result.rows.back(), result.has_truth);
   return result;
 }
 
