@@ -244,6 +244,7 @@ const std::vector<KeySpec>& Specs() {
                  nullptr});
     smoother_number("smoother.bias_wander_test_level", "-", &SmootherOptions::bias_wander_test_level, 1.0, 0.5);
     smoother_number("smoother.bias_wander_tau_s", "s", &SmootherOptions::bias_wander_default_tau_s, 1.0, HUGE_VAL);
+    flag("smoother.wander_sigma_uncertainty", &SmootherOptions::wander_sigma_uncertainty);
     smoother_number("smoother.gyro_bias_random_walk_radps_per_sqrts", "rad/s/sqrt(s)",
                     &SmootherOptions::gyro_bias_random_walk_radpsps, 1.0, HUGE_VAL);
     smoother_number("smoother.accel_bias_random_walk_mps2_per_sqrts", "m/s^2/sqrt(s)",

@@ -356,4 +356,12 @@ GaussMarkovSigmaUpdate UpdateGaussMarkovSigma(const GaussMarkovChainPosterior& p
   return out;
 }
 
+double WanderSigmaForCovariance(const GaussMarkovSigmaUpdate& fit, double estimated, double cap) {
+  if (!(estimated < cap)) return estimated;
+  // Below it exp(1 / (2 gamma)) > e^500: the cap in any case, without the overflow.
+  constexpr double kMinGamma = 1e-3;
+  if (!(fit.well_determined > kMinGamma)) return cap;
+  return std::min(cap, estimated * std::exp(0.5 / fit.well_determined));
+}
+
 }  // namespace ldvcal::smoother

@@ -1041,6 +1041,46 @@ void WarnOfUnsettledRounds(const Context& c, const Parameters& x, const GaussMar
   run->result.warnings.push_back(buf);
 }
 
+/// The sigma of each estimated bias wander at which the static covariance is taken
+/// (SmootherOptions::wander_sigma_uncertainty; WanderSigmaForCovariance, gauss_markov.h): into
+/// s->wander_sigma_for_covariance, the estimate where the option is off.
+void ChooseWanderSigmasForCovariance(const Context& c, PassState* s, const Parameters& x) {
+  const ImuConfig& imu = c.d.config.imu;
+  const double cap[2] = {imu.gyro_bias_radps, imu.accel_bias_mps2};
+  const double estimate[2] = {x.gyro_wander_sigma, x.accel_wander_sigma};
+  const bool estimated[2] = {x.gyro_wander && x.gyro_wander_estimated, x.accel_wander && x.accel_wander_estimated};
+  for (int i = 0; i < 2; ++i) {
+    s->wander_sigma_for_covariance[i] =
+        !estimated[i]                     ? 0.0
+        : c.options.wander_sigma_uncertainty ? WanderSigmaForCovariance(s->wander_fit[i], estimate[i], cap[i])
+                                          : estimate[i];
+  }
+}
+
+/// Rebuilds the problem at the solution with each estimated wander's factors at the sigma chosen
+/// for the covariance, where one is above the estimate; returns whether it did. Only the
+/// wander's prior weights change, so the estimates stay the solve's (and the unknown scale
+/// factors' step, done before on the estimate's covariance); the change of the estimate with
+/// the wander's sigma is left out (realistic, 50 seeds: solved again at these sigmas the pitch
+/// moves by 0.17 of its sigma RMS).
+bool RebuildAtWanderSigmasForCovariance(const Context& c, PassState* s, Parameters* x) {
+  double* sigma[2] = {&x->gyro_wander_sigma, &x->accel_wander_sigma};
+  const double estimate[2] = {*sigma[0], *sigma[1]};
+  bool moved = false;
+  for (int i = 0; i < 2; ++i) {
+    if (s->wander_sigma_for_covariance[i] > estimate[i]) {
+      *sigma[i] = s->wander_sigma_for_covariance[i];
+      moved = true;
+    }
+  }
+  if (!moved) return false;
+  s->built = BuiltProblem{};  // the old problem refers to the manifolds: release it first
+  s->manifolds.clear();
+  s->built = BuildProblem(c, s->intervals, s->rejected, x, &s->so3, s->loss.get(), &s->manifolds);
+  for (int i = 0; i < 2; ++i) *sigma[i] = estimate[i];
+  return true;
+}
+
 /// The noise-model stage (docs/smoother.md §3.3, §5.3). The DGPS error: declared (dataset.yaml),
 /// its Gauss-Markov part with those values; unknown, kAuto first solves under the white model and
 /// keeps it if its DGPS residuals pass the whiteness test (SolveWhiteModel), otherwise the error
@@ -1086,6 +1126,7 @@ void SolveWithGnssModel(const SensorTimes& times, Context* c, PassState* s, Para
     if (c->gnss_model.markov) SetGnssWhitening(c);
     SolvePasses(*c, times, s, x, run, report);
   }
+  ChooseWanderSigmasForCovariance(*c, s, *x);
   run->summary.gnss_markov = c->gnss_model.markov;
   NoteGnssModel(*c, declared, fit, run);
   if (!settled && o.max_iterations > 0) WarnOfUnsettledRounds(*c, *x, fit, run);
@@ -1105,17 +1146,19 @@ void NoteBiasWander(const Parameters& x, const ImuConfig& imu, const PassState& 
   }
   struct Sensor {
     const char* name;
+    const char* name_for_covariance;
     double unit;
     bool wander, estimated;
     double sigma;
     const std::optional<double>& declared;
     const GaussMarkovSigmaUpdate& fit;
+    double for_covariance;
   };
   const Sensor sensors[2] = {
-      {"gyro_bias_instability_dph", kDphToRadps, x.gyro_wander, x.gyro_wander_estimated, x.gyro_wander_sigma,
-       imu.gyro_bias_instability_radps, s.wander_fit[0]},
-      {"accel_bias_instability_ug", kMicroGToMps2, x.accel_wander, x.accel_wander_estimated, x.accel_wander_sigma,
-       imu.accel_bias_instability_mps2, s.wander_fit[1]}};
+      {"gyro_bias_instability_dph", "gyro_bias_instability_for_covariance_dph", kDphToRadps, x.gyro_wander, x.gyro_wander_estimated, x.gyro_wander_sigma,
+       imu.gyro_bias_instability_radps, s.wander_fit[0], s.wander_sigma_for_covariance[0]},
+      {"accel_bias_instability_ug", "accel_bias_instability_for_covariance_ug", kMicroGToMps2, x.accel_wander, x.accel_wander_estimated, x.accel_wander_sigma,
+       imu.accel_bias_instability_mps2, s.wander_fit[1], s.wander_sigma_for_covariance[1]}};
   for (const Sensor& w : sensors) {
     std::string source;
     double sigma = kNaN;
@@ -1130,6 +1173,15 @@ void NoteBiasWander(const Parameters& x, const ImuConfig& imu, const PassState& 
       source = std::string("unknown: not modelled (constant bias") + tested + ")";
     }
     run->result.noise_model.push_back({w.name, w.wander ? w.sigma / w.unit : w.declared.value_or(0.0) / w.unit, sigma, source});
+    if (w.estimated) {
+      char why[200];
+      std::snprintf(why, sizeof(why),
+                    w.for_covariance > w.sigma ? "the static covariance's: the estimate's error bar averaged in, sigma "
+                                                 "exp(1 / (2 gamma)) with gamma %.3g, at most the turn-on sigma"
+                                               : "the static covariance's: the estimate (gamma %.3g)",
+                    w.fit.well_determined);
+      run->result.noise_model.push_back({w.name_for_covariance, w.for_covariance / w.unit, kNaN, why});
+    }
   }
   if (x.gyro_wander || x.accel_wander) {
     run->result.noise_model.push_back(
@@ -1236,6 +1288,7 @@ void FinishDrive(DriveSolve* ds, const StaticCovariance* given) {
   SmootherRun& run = ds->run;
   const size_t n = layout.time_s.size();
   StaticCovariance computed;
+  const bool own_covariance = given == nullptr;  // not the joint smoother's
   // Scale factors dataset.yaml leaves unknown may have been held at 0 in the solve; the
   // covariance includes them, and their Gauss-Newton step follows it (smoother_scale_factors.h).
   const UnknownScaleFactors unknown_scale = given == nullptr ? ReleaseUnknownScaleFactors(&s.built, &x) : UnknownScaleFactors{};
@@ -1263,6 +1316,19 @@ void FinishDrive(DriveSolve* ds, const StaticCovariance* given) {
   if (run.result.whiteness.empty()) run.result.whiteness = ResidualWhitenessTests(s.built, layout, d);
   WarnOfCorrelatedResiduals(&run);
   FinishUnknownScaleFactors(unknown_scale, &x, &computed, &run.result.noise_model);
+  // The estimates are final; the covariance they carry averages over an estimated wander's sigma.
+  if (own_covariance && o.max_iterations > 0 && RebuildAtWanderSigmasForCovariance(ds->c, &s, &x)) {
+    const Clock::time_point t0 = Clock::now();
+    std::vector<std::string> warnings;  // the same problem's structure: those not given before
+    computed = ComputeStaticCovariance(&s.built, &x, o, &s.manifolds, &warnings);
+    for (std::string& w : warnings) {
+      if (std::find(run.result.warnings.begin(), run.result.warnings.end(), w) == run.result.warnings.end()) {
+        run.result.warnings.push_back(std::move(w));
+      }
+    }
+    run.summary.time_covariance_s += SecondsSince(t0);
+    given = nullptr;
+  }
   const StaticCovariance& sc = given != nullptr ? *given : computed;
 
   WriteParameters(x, o, sc, &run.result);

@@ -46,6 +46,9 @@ struct PassState {
   /// last evidence update of each estimated wander's sigma (gyro, accelerometer), for noise_model.
   BiasWanderTest wander_test;
   std::array<GaussMarkovSigmaUpdate, 2> wander_fit{};
+  /// The sigma each estimated wander's factors had in the problem the covariance is taken from
+  /// (WanderSigmaForCovariance; 0 where not estimated), for noise_model.
+  std::array<double, 2> wander_sigma_for_covariance{};
 };
 
 /// One drive's smoother state. Context refers to the members before it, so a DriveSolve stays

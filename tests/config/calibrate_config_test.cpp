@@ -49,6 +49,7 @@ smoother:
   bias_model: random_walk
   bias_wander_test_level: 0.01
   bias_wander_tau_s: 1200
+  wander_sigma_uncertainty: false
   gyro_bias_random_walk_radps_per_sqrts: 2.0e-10
   accel_bias_random_walk_mps2_per_sqrts: 3.0e-7
   bias_prior: false
@@ -150,6 +151,7 @@ TEST(CalibrateConfig, EveryKeyIsParsedIntoSiUnits) {
   EXPECT_EQ(c.smoother.bias_model, SmootherBiasModel::kRandomWalk);
   EXPECT_EQ(c.smoother.bias_wander_test_level, 0.01);
   EXPECT_EQ(c.smoother.bias_wander_default_tau_s, 1200.0);
+  EXPECT_FALSE(c.smoother.wander_sigma_uncertainty);
   EXPECT_EQ(c.smoother.gyro_bias_random_walk_radpsps, 2.0e-10);
   EXPECT_EQ(c.smoother.accel_bias_random_walk_mpspsps, 3.0e-7);
   EXPECT_FALSE(c.smoother.use_bias_prior);

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "ldvcal/core/units.h"
+#include "ldvcal/estimation/gauss_markov.h"
 #include "ldvcal/estimation/smoother.h"
 #include "ldvcal/sim/simulate.h"
 #include "smoother_test_util.h"
@@ -70,6 +71,61 @@ TEST(SmootherBiasWander, AnUndeclaredWanderIsFoundAndItsSigmaEstimated) {
   const double plain_z = (ValueOf(plain, "pitch_misalignment_deg") - 0.5) / SigmaOf(plain, "pitch_misalignment_deg");
   std::printf("pitch z %.2f (wander) %.2f (constant); accel %.1f +- %.1f ug, gyro %.4f dph\n", pitch_z, plain_z, accel->value, accel->sigma, gyro->value);
   EXPECT_GT(std::abs(plain_z), 2.0 * std::abs(pitch_z));
+}
+
+// WanderSigmaForCovariance (gauss_markov.h): the posterior mean of a variance whose
+// logarithm has the evidence's error bar sqrt(2 / gamma), E[sigma^2] = sigma^2 exp(1 / gamma),
+// between the estimate and the turn-on sigma.
+TEST(SmootherBiasWander, TheCovarianceSigmaIsThePosteriorMeanOfTheVariance) {
+  smoother::GaussMarkovSigmaUpdate fit;
+  fit.well_determined = 1.0;
+  EXPECT_NEAR(smoother::WanderSigmaForCovariance(fit, 2e-3, 1.0), 2e-3 * std::exp(0.5), 1e-15);
+  fit.well_determined = 400.0;  // well seen: the estimate, to 0.13 %
+  EXPECT_NEAR(smoother::WanderSigmaForCovariance(fit, 2e-3, 1.0), 2e-3 * std::exp(1.0 / 800.0), 1e-15);
+  fit.well_determined = 0.1;    // e^5 = 148: at the cap
+  EXPECT_EQ(smoother::WanderSigmaForCovariance(fit, 2e-3, 0.01), 0.01);
+  fit.well_determined = 0.0;    // nothing seen: the cap
+  EXPECT_EQ(smoother::WanderSigmaForCovariance(fit, 2e-3, 0.01), 0.01);
+  EXPECT_EQ(smoother::WanderSigmaForCovariance(fit, 0.02, 0.01), 0.02);  // never below the estimate
+}
+
+// The drive of AnUndeclaredWanderIsFoundAndItsSigmaEstimated with realistic's gyro wander,
+// 0.002 deg/h, which 19 min barely show: the covariance at the posterior-mean wander sigma (the
+// default) against the one at the estimate. The estimates are the solve's either way, bit for
+// bit; the wander's factors only lose weight in the covariance's problem, so the information
+// decreases in the Loewner order and no parameter's sigma may shrink (measured: the gyro biases'
+// 1.05-1.31x, the gyro scale factors' 1.02-1.05x, the pitch's 1.019x; the heading's, the
+// tilt's and the accelerometers' within 0.9 %).
+TEST(SmootherBiasWander, TheCovarianceAveragesOverTheWanderSigmaNotTheEstimates) {
+  sim::Scenario s = ShortPaperSim(120.0, 300.0);
+  s.imu.accel_bias_instability_mps2 = 150.0 * kMicroGToMps2;
+  s.imu.gyro_bias_instability_radps = 0.002 * kDphToRadps;
+  s.imu.bias_correlation_s = 3600.0;
+  const Dataset d = sim::Simulate(s, 3);
+  const SmootherRun run = RunSmoother(d);
+  SmootherOptions at_estimate;
+  at_estimate.wander_sigma_uncertainty = false;
+  const SmootherRun plain = RunSmoother(d, at_estimate);
+  ASSERT_EQ(run.result.parameters.size(), plain.result.parameters.size());
+  for (size_t i = 0; i < run.result.parameters.size(); ++i) {
+    const auto& p = run.result.parameters[i];
+    const auto& q = plain.result.parameters[i];
+    ASSERT_EQ(p.name, q.name);
+    EXPECT_EQ(p.value, q.value) << p.name;
+    EXPECT_GE(p.sigma, q.sigma * (1.0 - 1e-9)) << p.name;
+    std::printf("%s: sigma ratio %.4f\n", p.name.c_str(), p.sigma / q.sigma);
+  }
+  EXPECT_GT(SigmaOf(run, "gyro_bias_y_dph"), 1.05 * SigmaOf(plain, "gyro_bias_y_dph"));
+  const NoiseModelValue* gyro = FindNoise(run, "gyro_bias_instability_dph");
+  const NoiseModelValue* used = FindNoise(run, "gyro_bias_instability_for_covariance_dph");
+  const NoiseModelValue* used_plain = FindNoise(plain, "gyro_bias_instability_for_covariance_dph");
+  ASSERT_NE(gyro, nullptr);
+  ASSERT_NE(used, nullptr);
+  ASSERT_NE(used_plain, nullptr);
+  EXPECT_EQ(gyro->value, FindNoise(plain, "gyro_bias_instability_dph")->value);
+  EXPECT_GT(used->value, gyro->value);
+  EXPECT_LE(used->value, d.config.imu.gyro_bias_radps / kDphToRadps);
+  EXPECT_EQ(used_plain->value, gyro->value);
 }
 
 // The same drive without the wander: the test finds none, the bias stays constant and the run

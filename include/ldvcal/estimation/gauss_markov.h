@@ -135,4 +135,21 @@ struct GaussMarkovSigmaUpdate {
 GaussMarkovSigmaUpdate UpdateGaussMarkovSigma(const GaussMarkovChainPosterior& posterior, double sigma_used,
                                               double tau_s);
 
+/// The wander sigma at which the static covariance is evaluated where the drive estimated it
+/// (SmootherOptions::wander_sigma_uncertainty, the smoother's bias wander; docs/smoother.md
+/// §3.3 item 4). The evidence update gives the mode of the wander's variance and its error bar:
+/// log sigma^2 within sqrt(2 / gamma) (MacKay 1992 §4.3; GaussMarkovSigmaUpdate::sigma_sigma).
+/// The covariance the calibration should carry averages over that uncertainty, E[P(sigma^2)],
+/// and P is about linear in sigma^2 where the wander dominates a parameter's error (the turn-on
+/// bias, which the drive tells from the wander only through the wander's prior); so it is taken
+/// at the posterior mean of the variance, log-normal: E[sigma^2] = sigma^2 exp(1 / gamma), that
+/// is sigma exp(1 / (2 gamma)). Why: realistic's 0.002 deg/h gyro wander is barely seen (gamma
+/// 1e-4 to 8 over 50 seeds), its estimate spread over 0.00001-0.0045 deg/h, and the
+/// calibration's sigma at the estimate was optimistic where it came out low (gyro bias NEES
+/// 2.5-3.2 in the lowest third of the seeds). Never below `estimated`; at most `cap` (the
+/// sensor's turn-on sigma, where the rounds start the wander: an in-run instability above the
+/// run-to-run bias is outside any IMU's datasheet), which is also what gamma -> 0 (nothing
+/// seen) gives.
+double WanderSigmaForCovariance(const GaussMarkovSigmaUpdate& fit, double estimated, double cap);
+
 }  // namespace ldvcal::smoother

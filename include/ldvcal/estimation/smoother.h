@@ -137,6 +137,14 @@ struct SmootherOptions {
   /// one only errs on the side of more wander. 1 h is at the long end of navigation-grade IMUs'
   /// correlation times and about the drive's length (docs/smoother.md §3.3).
   double bias_wander_default_tau_s = 3600.0;
+  /// Where the drive estimated a wander's sigma (an instability dataset.yaml leaves unknown), the
+  /// static covariance is evaluated at the posterior mean of the wander's variance, sigma^2
+  /// exp(1 / gamma) (at most the turn-on sigma), rather than at the estimate: the drive sees a
+  /// navigation-grade gyro wander so little (gamma ~0.1-8 degrees of freedom) that the
+  /// calibration's sigma at the estimate is optimistic where the estimate comes out low
+  /// (realistic, 50 seeds, nothing declared: gyro bias NEES 1.3-1.9, pitch 1.23; with this 0.4-0.7
+  /// and 1.11). The estimates are the solve's either way (docs/smoother.md §3.3 item 4).
+  bool wander_sigma_uncertainty = true;
   /// Random-walk densities for kRandomWalk: rad/s/sqrt(s) and m/s^2/sqrt(s). The defaults let a
   /// navigation-grade bias wander ~0.001 deg/h and ~1 micro-g over an hour.
   double gyro_bias_random_walk_radpsps = 1e-10;
