@@ -168,6 +168,194 @@ bool CalibratedLdvVelocity_m(const LdvSample& sample, LdvMode mode, const LdvCon
   return true;
 }
 
+namespace {
+
+/// What the dead reckoning applies besides the data: the mount C_b_m = Rz(heading) Rx(pitch) Ry(roll)
+/// (SPEC §2), the LDV lever arm (options.lever_arm_source), the gyro bias removed and the start attitude.
+struct AppliedModel {
+  Eigen::Matrix3d C_b_m;
+  Eigen::Vector3d ldv_lever_arm_b_m;
+  bool beam_plane = false;  // both beam-plane components measured (the lever-arm velocity's Z_m kept)
+  Eigen::Vector3d gyro_bias_b_radps;
+  Eigen::Quaterniond q_n_b_start;
+};
+
+/// The model from the calibration and the options: the gyro bias given, else the alignment's (or none),
+/// the attitude options.initial_attitude's, else the alignment's (DeadReckoningOptions).
+AppliedModel AppliedModelOf(const Dataset& dataset, const LdvCalibration& calibration,
+                            const DeadReckoningOptions& options, const AlignmentResult& alignment) {
+  AppliedModel model;
+  model.C_b_m = DcmFromEuler({calibration.roll_misalignment_rad, calibration.pitch_misalignment_rad,
+                              calibration.heading_misalignment_rad});
+  model.ldv_lever_arm_b_m = options.lever_arm_source == LeverArmSource::kCalibration
+                                ? calibration.lever_arm_b_m
+                                : dataset.config.ldv.lever_arm_b_m;
+  model.beam_plane = options.velocity_model == LdvVelocityModel::kJanusBeamPlane &&
+                     dataset.ldv.mode == LdvMode::kFrequencies;
+  model.gyro_bias_b_radps =
+      options.gyro_bias_b_radps ? *options.gyro_bias_b_radps
+                                : (options.use_alignment_gyro_bias ? alignment.gyro_bias_b_radps : Eigen::Vector3d::Zero());
+  model.q_n_b_start = options.initial_attitude ? options.initial_attitude(alignment.state).normalized()
+                                               : alignment.state.q_n_b;
+  return model;
+}
+
+/// HeightSource::kDgps: the IMU height is the DGPS antenna's (interpolated) less the antenna lever arm's Up
+/// part, so that an unmodelled pitch misalignment cannot make the height drift (dead_reckoning.h).
+class HeightFromDgps {
+ public:
+  HeightFromDgps(const Dataset& dataset, HeightSource source)
+      : gnss_(dataset.gnss), gnss_arm_b_m_(dataset.config.gnss.lever_arm_b_m), used_(source == HeightSource::kDgps) {}
+  void Apply(double time_s, const Eigen::Quaterniond& q_n_b, geodesy::Geodetic* position) {
+    if (used_) position->height_m = DgpsHeight(gnss_, time_s, &hint_) - (q_n_b * gnss_arm_b_m_).z();
+  }
+
+ private:
+  const std::vector<GnssSample>& gnss_;
+  const Eigen::Vector3d& gnss_arm_b_m_;
+  bool used_;
+  std::size_t hint_ = 0;  // DgpsHeight's search start: the times only increase
+};
+
+/// The gyro-only attitude (Savage 1998 part 1 via UpdateAttitude, two-sample coning) from IMU epoch to
+/// epoch, with the navigation-frame rate at the dead-reckoned position and velocity; between the last two
+/// epochs by nlerp, for the LDV samples in that interval.
+class GyroAttitude {
+ public:
+  GyroAttitude(double start_time_s, const Eigen::Quaterniond& q_n_b_start, const Eigen::Vector3d& gyro_bias_b_radps,
+               bool coning)
+      : time_s_(start_time_s), q_previous_(q_n_b_start), q_(q_n_b_start), gyro_bias_b_radps_(gyro_bias_b_radps),
+        coning_(coning) {}
+  /// Advances to the epoch of `sample`, at the state of `node` (the last dead-reckoned one).
+  void Step(const ImuSample& sample, const DrNode& node) {
+    previous_time_s_ = time_s_;
+    time_s_ = sample.time_s;
+    dt_s_ = sample.time_s - previous_time_s_;
+    const Eigen::Vector3d dtheta = sample.dtheta_b_rad.cast<double>() - gyro_bias_b_radps_ * dt_s_;
+    omega_ib_b_ = dtheta / dt_s_;
+    const Eigen::Vector3d omega_in_n = geodesy::EarthRate_n(node.position.lat_rad) +
+                                       geodesy::TransportRate_n(node.position.lat_rad, node.position.height_m, node.v_n);
+    q_previous_ = q_;
+    // previous_dtheta_ is zero before the first epoch: no coning term there.
+    q_ = UpdateAttitude(q_, dtheta, previous_dtheta_, omega_in_n, dt_s_, coning_);
+    previous_dtheta_ = dtheta;
+  }
+  /// C_n_b (as q_n_b) at time_s within the last step.
+  Eigen::Quaterniond At(double time_s) const { return Nlerp(q_previous_, q_, (time_s - previous_time_s_) / dt_s_); }
+  double time_s() const { return time_s_; }
+  /// The bias-corrected rotation rate of the last step, rad/s.
+  const Eigen::Vector3d& omega_ib_b() const { return omega_ib_b_; }
+
+ private:
+  double time_s_, previous_time_s_ = 0.0, dt_s_ = 0.0;
+  Eigen::Quaterniond q_previous_, q_;
+  Eigen::Vector3d previous_dtheta_ = Eigen::Vector3d::Zero(), omega_ib_b_ = Eigen::Vector3d::Zero();
+  const Eigen::Vector3d gyro_bias_b_radps_;
+  const bool coning_;
+};
+
+/// v_n = C_n_b C_b_m (v_m - P C_m_b (omega_eb_b x l_LDV)) (dead_reckoning.h): the IMU's velocity in n from
+/// the LDV's in m, less the lever arm's rotation velocity in the components the LDV measures.
+Eigen::Vector3d ImuVelocity_n(const Eigen::Vector3d& v_ldv_m, const Eigen::Matrix3d& C_n_b,
+                              const Eigen::Vector3d& omega_ib_b, double lat_rad, const AppliedModel& model) {
+  const Eigen::Vector3d omega_eb_b = omega_ib_b - C_n_b.transpose() * geodesy::EarthRate_n(lat_rad);
+  Eigen::Vector3d arm_m = model.C_b_m.transpose() * omega_eb_b.cross(model.ldv_lever_arm_b_m);
+  arm_m.x() = 0.0;
+  if (!model.beam_plane) arm_m.z() = 0.0;  // a speed along Y_m only
+  return C_n_b * model.C_b_m * (v_ldv_m - arm_m);
+}
+
+/// The node at the next LDV sample (time_s, q_n_b, v_n): position and path length by the trapezoidal
+/// rule on the velocity (Groves 2013 eq. 5.45 integrated).
+DrNode NextNode(const DrNode& node, double time_s, const Eigen::Quaterniond& q_n_b, const Eigen::Vector3d& v_n,
+                HeightFromDgps* height) {
+  DrNode next;
+  next.time_s = time_s;
+  next.q_n_b = q_n_b;
+  next.v_n = v_n;
+  const Eigen::Vector3d v_mean = 0.5 * (node.v_n + v_n);
+  const double step = time_s - node.time_s;
+  next.position = Offset(node.position, v_mean * step);
+  height->Apply(time_s, q_n_b, &next.position);
+  next.distance_m = node.distance_m + v_mean.head<2>().norm() * step;
+  return next;
+}
+
+/// The dead-reckoned state and path length at time_s between nodes a and b (nlerp attitude, the rest
+/// linear): the DGPS fixes fall between the LDV samples.
+NavState Interpolated(const DrNode& a, const DrNode& b, double time_s, double* distance_m) {
+  const double span = b.time_s - a.time_s;
+  const double alpha = span > 0.0 ? (time_s - a.time_s) / span : 1.0;
+  NavState s;
+  s.time_s = time_s;
+  s.q_n_b = Nlerp(a.q_n_b, b.q_n_b, alpha);
+  s.v_n_mps = (1 - alpha) * a.v_n + alpha * b.v_n;
+  s.position = {(1 - alpha) * a.position.lat_rad + alpha * b.position.lat_rad,
+                (1 - alpha) * a.position.lon_rad + alpha * b.position.lon_rad,
+                (1 - alpha) * a.position.height_m + alpha * b.position.height_m};
+  *distance_m = (1 - alpha) * a.distance_m + alpha * b.distance_m;
+  return s;
+}
+
+/// The comparison with DGPS (SPEC §4): every fix, in time order, against the dead-reckoned antenna
+/// position between the LDV nodes around it; all of them in the summary, one per output_interval_s
+/// (every one for 0) in the error rows and the trajectory.
+class DgpsComparison {
+ public:
+  DgpsComparison(const Dataset& dataset, const DeadReckoningOptions& options, std::size_t next_gnss,
+                 double start_time_s, DeadReckoningResult* result)
+      : gnss_(dataset.gnss), gnss_arm_b_m_(dataset.config.gnss.lever_arm_b_m),
+        output_interval_s_(options.output_interval_s), next_gnss_(next_gnss), next_output_s_(start_time_s),
+        result_(*result) {}
+  /// Compares the fixes up to time_s, the last node `node` and the one before it `previous`.
+  void CompareUpTo(double time_s, const DrNode& previous, const DrNode& node) {
+    DeadReckoningSummary& summary = result_.summary;
+    for (; next_gnss_ < gnss_.size() && gnss_[next_gnss_].time_s <= time_s; ++next_gnss_) {
+      const GnssSample& g = gnss_[next_gnss_];
+      double distance = 0.0;
+      const NavState s = Interpolated(previous, node, g.time_s, &distance);
+      const geodesy::Geodetic antenna = Offset(s.position, s.q_n_b * gnss_arm_b_m_);
+      const Eigen::Vector2d error = HorizontalDifference_m(antenna, {g.lat_rad, g.lon_rad, g.height_m});
+      ++summary.dgps_epochs;
+      if (error.norm() > summary.max_horizontal_error_m) {
+        summary.max_horizontal_error_m = error.norm();
+        summary.max_error_time_s = g.time_s;
+      }
+      summary.final_horizontal_error_m = error.norm();
+      summary.distance_m = distance;
+      summary.end_time_s = g.time_s;
+      if (g.time_s >= next_output_s_) {
+        result_.errors.push_back({g.time_s, distance, error, error.norm()});
+        result_.trajectory.push_back(s);
+        if (output_interval_s_ > 0.0) {
+          while (next_output_s_ <= g.time_s) next_output_s_ += output_interval_s_;
+        } else {
+          next_output_s_ = g.time_s;  // every epoch
+        }
+      }
+    }
+  }
+
+ private:
+  const std::vector<GnssSample>& gnss_;
+  const Eigen::Vector3d& gnss_arm_b_m_;
+  const double output_interval_s_;
+  std::size_t next_gnss_;
+  double next_output_s_;
+  DeadReckoningResult& result_;
+};
+
+/// The errors as percentages of the distance travelled; throws if no DGPS fix was compared.
+void FinishSummary(DeadReckoningSummary* summary) {
+  if (summary->dgps_epochs == 0) throw InputError("dead reckoning: no DGPS epoch within the dead reckoning");
+  if (summary->distance_m > 0.0) {
+    summary->max_error_percent = 100.0 * summary->max_horizontal_error_m / summary->distance_m;
+    summary->final_error_percent = 100.0 * summary->final_horizontal_error_m / summary->distance_m;
+  }
+}
+
+}  // namespace
+
 DeadReckoningResult DeadReckon(const Dataset& dataset, const LdvCalibration& calibration,
                                const DeadReckoningOptions& options) {
   std::string why;
@@ -179,122 +367,46 @@ DeadReckoningResult DeadReckon(const Dataset& dataset, const LdvCalibration& cal
   const std::size_t first = alignment.next_imu_index;
   if (first >= imu.size()) throw InputError("dead reckoning: no IMU data after the static period");
 
-  const LdvConfig& ldv_config = dataset.config.ldv;
-  const Eigen::Matrix3d C_b_m = DcmFromEuler({calibration.roll_misalignment_rad, calibration.pitch_misalignment_rad,
-                                              calibration.heading_misalignment_rad});
-  const Eigen::Vector3d& gnss_arm = dataset.config.gnss.lever_arm_b_m;
-  const Eigen::Vector3d& ldv_arm = options.lever_arm_source == LeverArmSource::kCalibration
-                                       ? calibration.lever_arm_b_m
-                                       : ldv_config.lever_arm_b_m;
-  const bool beam_plane = options.velocity_model == LdvVelocityModel::kJanusBeamPlane &&
-                          dataset.ldv.mode == LdvMode::kFrequencies;
-  const Eigen::Vector3d gyro_bias =
-      options.gyro_bias_b_radps ? *options.gyro_bias_b_radps
-                                : (options.use_alignment_gyro_bias ? alignment.gyro_bias_b_radps : Eigen::Vector3d::Zero());
-  const Eigen::Quaterniond q_start = options.initial_attitude ? options.initial_attitude(alignment.state).normalized()
-                                                          : alignment.state.q_n_b;
-  result.initial_q_n_b = q_start;
-  result.gyro_bias_b_radps = gyro_bias;
-
+  const AppliedModel model = AppliedModelOf(dataset, calibration, options, alignment);
+  result.initial_q_n_b = model.q_n_b_start;
+  result.gyro_bias_b_radps = model.gyro_bias_b_radps;
   DeadReckoningSummary& summary = result.summary;
   summary.velocity_model = options.velocity_model;
   summary.start_time_s = alignment.state.time_s;
 
   // Dead-reckoned state at the last LDV sample (or the start).
+  HeightFromDgps height(dataset, options.height_source);
   DrNode node;
   node.time_s = alignment.state.time_s;
-  node.q_n_b = q_start;
+  node.q_n_b = model.q_n_b_start;
   node.position = alignment.state.position;
-  double last_valid_speed = 0.0;
-  std::size_t height_hint = 0;
-  if (options.height_source == HeightSource::kDgps) {
-    node.position.height_m = DgpsHeight(dataset.gnss, node.time_s, &height_hint) - (node.q_n_b * gnss_arm).z();
-  }
+  height.Apply(node.time_s, node.q_n_b, &node.position);
 
+  // The first LDV sample (at its measurement time, t - time_offset_s) and DGPS fix after the start.
   const std::vector<LdvSample>& ldv = dataset.ldv.samples;
-  std::size_t next_ldv = 0;
   auto ldv_time = [&](std::size_t j) { return ldv[j].time_s - calibration.time_offset_s; };
+  std::size_t next_ldv = 0;
   while (next_ldv < ldv.size() && ldv_time(next_ldv) <= node.time_s) ++next_ldv;
   std::size_t next_gnss = 0;
   while (next_gnss < dataset.gnss.size() && dataset.gnss[next_gnss].time_s <= node.time_s) ++next_gnss;
   if (next_ldv >= ldv.size()) throw InputError("dead reckoning: no LDV data after the static period");
   if (next_gnss >= dataset.gnss.size()) throw InputError("dead reckoning: no DGPS data after the static period");
-  double next_output_s = node.time_s;
 
-  // Attitude at the IMU epochs around the samples being processed.
-  double t_prev = alignment.state.time_s;
-  Eigen::Quaterniond q_prev = q_start, q = q_start;
-  Eigen::Vector3d previous_dtheta = Eigen::Vector3d::Zero();
-  bool has_previous = false;
+  DgpsComparison dgps(dataset, options, next_gnss, node.time_s, &result);
+  GyroAttitude attitude(alignment.state.time_s, model.q_n_b_start, model.gyro_bias_b_radps, options.coning);
   DrNode previous_node = node;  // for the DGPS comparison between LDV samples
-
-  // Compares DGPS fixes up to time t with the DR position, interpolated between the nodes.
-  auto compare_gnss = [&](double t) {
-    for (; next_gnss < dataset.gnss.size() && dataset.gnss[next_gnss].time_s <= t; ++next_gnss) {
-      const GnssSample& g = dataset.gnss[next_gnss];
-      const double span = node.time_s - previous_node.time_s;
-      const double alpha = span > 0.0 ? (g.time_s - previous_node.time_s) / span : 1.0;
-      NavState s;
-      s.time_s = g.time_s;
-      s.q_n_b = Nlerp(previous_node.q_n_b, node.q_n_b, alpha);
-      s.v_n_mps = (1 - alpha) * previous_node.v_n + alpha * node.v_n;
-      s.position = {(1 - alpha) * previous_node.position.lat_rad + alpha * node.position.lat_rad,
-                    (1 - alpha) * previous_node.position.lon_rad + alpha * node.position.lon_rad,
-                    (1 - alpha) * previous_node.position.height_m + alpha * node.position.height_m};
-      const double distance = (1 - alpha) * previous_node.distance_m + alpha * node.distance_m;
-      const geodesy::Geodetic antenna = Offset(s.position, s.q_n_b * gnss_arm);
-      const Eigen::Vector2d error = HorizontalDifference_m(antenna, {g.lat_rad, g.lon_rad, g.height_m});
-      ++summary.dgps_epochs;
-      if (error.norm() > summary.max_horizontal_error_m) {
-        summary.max_horizontal_error_m = error.norm();
-        summary.max_error_time_s = g.time_s;
-      }
-      summary.final_horizontal_error_m = error.norm();
-      summary.distance_m = distance;
-      summary.end_time_s = g.time_s;
-      if (g.time_s >= next_output_s) {
-        result.errors.push_back({g.time_s, distance, error, error.norm()});
-        result.trajectory.push_back(s);
-        if (options.output_interval_s > 0.0) {
-          while (next_output_s <= g.time_s) next_output_s += options.output_interval_s;
-        } else {
-          next_output_s = g.time_s;  // every epoch
-        }
-      }
-    }
-  };
-
-  Eigen::Vector3d omega_ib_b = Eigen::Vector3d::Zero();
+  double last_valid_speed = 0.0;
   for (std::size_t k = first; k < imu.size(); ++k) {
-    const double dt = imu[k].time_s - t_prev;
-    const Eigen::Vector3d dtheta = imu[k].dtheta_b_rad.cast<double>() - gyro_bias * dt;
-    omega_ib_b = dtheta / dt;
-    // Gyro-only attitude (Savage 1998 part 1 via UpdateAttitude) with the navigation-frame rate
-    // at the dead-reckoned position and velocity.
-    const Eigen::Vector3d omega_in_n = geodesy::EarthRate_n(node.position.lat_rad) +
-                                       geodesy::TransportRate_n(node.position.lat_rad, node.position.height_m, node.v_n);
-    q_prev = q;
-    q = UpdateAttitude(q, dtheta, has_previous ? previous_dtheta : Eigen::Vector3d::Zero(), omega_in_n, dt,
-                       options.coning);
-    previous_dtheta = dtheta;
-    has_previous = true;
-    const double t_k = imu[k].time_s;
-
-    for (; next_ldv < ldv.size() && ldv_time(next_ldv) <= t_k; ++next_ldv) {
+    attitude.Step(imu[k], node);
+    for (; next_ldv < ldv.size() && ldv_time(next_ldv) <= attitude.time_s(); ++next_ldv) {
       const double t = ldv_time(next_ldv);
       Eigen::Vector3d v_ldv_m;
-      const bool valid = CalibratedLdvVelocity_m(ldv[next_ldv], dataset.ldv.mode, ldv_config, calibration,
+      const bool valid = CalibratedLdvVelocity_m(ldv[next_ldv], dataset.ldv.mode, dataset.config.ldv, calibration,
                                                  options.velocity_model, &v_ldv_m);
-      const Eigen::Quaterniond q_t = Nlerp(q_prev, q, (t - t_prev) / dt);
-      const Eigen::Matrix3d C_n_b = q_t.toRotationMatrix();
-      Eigen::Vector3d v_n = Eigen::Vector3d::Zero();
+      const Eigen::Quaterniond q_t = attitude.At(t);
+      Eigen::Vector3d v_n = Eigen::Vector3d::Zero();  // a "no signal" sample at a standstill
       if (valid) {
-        // The LDV's lever-arm velocity in m, in the components the LDV measures.
-        const Eigen::Vector3d omega_eb_b = omega_ib_b - C_n_b.transpose() * geodesy::EarthRate_n(node.position.lat_rad);
-        Eigen::Vector3d arm_m = C_b_m.transpose() * omega_eb_b.cross(ldv_arm);
-        arm_m.x() = 0.0;
-        if (!beam_plane) arm_m.z() = 0.0;  // a speed along Y_m only
-        v_n = C_n_b * C_b_m * (v_ldv_m - arm_m);
+        v_n = ImuVelocity_n(v_ldv_m, q_t.toRotationMatrix(), attitude.omega_ib_b(), node.position.lat_rad, model);
         last_valid_speed = v_ldv_m.norm();
         ++summary.ldv_samples_used;
       } else if (last_valid_speed >= options.standstill_speed_mps) {
@@ -302,28 +414,11 @@ DeadReckoningResult DeadReckon(const Dataset& dataset, const LdvCalibration& cal
         continue;
       }
       previous_node = node;
-      DrNode next;
-      next.time_s = t;
-      next.q_n_b = q_t;
-      next.v_n = v_n;
-      // Trapezoidal rule on the velocity (Groves 2013 eq. 5.45 integrated).
-      const Eigen::Vector3d v_mean = 0.5 * (node.v_n + v_n);
-      const double step = t - node.time_s;
-      next.position = Offset(node.position, v_mean * step);
-      if (options.height_source == HeightSource::kDgps) {
-        next.position.height_m = DgpsHeight(dataset.gnss, t, &height_hint) - (q_t * gnss_arm).z();
-      }
-      next.distance_m = node.distance_m + v_mean.head<2>().norm() * step;
-      node = next;
-      compare_gnss(node.time_s);
+      node = NextNode(node, t, q_t, v_n, &height);
+      dgps.CompareUpTo(node.time_s, previous_node, node);
     }
-    t_prev = t_k;
   }
-  if (summary.dgps_epochs == 0) throw InputError("dead reckoning: no DGPS epoch within the dead reckoning");
-  if (summary.distance_m > 0.0) {
-    summary.max_error_percent = 100.0 * summary.max_horizontal_error_m / summary.distance_m;
-    summary.final_error_percent = 100.0 * summary.final_horizontal_error_m / summary.distance_m;
-  }
+  FinishSummary(&summary);
   return result;
 }
 

@@ -99,26 +99,30 @@ bool Context::Moving(int k) const {
   return std::isfinite(v) && v > moving_threshold_mps;
 }
 
-Context BuildContext(const Dataset& d, const InspectionFiles& files) {
-  Context c;
-  c.dataset = &d;
-  c.files = files;
-  if (!d.gnss_path.empty()) c.files.gnss = d.gnss_path;
-  c.imu_period_s = MedianInterval(d.imu);
-  c.ldv_period_s = MedianInterval(d.ldv.samples);
-  c.gnss_period_s = MedianInterval(d.gnss);
+namespace {
 
-  // DGPS in ENU at the first fix.
-  if (!d.gnss.empty()) {
-    const geodesy::LocalEnu enu({d.gnss.front().lat_rad, d.gnss.front().lon_rad, d.gnss.front().height_m});
-    c.gnss_enu_m.reserve(d.gnss.size());
-    for (const GnssSample& g : d.gnss) c.gnss_enu_m.push_back(enu.Forward({g.lat_rad, g.lon_rad, g.height_m}));
-  }
+/// The start of the IMU data: one median interval before the first sample, whose increment
+/// integrates over that interval (SPEC §3).
+double ImuBegin_s(const Dataset& d, double imu_period_s) {
+  return d.imu.front().time_s - (std::isfinite(imu_period_s) ? imu_period_s : 0.0);
+}
 
-  // The alignment window, clipped to the IMU data, and the LDV signal within it.
+/// The DGPS fixes in the local ENU frame at the first fix, m (none without fixes).
+std::vector<Eigen::Vector3d> GnssEnu_m(const std::vector<GnssSample>& gnss) {
+  std::vector<Eigen::Vector3d> enu_m;
+  if (gnss.empty()) return enu_m;
+  const geodesy::LocalEnu enu({gnss.front().lat_rad, gnss.front().lon_rad, gnss.front().height_m});
+  enu_m.reserve(gnss.size());
+  for (const GnssSample& g : gnss) enu_m.push_back(enu.Forward({g.lat_rad, g.lon_rad, g.height_m}));
+  return enu_m;
+}
+
+/// The rest window: the alignment window clipped to the IMU data, and the LDV signal within it;
+/// of a window that holds motion only the still part, up to 1 s before the first signal (a Doppler
+/// signal appears at 5 cm/s, the IMU sees the start of the motion a little earlier).
+void FindRestWindow(const Dataset& d, double imu_begin_s, Context* c) {
   const AlignmentConfig& a = d.config.alignment;
-  const double imu_begin_s = d.imu.front().time_s - (std::isfinite(c.imu_period_s) ? c.imu_period_s : 0.0);
-  double start = std::max(a.static_start_s, imu_begin_s);
+  const double start = std::max(a.static_start_s, imu_begin_s);
   double end = std::min(a.static_end_s, d.imu.back().time_s);
   int window_rows = 0, window_signal = 0;
   for (const LdvSample& s : d.ldv.samples) {
@@ -127,17 +131,21 @@ Context BuildContext(const Dataset& d, const InspectionFiles& files) {
     const bool signal = d.ldv.mode == LdvMode::kFrequencies ? (s.f1_hz > 0.0 || s.f2_hz > 0.0) : s.speed_mps > 0.0;
     if (signal) {
       ++window_signal;
-      if (!std::isfinite(c.first_ldv_signal_in_window_s)) c.first_ldv_signal_in_window_s = s.time_s;
+      if (!std::isfinite(c->first_ldv_signal_in_window_s)) c->first_ldv_signal_in_window_s = s.time_s;
     }
   }
-  c.window_ldv_signal_fraction = window_rows > 0 ? static_cast<double>(window_signal) / window_rows : 0.0;
-  // Only the still part of a window that holds motion: up to 1 s before the first signal (a
-  // Doppler signal appears at 5 cm/s, the IMU sees the start of the motion a little earlier).
-  if (std::isfinite(c.first_ldv_signal_in_window_s) && c.window_ldv_signal_fraction > kMaxStaticLdvSignalFraction) {
-    end = std::min(end, c.first_ldv_signal_in_window_s - 1.0);
+  c->window_ldv_signal_fraction = window_rows > 0 ? static_cast<double>(window_signal) / window_rows : 0.0;
+  if (std::isfinite(c->first_ldv_signal_in_window_s) && c->window_ldv_signal_fraction > kMaxStaticLdvSignalFraction) {
+    end = std::min(end, c->first_ldv_signal_in_window_s - 1.0);
   }
-  c.rest_start_s = start;
-  c.rest_end_s = end;
+  c->rest_start_s = start;
+  c->rest_end_s = end;
+}
+
+/// The mean rotation rate and specific force over the rest window (the increments whose interval
+/// lies in it), and whether it is long enough (kMinRestDuration_s) for the at-rest checks.
+void RestMeans(const Dataset& d, double imu_begin_s, Context* c) {
+  const double start = c->rest_start_s, end = c->rest_end_s;
   Eigen::Vector3d sum_theta = Eigen::Vector3d::Zero(), sum_v = Eigen::Vector3d::Zero();
   double sum_dt = 0.0, previous = imu_begin_s;
   for (const ImuSample& s : d.imu) {
@@ -148,115 +156,177 @@ Context BuildContext(const Dataset& d, const InspectionFiles& files) {
     sum_v += s.dvel_b_mps.cast<double>();
     sum_dt += dt;
   }
-  c.has_rest = sum_dt >= kMinRestDuration_s;
+  c->has_rest = sum_dt >= kMinRestDuration_s;
   if (sum_dt > 0.0) {
-    c.rest_omega_b_radps = sum_theta / sum_dt;
-    c.rest_f_b_mps2 = sum_v / sum_dt;
+    c->rest_omega_b_radps = sum_theta / sum_dt;
+    c->rest_f_b_mps2 = sum_v / sum_dt;
   }
+}
 
-  // Latitude and height for the Earth model: the fixes at rest, else all.
-  if (!d.gnss.empty()) {
-    std::vector<double> lat, h;
-    for (const GnssSample& g : d.gnss) {
-      if (g.time_s >= start && g.time_s <= end) lat.push_back(g.lat_rad), h.push_back(g.height_m);
-    }
-    if (lat.empty()) {
-      for (const GnssSample& g : d.gnss) lat.push_back(g.lat_rad), h.push_back(g.height_m);
-    }
-    c.lat_rad = Median(lat);
-    c.height_m = Median(h);
+/// Latitude and height for the Earth model: the medians of the fixes in the rest window, else of
+/// all fixes (unchanged without any).
+void EarthModelPosition(const Dataset& d, Context* c) {
+  if (d.gnss.empty()) return;
+  std::vector<double> lat, h;
+  for (const GnssSample& g : d.gnss) {
+    if (g.time_s >= c->rest_start_s && g.time_s <= c->rest_end_s) lat.push_back(g.lat_rad), h.push_back(g.height_m);
   }
+  if (lat.empty()) {
+    for (const GnssSample& g : d.gnss) lat.push_back(g.lat_rad), h.push_back(g.height_m);
+  }
+  c->lat_rad = Median(lat);
+  c->height_m = Median(h);
+}
 
-  // The grid over the IMU data.
-  c.grid_dt_s = std::max(kGridStep_s, (d.imu.back().time_s - imu_begin_s) / kMaxGridBins);
-  c.grid_t0_s = imu_begin_s;
-  c.grid_size = std::max(1, static_cast<int>(std::ceil((d.imu.back().time_s - imu_begin_s) / c.grid_dt_s)) + 1);
-  const int n = c.grid_size;
+/// The grid over the IMU data: bins of kGridStep_s, wider on a drive that would need more than
+/// kMaxGridBins.
+void SetGrid(const Dataset& d, double imu_begin_s, Context* c) {
+  c->grid_dt_s = std::max(kGridStep_s, (d.imu.back().time_s - imu_begin_s) / kMaxGridBins);
+  c->grid_t0_s = imu_begin_s;
+  c->grid_size = std::max(1, static_cast<int>(std::ceil((d.imu.back().time_s - imu_begin_s) / c->grid_dt_s)) + 1);
+}
+
+/// The mean rotation rate and specific force in each bin (NaN in a bin without IMU data), each
+/// increment in the bin of its interval's middle.
+void GridImu(const Dataset& d, double imu_begin_s, Context* c) {
+  const int n = c->grid_size;
   const Eigen::Vector3d nan3 = Eigen::Vector3d::Constant(kNaN);
   std::vector<Eigen::Vector3d> theta(n, Eigen::Vector3d::Zero()), dv(n, Eigen::Vector3d::Zero());
   std::vector<double> weight(n, 0.0);
-  previous = imu_begin_s;
+  double previous = imu_begin_s;
   for (const ImuSample& s : d.imu) {
     const double dt = s.time_s - previous;
-    const int k = c.GridIndex(s.time_s - 0.5 * dt);  // the bin of the interval's middle
+    const int k = c->GridIndex(s.time_s - 0.5 * dt);  // the bin of the interval's middle
     previous = s.time_s;
     if (k < 0 || k >= n) continue;
     theta[k] += s.dtheta_b_rad.cast<double>();
     dv[k] += s.dvel_b_mps.cast<double>();
     weight[k] += dt;
   }
-  c.omega_b_radps.assign(n, nan3);
-  c.f_b_mps2.assign(n, nan3);
+  c->omega_b_radps.assign(n, nan3);
+  c->f_b_mps2.assign(n, nan3);
   for (int k = 0; k < n; ++k) {
-    if (weight[k] > 0.0) c.omega_b_radps[k] = theta[k] / weight[k], c.f_b_mps2[k] = dv[k] / weight[k];
+    if (weight[k] > 0.0) c->omega_b_radps[k] = theta[k] / weight[k], c->f_b_mps2[k] = dv[k] / weight[k];
   }
+}
 
-  c.ldv_rows.assign(n, 0);
-  c.ldv_usable.assign(n, 0);
+/// The LDV rows and usable samples in each bin, their mean speed (eq. 11 at the design tilt from
+/// frequencies) and mean Janus pitch term (eq. 10; frequencies only), NaN in a bin without any.
+void GridLdv(const Dataset& d, Context* c) {
+  const int n = c->grid_size;
+  c->ldv_rows.assign(n, 0);
+  c->ldv_usable.assign(n, 0);
   std::vector<double> speed_sum(n, 0.0), pitch_sum(n, 0.0);
   const double lambda = d.config.ldv.wavelength_m, tilt = d.config.ldv.design_tilt_rad;
   for (const LdvSample& s : d.ldv.samples) {
-    const int k = c.GridIndex(s.time_s);
+    const int k = c->GridIndex(s.time_s);
     if (k < 0 || k >= n) continue;
-    ++c.ldv_rows[k];
+    ++c->ldv_rows[k];
     if (d.ldv.mode == LdvMode::kFrequencies) {
       if (s.f1_hz <= 0.0 || s.f2_hz <= 0.0) continue;
-      ++c.ldv_usable[k];
+      ++c->ldv_usable[k];
       const double f1_hz = static_cast<double>(s.f1_hz), f2_hz = static_cast<double>(s.f2_hz);
       speed_sum[k] += JanusSpeed_mps(f1_hz, f2_hz, lambda, tilt);
       pitch_sum[k] += JanusPitchChange_rad(f1_hz, f2_hz, tilt);
     } else {
       if (s.speed_mps <= 0.0) continue;
-      ++c.ldv_usable[k];
+      ++c->ldv_usable[k];
       speed_sum[k] += static_cast<double>(s.speed_mps);
     }
   }
-  c.ldv_speed_mps.assign(n, kNaN);
-  c.ldv_pitch_rad.assign(n, kNaN);
+  c->ldv_speed_mps.assign(n, kNaN);
+  c->ldv_pitch_rad.assign(n, kNaN);
   for (int k = 0; k < n; ++k) {
-    if (c.ldv_usable[k] == 0) continue;
-    c.ldv_speed_mps[k] = speed_sum[k] / c.ldv_usable[k];
-    if (d.ldv.mode == LdvMode::kFrequencies) c.ldv_pitch_rad[k] = pitch_sum[k] / c.ldv_usable[k];
+    if (c->ldv_usable[k] == 0) continue;
+    c->ldv_speed_mps[k] = speed_sum[k] / c->ldv_usable[k];
+    if (d.ldv.mode == LdvMode::kFrequencies) c->ldv_pitch_rad[k] = pitch_sum[k] / c->ldv_usable[k];
   }
+}
 
-  // DGPS velocity at the fixes by central differences, then linearly onto the grid.
-  c.gnss_v_enu_mps.assign(n, nan3);
+/// The DGPS velocity at each fix by central differences over +- half_fixes fixes, m/s (NaN at the
+/// ends and across a gap).
+std::vector<Eigen::Vector3d> GnssVelocityAtFixes_mps(const Dataset& d, const Context& c, int half_fixes) {
   const size_t m = d.gnss.size();
-  if (m >= 3 && std::isfinite(c.gnss_period_s) && c.gnss_period_s > 0.0) {
-    const int half = std::max(1, static_cast<int>(std::lround(kGnssVelocityHalfWindow_s / c.gnss_period_s)));
-    std::vector<Eigen::Vector3d> v(m, nan3);
-    for (size_t j = half; j + half < m; ++j) {
-      const double span = d.gnss[j + half].time_s - d.gnss[j - half].time_s;
-      if (span > 2 * half * c.gnss_period_s * kGapFactor) continue;  // across a gap
-      v[j] = (c.gnss_enu_m[j + half] - c.gnss_enu_m[j - half]) / span;
-    }
-    const int wide = std::max(1, static_cast<int>(std::lround(kGnssMovingHalfWindow_s / c.gnss_period_s)));
-    std::vector<double> wide_speed(m, kNaN);
-    std::vector<double> sigma_h;
-    for (size_t j = wide; j + wide < m; ++j) {
-      const double span = d.gnss[j + wide].time_s - d.gnss[j - wide].time_s;
-      if (span > 2 * wide * c.gnss_period_s * kGapFactor) continue;
-      wide_speed[j] = (c.gnss_enu_m[j + wide] - c.gnss_enu_m[j - wide]).head<2>().norm() / span;
-    }
-    for (const GnssSample& g : d.gnss) sigma_h.push_back(g.sigma_enu_m.head<2>().norm() / std::sqrt(2.0));
-    // Moving: above kMovingSpeed_mps and above kSigmaMultiple times the wide window's speed noise.
-    c.moving_threshold_mps =
-        std::max(kMovingSpeed_mps, kSigmaMultiple * std::sqrt(2.0) * Median(sigma_h) / (2 * wide * c.gnss_period_s));
-    c.gnss_moving_speed_mps.assign(n, kNaN);
+  std::vector<Eigen::Vector3d> v(m, Eigen::Vector3d::Constant(kNaN));
+  for (size_t j = half_fixes; j + half_fixes < m; ++j) {
+    const double span = d.gnss[j + half_fixes].time_s - d.gnss[j - half_fixes].time_s;
+    if (span > 2 * half_fixes * c.gnss_period_s * kGapFactor) continue;  // across a gap
+    v[j] = (c.gnss_enu_m[j + half_fixes] - c.gnss_enu_m[j - half_fixes]) / span;
+  }
+  return v;
+}
+
+/// The DGPS horizontal speed at each fix over +- wide_fixes fixes, m/s (NaN at the ends and across
+/// a gap): the longer window that tells motion from standing.
+std::vector<double> GnssWideSpeedAtFixes_mps(const Dataset& d, const Context& c, int wide_fixes) {
+  const size_t m = d.gnss.size();
+  std::vector<double> wide_speed(m, kNaN);
+  for (size_t j = wide_fixes; j + wide_fixes < m; ++j) {
+    const double span = d.gnss[j + wide_fixes].time_s - d.gnss[j - wide_fixes].time_s;
+    if (span > 2 * wide_fixes * c.gnss_period_s * kGapFactor) continue;
+    wide_speed[j] = (c.gnss_enu_m[j + wide_fixes] - c.gnss_enu_m[j - wide_fixes]).head<2>().norm() / span;
+  }
+  return wide_speed;
+}
+
+/// Moving: above kMovingSpeed_mps and above kSigmaMultiple times the wide window's speed noise,
+/// sqrt(2) sigma_h / (2 wide_fixes T) for the median horizontal DGPS sigma per axis.
+double MovingThreshold_mps(const Dataset& d, const Context& c, int wide_fixes) {
+  std::vector<double> sigma_h;
+  for (const GnssSample& g : d.gnss) sigma_h.push_back(g.sigma_enu_m.head<2>().norm() / std::sqrt(2.0));
+  return std::max(kMovingSpeed_mps, kSigmaMultiple * std::sqrt(2.0) * Median(sigma_h) / (2 * wide_fixes * c.gnss_period_s));
+}
+
+/// The DGPS velocity and the long-window speed at the fixes, linearly onto the grid (NaN in a bin
+/// between two fixes across a gap, or without at least three fixes).
+void GridGnss(const Dataset& d, Context* c) {
+  const int n = c->grid_size;
+  c->gnss_v_enu_mps.assign(n, Eigen::Vector3d::Constant(kNaN));
+  const size_t m = d.gnss.size();
+  if (m >= 3 && std::isfinite(c->gnss_period_s) && c->gnss_period_s > 0.0) {
+    const int half = std::max(1, static_cast<int>(std::lround(kGnssVelocityHalfWindow_s / c->gnss_period_s)));
+    const std::vector<Eigen::Vector3d> v = GnssVelocityAtFixes_mps(d, *c, half);
+    const int wide = std::max(1, static_cast<int>(std::lround(kGnssMovingHalfWindow_s / c->gnss_period_s)));
+    const std::vector<double> wide_speed = GnssWideSpeedAtFixes_mps(d, *c, wide);
+    c->moving_threshold_mps = MovingThreshold_mps(d, *c, wide);
+    c->gnss_moving_speed_mps.assign(n, kNaN);
     for (size_t j = 0; j + 1 < m; ++j) {
       const double t0 = d.gnss[j].time_s, t1 = d.gnss[j + 1].time_s;
-      if (t1 - t0 > c.gnss_period_s * kGapFactor) continue;
-      const int k0 = std::max(0, c.GridIndex(t0)), k1 = std::min(n - 1, c.GridIndex(t1));
+      if (t1 - t0 > c->gnss_period_s * kGapFactor) continue;
+      const int k0 = std::max(0, c->GridIndex(t0)), k1 = std::min(n - 1, c->GridIndex(t1));
       for (int k = k0; k <= k1; ++k) {
-        const double u = std::clamp((c.GridTime(k) - t0) / (t1 - t0), 0.0, 1.0);
-        if (std::isfinite(v[j].x()) && std::isfinite(v[j + 1].x())) c.gnss_v_enu_mps[k] = (1.0 - u) * v[j] + u * v[j + 1];
+        const double u = std::clamp((c->GridTime(k) - t0) / (t1 - t0), 0.0, 1.0);
+        if (std::isfinite(v[j].x()) && std::isfinite(v[j + 1].x())) c->gnss_v_enu_mps[k] = (1.0 - u) * v[j] + u * v[j + 1];
         if (std::isfinite(wide_speed[j]) && std::isfinite(wide_speed[j + 1])) {
-          c.gnss_moving_speed_mps[k] = (1.0 - u) * wide_speed[j] + u * wide_speed[j + 1];
+          c->gnss_moving_speed_mps[k] = (1.0 - u) * wide_speed[j] + u * wide_speed[j + 1];
         }
       }
     }
   }
-  if (c.gnss_moving_speed_mps.empty()) c.gnss_moving_speed_mps.assign(n, kNaN);
+  if (c->gnss_moving_speed_mps.empty()) c->gnss_moving_speed_mps.assign(n, kNaN);
+}
+
+}  // namespace
+
+Context BuildContext(const Dataset& d, const InspectionFiles& files) {
+  Context c;
+  c.dataset = &d;
+  c.files = files;
+  if (!d.gnss_path.empty()) c.files.gnss = d.gnss_path;
+  c.imu_period_s = MedianInterval(d.imu);
+  c.ldv_period_s = MedianInterval(d.ldv.samples);
+  c.gnss_period_s = MedianInterval(d.gnss);
+  c.gnss_enu_m = GnssEnu_m(d.gnss);
+
+  const double imu_begin_s = ImuBegin_s(d, c.imu_period_s);
+  FindRestWindow(d, imu_begin_s, &c);
+  RestMeans(d, imu_begin_s, &c);
+  EarthModelPosition(d, &c);
+
+  SetGrid(d, imu_begin_s, &c);
+  GridImu(d, imu_begin_s, &c);
+  GridLdv(d, &c);
+  GridGnss(d, &c);
   return c;
 }
 
