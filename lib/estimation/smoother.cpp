@@ -209,7 +209,7 @@ DriveSolve::DriveSolve(const Dataset& dataset, const SmootherOptions& o, Progres
       options(o),
       layout(MakeLayout(dataset.imu, o.node_interval_s)),
       times(MakeSensorTimes(dataset)),
-      c{dataset, options, layout, Eigen::Vector3d::Zero(), {}, {}, 1.0},
+      c{dataset, options, layout, Eigen::Vector3d::Zero(), {}, 1.0},
       t_start(Clock::now()),
       report([progress = std::move(progress)](double f) {
         if (progress) progress(f);
@@ -427,7 +427,7 @@ Parameters InitialParameters(GuessSource source, const SensorTimes& times, Conte
   } else {
     std::vector<Eigen::Matrix3d> delta_R(n, Eigen::Matrix3d::Identity());
     for (size_t k = 0; k + 1 < n; ++k) delta_R[k] = s->intervals[k].imu->delta_R;
-    init = InitializeFromDgps(d, layout.time_s, delta_R, c->fixes_e);
+    init = InitializeFromDgps(d, layout.time_s, delta_R, FixPositionsEcef(d));
   }
   run->summary.time_initialization_s += SecondsSince(t0);
   if (source.pending != nullptr) {
@@ -544,7 +544,11 @@ void DgpsMinusTrajectory(const BuiltProblem& built, const Dataset& d, const std:
   }
   std::sort(rows.begin(), rows.end(), [](const auto& l, const auto& r) { return l.first < r.first; });
   time_s->clear();
-  for (int a = 0; a < 3; ++a) series[a].clear();
+  time_s->reserve(rows.size());  // exactly (push_back alone rounds the capacity up to a power of two)
+  for (int a = 0; a < 3; ++a) {
+    series[a].clear();
+    series[a].reserve(rows.size());
+  }
   for (const auto& [t, diff] : rows) {
     time_s->push_back(t);
     for (int a = 0; a < 3; ++a) series[a].push_back(diff(a));
@@ -907,7 +911,6 @@ bool EstimationRounds(const SensorTimes& times, bool from_white, bool test_wande
   const ImuConfig& imu = c->d.config.imu;
   const double floor[2] = {kMinWanderFraction * imu.gyro_bias_radps, kMinWanderFraction * imu.accel_bias_mps2};
   bool settled = !e.any();
-  std::vector<double> t_fix, series[3];
   // Successive EM / evidence values of each group (the DGPS model, the gyro and accelerometer
   // wanders), for SquaremStep.
   std::vector<Eigen::VectorXd> gnss_iterates, wander_iterates[2];
@@ -936,6 +939,10 @@ bool EstimationRounds(const SensorTimes& times, bool from_white, bool test_wande
       if (update.gnss) {
         *fit = update.gnss_fit;
       } else {
+        // The series live only for the fit: held across the rounds they were four vectors of a
+        // double per fix (16.8 MB at 10 h) beside the next round's solve, where the drive's peak
+        // is (docs/results.md "Memory on long drives (session 12)").
+        std::vector<double> t_fix, series[3];
         DgpsMinusTrajectory(s->built, c->d, s->rejected, &t_fix, series);
         *fit = FitGaussMarkovPlusWhite(t_fix, series, o.gnss_markov_min_tau_s, o.gnss_markov_max_tau_s);
       }
@@ -1245,8 +1252,6 @@ void SolveDriveImpl(DriveSolve* ds, GuessSource guess) {
   SmootherRun& run = ds->run;
   run.result.method = "smoother";
   c.detected_stops = DetectedStops(d, o);  // static factors there too (docs/smoother.md §6.1)
-  c.fixes_e.reserve(d.gnss.size());
-  for (const auto& g : d.gnss) c.fixes_e.push_back(geodesy::EcefFromGeodetic({g.lat_rad, g.lon_rad, g.height_m}));
   c.sigma_f_hz = FrequencyNoise_hz(d.config.ldv.velocity_noise_mps, d.config.ldv.wavelength_m,
                                    d.config.ldv.design_tilt_rad);
 

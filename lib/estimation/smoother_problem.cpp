@@ -235,6 +235,13 @@ SensorTimes MakeSensorTimes(const Dataset& d) {
   return times;
 }
 
+std::vector<Eigen::Vector3d> FixPositionsEcef(const Dataset& d) {
+  std::vector<Eigen::Vector3d> fixes_e;
+  fixes_e.reserve(d.gnss.size());
+  for (const auto& g : d.gnss) fixes_e.push_back(geodesy::EcefFromGeodetic({g.lat_rad, g.lon_rad, g.height_m}));
+  return fixes_e;
+}
+
 bool ScaleFactorsModelled(const SmootherOptions& o, const ImuConfig& imu) {
   // Unknown (not declared) counts as modelled where the options give a loose prior for it
   // (smoother_scale_factors.h); declared 0 is known to be 0.
@@ -596,7 +603,8 @@ void AddGnssNodeFactor(const Context& c, const IntervalData& iv, size_t k,
     // (72 bytes a fix, 26 MB at 10 h): four sines and cosines beside Set's own ExpSO3.
     const GnssSample& g = c.d.gnss[fix];
     const Eigen::Vector3d& white_sigma_enu_m = markov ? (*c.gnss_model.white_sigma_enu_m)[fix] : g.sigma_enu_m;
-    t.Set(at[j].tau_s, c.origin, c.fixes_e[fix], GnssResidual::Whitening(g.lat_rad, g.lon_rad, white_sigma_enu_m),
+    t.Set(at[j].tau_s, c.origin, geodesy::EcefFromGeodetic({g.lat_rad, g.lon_rad, g.height_m}),
+          GnssResidual::Whitening(g.lat_rad, g.lon_rad, white_sigma_enu_m),
           G_k, dG, T);
     if (markov) {
       const GaussMarkovBridge bridge =
@@ -654,6 +662,11 @@ BuiltProblem BuildProblem(const Context& c, const std::vector<IntervalData>& int
   }
   AddStaticBlocks(c, x, &P, manifolds);
 
+  // At most one IMU, one LDV and one DGPS entry a node: reserved, where push_back alone would
+  // round each capacity up to a power of two (a third of them unused at 18 000 nodes).
+  b.imu.reserve(n);
+  b.ldv.reserve(n);
+  b.gnss.reserve(n);
   for (size_t k = 0; k < n; ++k) {
     const IntervalData& iv = intervals[k];
     const double t_k = c.layout.time_s[k];

@@ -65,6 +65,11 @@ struct SensorTimes {
   double ldv_nominal_dt_s = 0.01;  // median spacing of the LDV rows
 };
 SensorTimes MakeSensorTimes(const Dataset& d);
+/// Each fix's antenna position, ECEF (m), by index into Dataset::gnss: for the DGPS start. The
+/// builds convert each fix as they use it (the same function on the same numbers), so that the
+/// drive holds no copy of them (24 bytes a fix, 8.6 MB at 10 h; docs/results.md "Memory on long
+/// drives (session 12)").
+std::vector<Eigen::Vector3d> FixPositionsEcef(const Dataset& d);
 
 bool InStatic(const AlignmentConfig& a, double t);
 /// Whether t lies in one of the stops (sorted, disjoint), to within kSameTime_s.
@@ -214,7 +219,6 @@ struct Context {
   const SmootherOptions& options;
   const NodeLayout& layout;
   Eigen::Vector3d origin;
-  std::vector<Eigen::Vector3d> fixes_e;  // DGPS antenna positions, ECEF
   GnssNoiseModel gnss_model;
   double sigma_f_hz = 1.0;
   /// Stops found in the data (DetectedStops); the static factors go there as in the
