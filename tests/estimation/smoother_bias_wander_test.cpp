@@ -29,6 +29,16 @@ const NoiseModelValue* FindNoise(const SmootherRun& run, const std::string& name
 double ValueOf(const SmootherRun& run, const char* name) { return run.result.Find(name)->value; }
 double SigmaOf(const SmootherRun& run, const char* name) { return run.result.Find(name)->sigma; }
 
+// A 19-min drive (shortened paper-sim, white DGPS) whose accelerometer bias wanders by 150
+// micro-g and the gyro bias by `gyro_dph` (deg/h), tau 1 h, none of it declared.
+sim::Scenario WanderingShortDrive(double gyro_dph) {
+  sim::Scenario s = ShortPaperSim(120.0, 300.0);
+  s.imu.accel_bias_instability_mps2 = 150.0 * kMicroGToMps2;
+  s.imu.gyro_bias_instability_radps = gyro_dph * kDphToRadps;
+  s.imu.bias_correlation_s = 3600.0;
+  return s;
+}
+
 // A 19-min drive (shortened paper-sim, white DGPS) with an accelerometer bias instability of
 // 150 micro-g and a gyro one of 0.03 deg/h, tau 1 h (the default the smoother assumes where the
 // correlation time is unknown too), none of it declared. The wander test finds it, the rounds
@@ -37,11 +47,7 @@ double SigmaOf(const SmootherRun& run, const char* name) { return run.result.Fin
 // barely seen, gamma ~2, and not asserted), and the pitch misalignment, which the constant-bias
 // model takes 6.6 sigma off on this seed, comes within 3 sigma of the truth (measured 0.11).
 TEST(SmootherBiasWander, AnUndeclaredWanderIsFoundAndItsSigmaEstimated) {
-  sim::Scenario s = ShortPaperSim(120.0, 300.0);
-  s.imu.accel_bias_instability_mps2 = 150.0 * kMicroGToMps2;
-  s.imu.gyro_bias_instability_radps = 0.03 * kDphToRadps;
-  s.imu.bias_correlation_s = 3600.0;
-  const Dataset d = sim::Simulate(s, 3);
+  const Dataset d = sim::Simulate(WanderingShortDrive(0.03), 3);
   ASSERT_FALSE(d.config.imu.accel_bias_instability_mps2.has_value());  // unknown, not zero
 
   const SmootherRun run = RunSmoother(d);
@@ -97,11 +103,7 @@ TEST(SmootherBiasWander, TheCovarianceSigmaIsThePosteriorMeanOfTheVariance) {
 // 1.05-1.31x, the gyro scale factors' 1.02-1.05x, the pitch's 1.019x; the heading's, the
 // tilt's and the accelerometers' within 0.9 %).
 TEST(SmootherBiasWander, TheCovarianceAveragesOverTheWanderSigmaNotTheEstimates) {
-  sim::Scenario s = ShortPaperSim(120.0, 300.0);
-  s.imu.accel_bias_instability_mps2 = 150.0 * kMicroGToMps2;
-  s.imu.gyro_bias_instability_radps = 0.002 * kDphToRadps;
-  s.imu.bias_correlation_s = 3600.0;
-  const Dataset d = sim::Simulate(s, 3);
+  const Dataset d = sim::Simulate(WanderingShortDrive(0.002), 3);
   const SmootherRun run = RunSmoother(d);
   SmootherOptions at_estimate;
   at_estimate.wander_sigma_uncertainty = false;
