@@ -1057,10 +1057,13 @@ void ChooseWanderSigmasForCovariance(const Context& c, PassState* s, const Param
   const double estimate[2] = {x.gyro_wander_sigma, x.accel_wander_sigma};
   const bool estimated[2] = {x.gyro_wander && x.gyro_wander_estimated, x.accel_wander && x.accel_wander_estimated};
   for (int i = 0; i < 2; ++i) {
-    s->wander_sigma_for_covariance[i] =
-        !estimated[i]                     ? 0.0
-        : c.options.wander_sigma_uncertainty ? WanderSigmaForCovariance(s->wander_fit[i], estimate[i], cap[i])
-                                          : estimate[i];
+    double& chosen = s->wander_sigma_for_covariance[i];
+    if (!estimated[i]) {
+      chosen = 0.0;
+    } else {
+      chosen = c.options.wander_sigma_uncertainty ? WanderSigmaForCovariance(s->wander_fit[i], estimate[i], cap[i])
+                                                  : estimate[i];
+    }
   }
 }
 
@@ -1162,10 +1165,12 @@ void NoteBiasWander(const Parameters& x, const ImuConfig& imu, const PassState& 
     double for_covariance;
   };
   const Sensor sensors[2] = {
-      {"gyro_bias_instability_dph", "gyro_bias_instability_for_covariance_dph", kDphToRadps, x.gyro_wander, x.gyro_wander_estimated, x.gyro_wander_sigma,
-       imu.gyro_bias_instability_radps, s.wander_fit[0], s.wander_sigma_for_covariance[0]},
-      {"accel_bias_instability_ug", "accel_bias_instability_for_covariance_ug", kMicroGToMps2, x.accel_wander, x.accel_wander_estimated, x.accel_wander_sigma,
-       imu.accel_bias_instability_mps2, s.wander_fit[1], s.wander_sigma_for_covariance[1]}};
+      {"gyro_bias_instability_dph", "gyro_bias_instability_for_covariance_dph", kDphToRadps, x.gyro_wander,
+       x.gyro_wander_estimated, x.gyro_wander_sigma, imu.gyro_bias_instability_radps, s.wander_fit[0],
+       s.wander_sigma_for_covariance[0]},
+      {"accel_bias_instability_ug", "accel_bias_instability_for_covariance_ug", kMicroGToMps2, x.accel_wander,
+       x.accel_wander_estimated, x.accel_wander_sigma, imu.accel_bias_instability_mps2, s.wander_fit[1],
+       s.wander_sigma_for_covariance[1]}};
   for (const Sensor& w : sensors) {
     std::string source;
     double sigma = kNaN;
