@@ -274,7 +274,9 @@ std::vector<double> GnssWideSpeedAtFixes_mps(const Dataset& d, const Context& c,
 double MovingThreshold_mps(const Dataset& d, const Context& c, int wide_fixes) {
   std::vector<double> sigma_h;
   for (const GnssSample& g : d.gnss) sigma_h.push_back(g.sigma_enu_m.head<2>().norm() / std::sqrt(2.0));
-  return std::max(kMovingSpeed_mps, kSigmaMultiple * std::sqrt(2.0) * Median(sigma_h) / (2 * wide_fixes * c.gnss_period_s));
+  const double noise_multiple_mps =
+      kSigmaMultiple * std::sqrt(2.0) * Median(sigma_h) / (2 * wide_fixes * c.gnss_period_s);
+  return std::max(kMovingSpeed_mps, noise_multiple_mps);
 }
 
 /// The DGPS velocity and the long-window speed at the fixes, linearly onto the grid (NaN in a bin
@@ -296,7 +298,9 @@ void GridGnss(const Dataset& d, Context* c) {
       const int k0 = std::max(0, c->GridIndex(t0)), k1 = std::min(n - 1, c->GridIndex(t1));
       for (int k = k0; k <= k1; ++k) {
         const double u = std::clamp((c->GridTime(k) - t0) / (t1 - t0), 0.0, 1.0);
-        if (std::isfinite(v[j].x()) && std::isfinite(v[j + 1].x())) c->gnss_v_enu_mps[k] = (1.0 - u) * v[j] + u * v[j + 1];
+        if (std::isfinite(v[j].x()) && std::isfinite(v[j + 1].x())) {
+          c->gnss_v_enu_mps[k] = (1.0 - u) * v[j] + u * v[j + 1];
+        }
         if (std::isfinite(wide_speed[j]) && std::isfinite(wide_speed[j + 1])) {
           c->gnss_moving_speed_mps[k] = (1.0 - u) * wide_speed[j] + u * wide_speed[j + 1];
         }
