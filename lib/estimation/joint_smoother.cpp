@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <utility>
 
 #include "ldvcal/core/error.h"
@@ -300,6 +301,20 @@ StaticCovariance DriveCovariance(const ChainCovarianceResult& cov, const std::ve
   return sc;
 }
 
+/// Every drive's factors in one new problem, at the values their Parameters hold (the shared
+/// LDV blocks, which their Parameters point to, once) into *problem. A previous joint problem
+/// is released first: it refers to the drives' manifolds, which the new build replaces.
+void BuildJointProblem(const std::vector<std::unique_ptr<DriveSolve>>& solves, std::shared_ptr<ceres::Problem>* problem) {
+  for (const auto& ds : solves) ds->s.built = BuiltProblem{};
+  problem->reset();
+  for (const auto& ds : solves) ds->s.manifolds.clear();
+  *problem = NewSmootherProblem();
+  for (const auto& ds : solves) {
+    ds->s.built = BuildProblem(ds->c, ds->s.intervals, ds->s.rejected, &ds->x, &ds->s.so3, ds->s.loss.get(),
+                               &ds->s.manifolds, *problem);
+  }
+}
+
 }  // namespace
 
 JointSmootherRun RunJointSmoother(const std::vector<const Dataset*>& drives, const std::vector<std::string>& labels,
@@ -341,16 +356,15 @@ JointSmootherRun RunJointSmoother(const std::vector<const Dataset*>& drives, con
   shared.tilt = x0.tilt;
   shared.lever = x0.lever;
   shared.time_offset = x0.time_offset;
-  std::shared_ptr<ceres::Problem> problem = NewSmootherProblem();
   for (const auto& ds : solves) {
     Parameters::SharedLdvBlocks& s = ds->x.shared;
     s.misalignment = PerDrive(j, JointBlock::kMisalignment) ? nullptr : shared.misalignment.data();
     s.tilt = PerDrive(j, JointBlock::kTiltError) ? nullptr : shared.tilt.data();
     s.lever = PerDrive(j, JointBlock::kLeverArm) ? nullptr : shared.lever.data();
     s.time_offset = PerDrive(j, JointBlock::kTimeOffset) ? nullptr : shared.time_offset.data();
-    ds->s.built = BuildProblem(ds->c, ds->s.intervals, ds->s.rejected, &ds->x, &ds->s.so3, ds->s.loss.get(),
-                               &ds->s.manifolds, problem);
   }
+  std::shared_ptr<ceres::Problem> problem;
+  BuildJointProblem(solves, &problem);
   std::string solver_report;
   const Clock::time_point t_solve = Clock::now();
   out.iterations = SolveAssembled(problem.get(), o, &out.converged, &solver_report);
@@ -358,8 +372,20 @@ JointSmootherRun RunJointSmoother(const std::vector<const Dataset*>& drives, con
   report(share * (static_cast<double>(n_drives) + 0.6));
 
   // 3. The covariance of every drive's static blocks (the shared ones once) from the one
-  // problem: the drives' chains one after the other (no factor links two drives).
+  // problem: the drives' chains one after the other (no factor links two drives). Each drive's
+  // estimated bias wander enters it at the sigma that drive's own covariance is taken at
+  // (FinishDrive; docs/smoother.md §3.3 item 4): the problem is rebuilt at the joint solution
+  // with those prior weights, the estimates staying the joint solve's.
   const Clock::time_point t_cov = Clock::now();
+  if (o.max_iterations > 0) {
+    std::vector<std::optional<std::array<double, 2>>> estimates;
+    for (const auto& ds : solves) estimates.push_back(RaiseWanderSigmasForCovariance(ds->s, &ds->x));
+    const bool any = std::any_of(estimates.begin(), estimates.end(), [](const auto& e) { return e.has_value(); });
+    if (any) BuildJointProblem(solves, &problem);
+    for (size_t i = 0; i < n_drives; ++i) {
+      if (estimates[i]) RestoreWanderSigmas(*estimates[i], &solves[i]->x);
+    }
+  }
   ChainLayout chain;
   std::vector<std::vector<std::pair<double*, int>>> drive_blocks(n_drives);
   std::vector<std::pair<double*, int>> all_blocks;

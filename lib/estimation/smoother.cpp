@@ -10,6 +10,7 @@
 #include <future>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <utility>
 
 #include "ldvcal/core/error.h"
@@ -1074,20 +1075,12 @@ void ChooseWanderSigmasForCovariance(const Context& c, PassState* s, const Param
 /// the wander's sigma is left out (realistic, 50 seeds: solved again at these sigmas the pitch
 /// moves by 0.17 of its sigma RMS).
 bool RebuildAtWanderSigmasForCovariance(const Context& c, PassState* s, Parameters* x) {
-  double* sigma[2] = {&x->gyro_wander_sigma, &x->accel_wander_sigma};
-  const double estimate[2] = {*sigma[0], *sigma[1]};
-  bool moved = false;
-  for (int i = 0; i < 2; ++i) {
-    if (s->wander_sigma_for_covariance[i] > estimate[i]) {
-      *sigma[i] = s->wander_sigma_for_covariance[i];
-      moved = true;
-    }
-  }
-  if (!moved) return false;
+  const std::optional<std::array<double, 2>> estimate = RaiseWanderSigmasForCovariance(*s, x);
+  if (!estimate) return false;
   s->built = BuiltProblem{};  // the old problem refers to the manifolds: release it first
   s->manifolds.clear();
   s->built = BuildProblem(c, s->intervals, s->rejected, x, &s->so3, s->loss.get(), &s->manifolds);
-  for (int i = 0; i < 2; ++i) *sigma[i] = estimate[i];
+  RestoreWanderSigmas(*estimate, x);
   return true;
 }
 
@@ -1373,6 +1366,25 @@ void FinishDrive(DriveSolve* ds, const StaticCovariance* given) {
   for (const auto& [key, value] : summary) res.summary[key] = value;
   if (!run.summary.converged) res.warnings.push_back("smoother: Ceres did not report convergence: " + run.summary.solver_report);
   ds->report(1.0);
+}
+
+std::optional<std::array<double, 2>> RaiseWanderSigmasForCovariance(const PassState& s, Parameters* x) {
+  double* sigma[2] = {&x->gyro_wander_sigma, &x->accel_wander_sigma};
+  const std::array<double, 2> estimate = {*sigma[0], *sigma[1]};
+  bool moved = false;
+  for (int i = 0; i < 2; ++i) {
+    if (s.wander_sigma_for_covariance[i] > estimate[i]) {
+      *sigma[i] = s.wander_sigma_for_covariance[i];
+      moved = true;
+    }
+  }
+  if (!moved) return std::nullopt;
+  return estimate;
+}
+
+void RestoreWanderSigmas(const std::array<double, 2>& estimate, Parameters* x) {
+  x->gyro_wander_sigma = estimate[0];
+  x->accel_wander_sigma = estimate[1];
 }
 
 }  // namespace smoother

@@ -86,6 +86,14 @@ std::unique_ptr<DriveSolve> SolveDrive(const Dataset& d, const SmootherOptions& 
 /// residual statistics, whiteness, summary.
 void FinishDrive(DriveSolve* ds, const StaticCovariance* given = nullptr);
 
+/// Sets each estimated bias wander's sigma in *x (gyro, accelerometer) to the one its covariance
+/// is taken at, s.wander_sigma_for_covariance, where that is above the estimate
+/// (SmootherOptions::wander_sigma_uncertainty; docs/smoother.md §3.3 item 4), for a problem
+/// built for the covariance only. Returns the estimates, for RestoreWanderSigmas once that
+/// problem is built, or nothing where neither sigma moved.
+std::optional<std::array<double, 2>> RaiseWanderSigmasForCovariance(const PassState& s, Parameters* x);
+void RestoreWanderSigmas(const std::array<double, 2>& estimate, Parameters* x);
+
 /// One Ceres solve of an assembled problem to convergence with the smoother's settings; returns
 /// the iterations and whether Ceres reported convergence (its BriefReport in *report).
 int SolveAssembled(ceres::Problem* problem, const SmootherOptions& o, bool* converged, std::string* report);

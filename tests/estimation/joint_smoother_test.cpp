@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "ldvcal/core/error.h"
@@ -21,6 +22,7 @@ namespace {
 
 using smoother::testing::PerfectWithCalibration;
 using smoother::testing::ShortPaperSim;
+using smoother::testing::WanderingShortDrive;
 
 const CalibrationParameter& Param(const CalibrationResult& r, const std::string& name) {
   const CalibrationParameter* p = r.Find(name);
@@ -161,6 +163,50 @@ TEST(JointSmoother, JointSigmaMatchesTheSpreadOverSeeds) {
   // chi-square(24): 99 % two-sided band of its mean, sqrt([9.89, 45.56] / 24) = [0.64, 1.38].
   EXPECT_GT(rms, 0.64);
   EXPECT_LT(rms, 1.38);
+}
+
+// Two drives whose undeclared gyro wander (realistic's 0.002 deg/h) the 19 min barely show: the
+// joint covariance takes each drive's estimated wander at the sigma its own covariance is taken
+// at (the posterior mean of the variance, SmootherOptions::wander_sigma_uncertainty), as a drive
+// alone does (SmootherBiasWander.TheCovarianceAveragesOverTheWanderSigmaNotTheEstimates). The
+// joint estimates are the joint solve's, bit for bit; only the wander's prior weights change in
+// the covariance's problem, so no sigma may shrink, and each drive's gyro biases' grow as much
+// as they do alone (where the joint took the wander at its estimate, they did not move).
+TEST(JointSmoother, TheJointCovarianceAveragesOverEachDrivesWanderSigma) {
+  std::vector<Dataset> drives = {sim::Simulate(WanderingShortDrive(0.002), 3),
+                                 sim::Simulate(WanderingShortDrive(0.002), 4)};
+  const JointSmootherRun run = RunJointSmoother(Pointers(drives), kLabels2, SmootherOptions{});
+  SmootherOptions at_estimate;
+  at_estimate.wander_sigma_uncertainty = false;
+  const JointSmootherRun plain = RunJointSmoother(Pointers(drives), kLabels2, at_estimate);
+  ASSERT_EQ(run.drives.size(), 2u);
+  std::vector<std::pair<const CalibrationResult*, const CalibrationResult*>> results = {{&run.result, &plain.result}};
+  for (size_t i = 0; i < 2; ++i) results.emplace_back(&run.drives[i].joint.result, &plain.drives[i].joint.result);
+  for (const auto& [r, q] : results) {
+    ASSERT_EQ(r->parameters.size(), q->parameters.size());
+    for (size_t k = 0; k < r->parameters.size(); ++k) {
+      const CalibrationParameter& a = r->parameters[k];
+      const CalibrationParameter& b = q->parameters[k];
+      ASSERT_EQ(a.name, b.name);
+      EXPECT_EQ(a.value, b.value) << a.name;
+      EXPECT_GE(a.sigma, b.sigma * (1.0 - 1e-9)) << a.name;
+    }
+  }
+  const auto ratio = [](const SmootherRun& a, const SmootherRun& b, const char* name) {
+    return Param(a.result, name).sigma / Param(b.result, name).sigma;
+  };
+  for (size_t i = 0; i < 2; ++i) {
+    for (const char* name : {"gyro_bias_x_dph", "gyro_bias_y_dph", "gyro_bias_z_dph"}) {
+      const double joint = ratio(run.drives[i].joint, plain.drives[i].joint, name);
+      const double alone = ratio(run.drives[i].alone, plain.drives[i].alone, name);
+      std::printf("drive %zu %s: sigma ratio %.4f joint, %.4f alone\n", i, name, joint, alone);
+      // A drive's gyro biases are its own data's: the joint problem changes their sigma little
+      // (measured: the ratios agree within 1.5 %, and are 1.01-1.31 over the six).
+      EXPECT_NEAR(joint / alone, 1.0, 0.02) << i << " " << name;
+    }
+    EXPECT_GT(ratio(run.drives[i].joint, plain.drives[i].joint, "gyro_bias_z_dph"), 1.03) << i;
+  }
+  std::printf("pitch sigma ratio %.4f\n", Param(run.result, "pitch_misalignment_deg").sigma / Param(plain.result, "pitch_misalignment_deg").sigma);
 }
 
 }  // namespace

@@ -18,6 +18,7 @@ namespace ldvcal {
 namespace {
 
 using smoother::testing::ShortPaperSim;
+using smoother::testing::WanderingShortDrive;
 
 const NoiseModelValue* FindNoise(const SmootherRun& run, const std::string& name) {
   for (const NoiseModelValue& v : run.result.noise_model) {
@@ -28,16 +29,6 @@ const NoiseModelValue* FindNoise(const SmootherRun& run, const std::string& name
 
 double ValueOf(const SmootherRun& run, const char* name) { return run.result.Find(name)->value; }
 double SigmaOf(const SmootherRun& run, const char* name) { return run.result.Find(name)->sigma; }
-
-// A 19-min drive (shortened paper-sim, white DGPS) whose accelerometer bias wanders by 150
-// micro-g and the gyro bias by `gyro_dph` (deg/h), tau 1 h, none of it declared.
-sim::Scenario WanderingShortDrive(double gyro_dph) {
-  sim::Scenario s = ShortPaperSim(120.0, 300.0);
-  s.imu.accel_bias_instability_mps2 = 150.0 * kMicroGToMps2;
-  s.imu.gyro_bias_instability_radps = gyro_dph * kDphToRadps;
-  s.imu.bias_correlation_s = 3600.0;
-  return s;
-}
 
 // A 19-min drive (shortened paper-sim, white DGPS) with an accelerometer bias instability of
 // 150 micro-g and a gyro one of 0.03 deg/h, tau 1 h (the default the smoother assumes where the

@@ -25,6 +25,17 @@ inline sim::Scenario ShortPaperSim(double static_s, double straight_s) {
   return s;
 }
 
+/// ShortPaperSim(120, 300), a 19-min drive with white DGPS, whose accelerometer bias wanders by
+/// 150 micro-g and the gyro bias by `gyro_dph` (deg/h), tau 1 h, none of it declared
+/// (dataset.yaml leaves the instability unknown).
+inline sim::Scenario WanderingShortDrive(double gyro_dph) {
+  sim::Scenario s = ShortPaperSim(120.0, 300.0);
+  s.imu.accel_bias_instability_mps2 = 150.0 * kMicroGToMps2;
+  s.imu.gyro_bias_instability_radps = gyro_dph * kDphToRadps;
+  s.imu.bias_correlation_s = 3600.0;
+  return s;
+}
+
 /// The same drive with perfect sensors and only a heading misalignment and a common tilt error
 /// put back in (the brief's "known misalignment and tilt").
 inline sim::Scenario PerfectWithCalibration(sim::Scenario s, double heading_rad, double pitch_rad,
