@@ -171,9 +171,14 @@ void WriteLdvCsv(const std::string& path, const LdvSeries& ldv) {
   const bool frequencies = ldv.mode == LdvMode::kFrequencies;
   CsvWriter writer(path, frequencies ? kLdvFrequencySchema : kLdvSpeedSchema);
   for (const LdvSample& sample : ldv.samples) {
-    const double row[] = {sample.time_s, static_cast<double>(frequencies ? sample.f1_hz : sample.speed_mps),
-                          static_cast<double>(sample.f2_hz)};
-    writer.Row(row);
+    // Only the fields of the series' mode (measurements.h): time_s,f1_hz,f2_hz or time_s,v_mps.
+    if (frequencies) {
+      const double row[] = {sample.time_s, static_cast<double>(sample.f1_hz), static_cast<double>(sample.f2_hz)};
+      writer.Row(row);
+    } else {
+      const double row[] = {sample.time_s, static_cast<double>(sample.speed_mps)};
+      writer.Row(row);
+    }
   }
   writer.Commit();
 }

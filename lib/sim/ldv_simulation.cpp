@@ -107,7 +107,12 @@ std::size_t ApplyLdvDropouts(const LdvDropouts& dropouts, double sample_rate_hz,
     if (lost[i]) {
       ++count;
       if (dropouts.mode == LdvDropoutMode::kMissing) continue;
-      sample.f1_hz = sample.f2_hz = sample.speed_mps = 0.0F;
+      // SPEC §3's "no signal" in the series' own form (measurements.h: one mode's fields only).
+      if (series->mode == LdvMode::kFrequencies) {
+        sample.f1_hz = sample.f2_hz = 0.0F;
+      } else {
+        sample.speed_mps = 0.0F;
+      }
     }
     kept.push_back(sample);
   }

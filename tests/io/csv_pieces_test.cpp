@@ -56,9 +56,12 @@ std::string Bytes(const LdvSeries& ldv) {
   std::string out = "ldv mode " + std::to_string(static_cast<int>(ldv.mode)) + " " + std::to_string(ldv.samples.size()) + ": ";
   for (const LdvSample& s : ldv.samples) {
     Append(&out, s.time_s);
-    Append(&out, s.f1_hz);
-    Append(&out, s.f2_hz);
-    Append(&out, s.speed_mps);
+    if (ldv.mode == LdvMode::kFrequencies) {  // only the mode's fields are held (measurements.h)
+      Append(&out, s.f1_hz);
+      Append(&out, s.f2_hz);
+    } else {
+      Append(&out, s.speed_mps);
+    }
   }
   return out;
 }

@@ -367,9 +367,12 @@ TEST(LdvCsv, RoundTripIsBitExactInBothForms) {
     ASSERT_EQ(read.samples.size(), ldv.samples.size());
     for (std::size_t i = 0; i < ldv.samples.size(); ++i) {
       ASSERT_EQ(Bits(read.samples[i].time_s), Bits(ldv.samples[i].time_s));
-      ASSERT_EQ(Bits(read.samples[i].f1_hz), Bits(ldv.samples[i].f1_hz));
-      ASSERT_EQ(Bits(read.samples[i].f2_hz), Bits(ldv.samples[i].f2_hz));
-      ASSERT_EQ(Bits(read.samples[i].speed_mps), Bits(ldv.samples[i].speed_mps));
+      if (mode == LdvMode::kFrequencies) {  // only the mode's fields are held (measurements.h)
+        ASSERT_EQ(Bits(read.samples[i].f1_hz), Bits(ldv.samples[i].f1_hz));
+        ASSERT_EQ(Bits(read.samples[i].f2_hz), Bits(ldv.samples[i].f2_hz));
+      } else {
+        ASSERT_EQ(Bits(read.samples[i].speed_mps), Bits(ldv.samples[i].speed_mps));
+      }
     }
   }
 }
@@ -507,7 +510,11 @@ TEST(TruthCsv, RoundTripIsBitExactForAnglesThatCameFromDegrees) {
 TEST(CsvWriter, RefusesWhatTheReaderWouldRejectAndLeavesNoFile) {
   ScratchDir dir;
   LdvSeries ldv;
-  ldv.samples = {{0.0, 1.0, 2.0, 0.0}, {0.1, 1.0, -2.0, 0.0}};
+  ldv.samples.resize(2);  // (time_s, f1_hz, f2_hz) = (0, 1, 2), (0.1, 1, -2)
+  ldv.samples[0].f1_hz = ldv.samples[1].f1_hz = 1.0F;
+  ldv.samples[0].f2_hz = 2.0F;
+  ldv.samples[1].time_s = 0.1;
+  ldv.samples[1].f2_hz = -2.0F;
   ExpectInputError([&] { WriteLdvCsv(dir.File("ldv.csv"), ldv); },
                    {"ldv.csv: refusing to write row 2: f2_hz -2 is negative"});
 

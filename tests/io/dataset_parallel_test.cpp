@@ -115,9 +115,12 @@ void ExpectIdentical(const Dataset& a, const Dataset& b) {
     const LdvSample& x = a.ldv.samples[i];
     const LdvSample& y = b.ldv.samples[i];
     EXPECT_EQ(Bits(x.time_s), Bits(y.time_s)) << "ldv row " << i;
-    EXPECT_EQ(Bits(x.f1_hz), Bits(y.f1_hz)) << "ldv row " << i;
-    EXPECT_EQ(Bits(x.f2_hz), Bits(y.f2_hz)) << "ldv row " << i;
-    EXPECT_EQ(Bits(x.speed_mps), Bits(y.speed_mps)) << "ldv row " << i;
+    if (a.ldv.mode == LdvMode::kFrequencies) {  // only the mode's fields are held (measurements.h)
+      EXPECT_EQ(Bits(x.f1_hz), Bits(y.f1_hz)) << "ldv row " << i;
+      EXPECT_EQ(Bits(x.f2_hz), Bits(y.f2_hz)) << "ldv row " << i;
+    } else {
+      EXPECT_EQ(Bits(x.speed_mps), Bits(y.speed_mps)) << "ldv row " << i;
+    }
   }
   ASSERT_EQ(a.gnss.size(), b.gnss.size());
   for (std::size_t i = 0; i < a.gnss.size() && !::testing::Test::HasFailure(); ++i) {

@@ -56,9 +56,10 @@ TEST(Measurements, SinglePrecisionKeepsTheSensorsQuantum) {
 }
 
 TEST(Measurements, StorageHalvesTheSamples) {
-  // The memory the change is for (docs/smoother.md §9): 56 -> 32 and 32 -> 24 bytes.
+  // The memory the change is for (docs/smoother.md §9): 56 -> 32 and 32 -> 24 bytes, and 16 with
+  // LdvSample's union of f1_hz and speed_mps.
   EXPECT_EQ(sizeof(ImuSample), 32u);
-  EXPECT_EQ(sizeof(LdvSample), 24u);
+  EXPECT_EQ(sizeof(LdvSample), 16u);
 }
 
 TEST(Measurements, WideningIsExactAndRoundingHappensOnce) {

@@ -22,7 +22,7 @@ namespace ldvcal {
 /// A Doppler frequency of ~25 MHz keeps ~2 Hz, a relative 6e-8 of the speed (beam tilt effect
 /// <= 1e-8 rad). Times stay double: 10 h in float would keep only ~2 ms.
 /// Single precision shrinks the largest item of a long drive's memory (56 -> 32 bytes per
-/// ImuSample, 32 -> 24 per LdvSample; docs/smoother.md §9).
+/// ImuSample, 32 -> 24 per LdvSample, and 16 with LdvSample's union below; docs/smoother.md §9).
 using SampleScalar = float;
 using SampleVector3 = Eigen::Matrix<SampleScalar, 3, 1>;
 
@@ -71,12 +71,18 @@ enum class LdvMode {
 /// "no Doppler signal" (standing still or the beam lost the ground); in kCombinedSpeed mode
 /// speed_mps holds it.
 /// The values are stored as float (see SampleScalar above); the time as double.
+/// speed_mps shares f1_hz's storage: a sample holds the field(s) of LdvSeries::mode only, and
+/// code reads only those (the other mode's member is undefined behaviour, and a wrong value).
+/// 16 bytes instead of 24: 29 MB less on a 10-h drive at 100 Hz (3.6 M samples).
 struct LdvSample {
   double time_s = 0.0;
-  SampleScalar f1_hz = 0.0F;
-  SampleScalar f2_hz = 0.0F;
-  SampleScalar speed_mps = 0.0F;
+  union {
+    SampleScalar f1_hz = 0.0F;  ///< kFrequencies: fore beam's Doppler frequency (Hz)
+    SampleScalar speed_mps;     ///< kCombinedSpeed: combined forward speed (m/s)
+  };
+  SampleScalar f2_hz = 0.0F;  ///< kFrequencies: aft beam's Doppler frequency (Hz)
 };
+static_assert(sizeof(LdvSample) == 16, "LdvSample: a double and two floats, the memory of a long drive");
 
 struct LdvSeries {
   LdvMode mode = LdvMode::kFrequencies;
