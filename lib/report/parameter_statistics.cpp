@@ -24,9 +24,12 @@ std::string Excitation(const std::string& name) {
   }
   if (StartsWith(name, "pitch_misalignment") || StartsWith(name, "tilt_error_beam")) {
     // docs/smoother.md 8.2: the beams' directions in b depend on them only through
-    // pitch - (tilt_error_beam1 - tilt_error_beam2) / 2, however the vehicle moves.
-    return "the beams see only the pitch minus half their tilt difference; the two are told apart only by "
-           "the direction of travel (the beam tilt check)";
+    // pitch - (tilt_error_beam1 - tilt_error_beam2) / 2, however the vehicle moves. A combined
+    // speed (ldv.csv's v_mps) is the Janus sum, in which a pitch cancels to first order (paper
+    // eqs. 8-12): it sees the pitch misalignment only as cos(p) and through the body's vertical
+    // velocity at the LDV.
+    return "the beams see only the pitch minus half their tilt difference, told apart only by the direction "
+           "of travel (the beam tilt check); a combined speed (v_mps) sees the pitch only to second order";
   }
   if (StartsWith(name, "tilt_error")) return "it needs distance driven at speed against DGPS";
   if (StartsWith(name, "ldv_lever_arm")) return "it needs turns and changes of speed";
