@@ -20,6 +20,12 @@ constexpr double kGnssVelocityHalfWindow_s = 0.5;
 // Motion is told from standing by the DGPS displacement over +- this, s: the speed noise is
 // then sqrt(2) sigma / 5 s (0.14 m/s for 0.5 m), far below kMovingSpeed_mps.
 constexpr double kGnssMovingHalfWindow_s = 2.5;
+// A window that holds motion is at rest up to this before its first LDV signal, s: the Doppler
+// signal appears at ~5 cm/s, and the IMU sees the start of the motion a little earlier.
+constexpr double kRestBeforeFirstSignal_s = 1.0;
+// An IMU increment lies in the rest window to within this, s: far below any IMU period, so that
+// a boundary on a sample time is inside however it was rounded.
+constexpr double kRestWindowSlack_s = 1e-9;
 
 template <typename Sample>
 double MedianInterval(const std::vector<Sample>& samples) {
@@ -118,8 +124,8 @@ std::vector<Eigen::Vector3d> GnssEnu_m(const std::vector<GnssSample>& gnss) {
 }
 
 /// The rest window: the alignment window clipped to the IMU data, and the LDV signal within it;
-/// of a window that holds motion only the still part, up to 1 s before the first signal (a Doppler
-/// signal appears at 5 cm/s, the IMU sees the start of the motion a little earlier).
+/// of a window that holds motion only the still part, up to kRestBeforeFirstSignal_s before the
+/// first signal.
 void FindRestWindow(const Dataset& d, double imu_begin_s, Context* c) {
   const AlignmentConfig& a = d.config.alignment;
   const double start = std::max(a.static_start_s, imu_begin_s);
@@ -136,7 +142,7 @@ void FindRestWindow(const Dataset& d, double imu_begin_s, Context* c) {
   }
   c->window_ldv_signal_fraction = window_rows > 0 ? static_cast<double>(window_signal) / window_rows : 0.0;
   if (std::isfinite(c->first_ldv_signal_in_window_s) && c->window_ldv_signal_fraction > kMaxStaticLdvSignalFraction) {
-    end = std::min(end, c->first_ldv_signal_in_window_s - 1.0);
+    end = std::min(end, c->first_ldv_signal_in_window_s - kRestBeforeFirstSignal_s);
   }
   c->rest_start_s = start;
   c->rest_end_s = end;
@@ -151,7 +157,7 @@ void RestMeans(const Dataset& d, double imu_begin_s, Context* c) {
   for (const ImuSample& s : d.imu) {
     const double dt = s.time_s - previous;
     previous = s.time_s;
-    if (s.time_s - dt < start - 1e-9 || s.time_s > end + 1e-9) continue;
+    if (s.time_s - dt < start - kRestWindowSlack_s || s.time_s > end + kRestWindowSlack_s) continue;
     sum_theta += s.dtheta_b_rad.cast<double>();
     sum_v += s.dvel_b_mps.cast<double>();
     sum_dt += dt;
