@@ -315,6 +315,20 @@ void BuildJointProblem(const std::vector<std::unique_ptr<DriveSolve>>& solves, s
   }
 }
 
+/// The joint problem built again at the joint solution with each drive's estimated bias wander
+/// at the sigma its covariance is taken at, where one is above its estimate (as a drive alone,
+/// smoother.cpp's RebuildAtWanderSigmasForCovariance); the sigmas are the estimates again after.
+void RebuildAtWanderSigmasForCovariance(const std::vector<std::unique_ptr<DriveSolve>>& solves,
+                                        std::shared_ptr<ceres::Problem>* problem) {
+  std::vector<std::optional<std::array<double, 2>>> estimates;
+  for (const auto& ds : solves) estimates.push_back(RaiseWanderSigmasForCovariance(ds->s, &ds->x));
+  const bool any = std::any_of(estimates.begin(), estimates.end(), [](const auto& e) { return e.has_value(); });
+  if (any) BuildJointProblem(solves, problem);
+  for (size_t i = 0; i < solves.size(); ++i) {
+    if (estimates[i]) RestoreWanderSigmas(*estimates[i], &solves[i]->x);
+  }
+}
+
 }  // namespace
 
 JointSmootherRun RunJointSmoother(const std::vector<const Dataset*>& drives, const std::vector<std::string>& labels,
@@ -377,15 +391,7 @@ JointSmootherRun RunJointSmoother(const std::vector<const Dataset*>& drives, con
   // (FinishDrive; docs/smoother.md §3.3 item 4): the problem is rebuilt at the joint solution
   // with those prior weights, the estimates staying the joint solve's.
   const Clock::time_point t_cov = Clock::now();
-  if (o.max_iterations > 0) {
-    std::vector<std::optional<std::array<double, 2>>> estimates;
-    for (const auto& ds : solves) estimates.push_back(RaiseWanderSigmasForCovariance(ds->s, &ds->x));
-    const bool any = std::any_of(estimates.begin(), estimates.end(), [](const auto& e) { return e.has_value(); });
-    if (any) BuildJointProblem(solves, &problem);
-    for (size_t i = 0; i < n_drives; ++i) {
-      if (estimates[i]) RestoreWanderSigmas(*estimates[i], &solves[i]->x);
-    }
-  }
+  if (o.max_iterations > 0) RebuildAtWanderSigmasForCovariance(solves, &problem);
   ChainLayout chain;
   std::vector<std::vector<std::pair<double*, int>>> drive_blocks(n_drives);
   std::vector<std::pair<double*, int>> all_blocks;

@@ -510,11 +510,7 @@ TEST(TruthCsv, RoundTripIsBitExactForAnglesThatCameFromDegrees) {
 TEST(CsvWriter, RefusesWhatTheReaderWouldRejectAndLeavesNoFile) {
   ScratchDir dir;
   LdvSeries ldv;
-  ldv.samples.resize(2);  // (time_s, f1_hz, f2_hz) = (0, 1, 2), (0.1, 1, -2)
-  ldv.samples[0].f1_hz = ldv.samples[1].f1_hz = 1.0F;
-  ldv.samples[0].f2_hz = 2.0F;
-  ldv.samples[1].time_s = 0.1;
-  ldv.samples[1].f2_hz = -2.0F;
+  ldv.samples = {{0.0, 1.0F, 2.0F}, {0.1, 1.0F, -2.0F}};  // (time_s, f1_hz, f2_hz)
   ExpectInputError([&] { WriteLdvCsv(dir.File("ldv.csv"), ldv); },
                    {"ldv.csv: refusing to write row 2: f2_hz -2 is negative"});
 
